@@ -1,0 +1,41 @@
+# ssmcheck — set-up and checks. Two commands on a fresh machine: `make demo`, `make test`.
+PYTHON ?= python3.11
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+TSTAMP := $(VENV)/.installed-test
+
+.PHONY: demo test venv install install-test bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/pip install --quiet -e .
+	touch $@
+
+$(TSTAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $@ $(STAMP)
+
+venv install: $(STAMP)
+install-test: $(TSTAMP)
+
+demo: $(STAMP)
+	@mkdir -p demo_out
+	$(BIN)/ssmcheck limits --region upper_arm --mass 14 --stopping-time 0.5 --plot demo_out/fig1.png
+	$(BIN)/ssmcheck verify sample_logs/handover_mixed.mcap --config sample_logs/handover_mixed.toml \
+		--json demo_out/verdict.json --cycles demo_out/cycles.csv --report demo_out/report \
+		--rrd demo_out/recording.rrd; status=$$?; \
+		echo "verify exit status: $$status (0 = compliant; see demo_out/report/index.html)"; \
+		test $$status -eq 0
+
+test: $(TSTAMP)
+	$(BIN)/python -m pytest -q
+
+bench: $(TSTAMP)
+	$(BIN)/python benchmarks/bench_engine.py
+
+clean:
+	rm -rf $(VENV) demo_out .pytest_cache .hypothesis
