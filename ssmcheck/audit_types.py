@@ -1,0 +1,101 @@
+"""Results of auditing one recording (consumed by report/, rerun_rec.py and the CLI)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import pandas as pd
+
+from .config import CellConfig
+from .criterion.types import RobotState
+from .logs.types import Cycle, RecordingInfo
+
+#: Columns of the per-cycle table, in order (CONTRACT §5 plus evidence columns).
+CYCLE_COLUMNS = (
+    "log", "cycle", "t", "stamp_ns", "status", "delta", "utilisation", "margin",
+    "min_distance", "segment", "body_region", "delta_ssm", "delta_pfl",
+    "utilisation_ssm", "utilisation_pfl", "utilisation_measured", "delta_measured",
+    "delta_applied", "delta_nominal", "r", "tool_speed", "tool_distance", "n_points",
+    "n_dropped", "approach_speed", "allowed_speed", "s_star", "close_range",
+    "checked_velocity", "reason",
+)
+
+
+@dataclass(frozen=True)
+class ViolationInterval:
+    """Consecutive violating cycles: times [s since first message], stamps [ns], peak, binding."""
+
+    start_t: float
+    end_t: float
+    start_ns: int
+    end_ns: int
+    n_cycles: int
+    peak_utilisation: float
+    peak_t: float
+    segment: str
+    body_region: str
+
+    @property
+    def duration(self) -> float:
+        return self.end_t - self.start_t
+
+
+@dataclass(frozen=True)
+class UnverifiableInterval:
+    """A stretch that could not be checked: times [s], stamps [ns], reason, cycles in it."""
+
+    start_t: float
+    end_t: float
+    start_ns: int
+    end_ns: int
+    n_cycles: int
+    reason: str
+
+
+@dataclass
+class RecordingResult:
+    """Everything known about one audited recording."""
+
+    name: str
+    info: RecordingInfo
+    config: CellConfig
+    model_sha256: str
+    model_summary: dict[str, Any]
+    cycles: pd.DataFrame
+    violations: list[ViolationInterval] = field(default_factory=list)
+    unverifiable: list[UnverifiableInterval] = field(default_factory=list)
+    assumptions: list[str] = field(default_factory=list)
+    exit_status: int = 0
+    error: str | None = None
+
+    def counts(self) -> dict[str, int]:
+        """cycles, ok, violations, unverifiable, no_human (ok cycles with an empty cloud)."""
+        df = self.cycles
+        status = df["status"] if len(df) else pd.Series([], dtype=object)
+        return {
+            "cycles": int(len(df)),
+            "ok": int((status == "ok").sum()),
+            "violations": int((status == "violation").sum()),
+            "unverifiable": int((status == "unverifiable").sum()),
+            "no_human": int(((status == "ok") & (df["n_points"] == 0)).sum()) if len(df) else 0,
+        }
+
+
+class CycleSink(Protocol):
+    """Receives every audited cycle in order (e.g. the Rerun recording writer)."""
+
+    def add(self, cycle: Cycle, row: dict[str, Any], state: RobotState | None) -> None: ...
+
+    def close(self, result: RecordingResult) -> None: ...
+
+
+def worst_cycle(df: pd.DataFrame) -> dict[str, Any] | None:
+    """The checked cycle with the largest utilisation (None when no cycle was checked)."""
+    checked = df[df["status"] != "unverifiable"]
+    if checked.empty:
+        return None
+    util = checked["utilisation"].to_numpy(dtype=float)
+    i = int(np.nanargmax(np.where(np.isnan(util), -np.inf, util)))
+    return checked.iloc[i].to_dict()

@@ -1,0 +1,75 @@
+"""What log reading hands to the audit: cycles and a description of the recording."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FileInfo:
+    """One input file: path, size [bytes], SHA-256 of its bytes."""
+
+    path: Path
+    size: int
+    sha256: str
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A time interval [start_ns, end_ns] (header-stamp time) with a reason."""
+
+    start_ns: int
+    end_ns: int
+    reason: str
+
+
+@dataclass
+class Cycle:
+    """One cycle: one human-cloud message at its stamp (CONTRACT §3).
+
+    q: (n,) joint positions in the model's joint order [rad or m], interpolated; None when
+    unavailable. qd_cmd / qd_meas: (n,) commanded / measured joint velocities [rad/s or m/s].
+    points: (P, 3) human points in the base frame [m], finite only. region: (P,) region index
+    into CellConfig.region_names(). n_dropped: points dropped (non-finite or ignored label).
+    delta_applied: the online scaling held at the stamp (None without a scaling topic).
+    reason: None when the cycle can be checked; otherwise why it is unverifiable.
+    """
+
+    index: int
+    stamp_ns: int
+    q: np.ndarray | None
+    qd_cmd: np.ndarray | None
+    qd_meas: np.ndarray | None
+    points: np.ndarray
+    region: np.ndarray
+    n_dropped: int = 0
+    delta_applied: float | None = None
+    reason: str | None = None
+    frame_id: str = ""
+
+
+@dataclass
+class RecordingInfo:
+    """What is known about a recording once read (complete only after cycles are exhausted).
+
+    name: file or bag directory name. first_ns: stamp of the recording's first message
+    (t = 0 in the cycles table). velocity_source: "command" or "measured" (no command topic).
+    damage: descriptions of damage found (truncation, CRC); non-empty means exit 2.
+    gaps: unverifiable intervals between cycles (camera dropout, salvaged tail, ...).
+    notes: informational findings (ignored extra joints, dropped points, ...).
+    """
+
+    name: str
+    files: list[FileInfo] = field(default_factory=list)
+    first_ns: int | None = None
+    last_ns: int | None = None
+    velocity_source: str = "command"
+    has_measured_velocity: bool = False
+    has_scaling: bool = False
+    damage: list[str] = field(default_factory=list)
+    gaps: list[Interval] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    topics: dict[str, dict] = field(default_factory=dict)
