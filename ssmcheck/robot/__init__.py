@@ -1,0 +1,7 @@
+"""The robot model layer on pinocchio (CONTRACT §2): segments, Jacobians, B(q)^-1 per configuration."""
+
+from .builtin import BUILTIN_URDFS, builtin_urdf_path
+from .mapping import JointMapping
+from .model import NO_ARMATURE, RobotModel
+
+__all__ = ["BUILTIN_URDFS", "JointMapping", "NO_ARMATURE", "RobotModel", "builtin_urdf_path"]

@@ -1,0 +1,258 @@
+"""RobotModel: a URDF through pinocchio, reduced to the joints the log gives (CONTRACT §2)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..config import CellConfig, Payload
+from ..criterion.types import RobotState
+from ..errors import ConfigError, ModelError
+from . import builtin as builtin_mod
+from .coords import JointCoordinates
+from .kinematics import BaseTransform, Evaluator
+from .mapping import JointMapping, check_joint_map, map_log_joints
+from .segments import FrameProbe, SegmentSet, derive_segments, explicit_segments, require_frame
+from .urdf_info import UrdfInfo, package_dirs, read_urdf
+
+NO_ARMATURE = "URDF inertia without armature: m_R^-1 is overstated (permissive)"
+
+
+class RobotModel:
+    """The robot layer: segment end points, their Jacobians and B(q)^-1 per configuration.
+
+    Build with `from_config(cfg)` or `from_urdf(path, ...)`. Every array is expressed in
+    `base_frame`; Jacobian columns follow `joint_names` (pinocchio velocity order).
+    """
+
+    def __init__(self, info: UrdfInfo, *, builtin: str | None = None, base_frame: str | None = None,
+                 segments: Sequence[Sequence[str]] | None = None, joint_map: Mapping[str, str] | None = None,
+                 fixed_joints: Mapping[str, float] | None = None, tool_frame: str | None = None,
+                 armature: Sequence[float] | None = None, payload: Payload | None = None,
+                 config_file: str | None = None) -> None:
+        self.urdf_path = info.path
+        self.builtin = builtin
+        self._info, self._file = info, config_file
+        self._fixed = dict(fixed_joints or {})
+        self._joint_map = dict(joint_map or {})
+        self.payload = payload
+        self.model = _build_pinocchio(info)
+        self.notes: list[str] = []
+        if payload is not None:
+            self._add_payload(payload)
+        self.coords = JointCoordinates(self.model, info, self._fixed, config_file)
+        self.joint_names: tuple[str, ...] = self.coords.names
+        self.continuous: tuple[bool, ...] = self.coords.continuous
+        self.mimic = {j: m.leader for j, m in info.mimic.items()}
+        check_joint_map(self._joint_map, self.joint_names, tuple(self._fixed), self.mimic, config_file)
+        self.armature = self._armature(armature)
+        probe = FrameProbe(self.model, self.coords)
+        self.base_frame, base = self._base(probe, base_frame)
+        segset = self._segments(probe, segments, tool_frame)
+        self.segments: tuple[tuple[str, str], ...] = tuple(segset.segments)
+        self.segment_labels = tuple(f"{a}->{b}" for a, b in self.segments)
+        self.segments_derived = segset.derived
+        self.tool_frame = segset.tool_frame
+        self.notes += segset.notes + self.coords.locked_out_of_limits(self._fixed)
+        frames = list(dict.fromkeys([f for s in self.segments for f in s] + [self.tool_frame]))
+        self._eval = Evaluator(self.model, self.coords, frames, self.armature, base, config_file)
+        self._ia = np.array([self._eval.index[a] for a, _ in self.segments], dtype=int)
+        self._ib = np.array([self._eval.index[b] for _, b in self.segments], dtype=int)
+        self._it = self._eval.index[self.tool_frame]
+        self._eval.evaluate(self.coords.sample(np.random.default_rng(7), 8))  # B(q) > 0 or ModelError
+        self.assumptions = self._assumptions()
+        self.package_dirs: list[Path] = package_dirs(info, self._builtin_share())
+        self.sha256 = self._hash()
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_config(cls, cfg: CellConfig) -> "RobotModel":
+        """The model of a cell configuration's [robot] table."""
+        r = cfg.robot
+        file = str(cfg.path) if cfg.path else None
+        path = r.urdf if r.urdf is not None else builtin_mod.builtin_urdf_path(r.builtin or "", file=file)
+        return cls(read_urdf(Path(path)), builtin=r.builtin, base_frame=r.base_frame, segments=r.segments,
+                   joint_map=r.joint_map, fixed_joints=r.fixed_joints, tool_frame=r.tool_frame,
+                   armature=r.armature, payload=r.payload, config_file=file)
+
+    @classmethod
+    def from_urdf(cls, path: str | Path, **options: Any) -> "RobotModel":
+        """The model of a URDF file; options as in [robot] (payload: Payload or a dict)."""
+        payload = options.get("payload")
+        if isinstance(payload, Mapping):
+            options["payload"] = Payload(payload["frame"], float(payload["mass"]),
+                                         tuple(payload.get("com", (0.0, 0.0, 0.0))))  # type: ignore[arg-type]
+        return cls(read_urdf(Path(path)), **options)
+
+    @classmethod
+    def from_builtin(cls, name: str, **options: Any) -> "RobotModel":
+        """A built-in robot of example-robot-data by name (panda, ur3, ur5, ur10, kinova, xarm7)."""
+        return cls(read_urdf(builtin_mod.builtin_urdf_path(name)), builtin=name, **options)
+
+    # ------------------------------------------------------------------ per configuration
+    def states(self, Q: np.ndarray) -> list[RobotState]:
+        """RobotState for every row of Q (N, n) [rad or m] in joint_names order (batch path)."""
+        P, J, Binv = self._eval.evaluate(self._check_q(Q, 2))
+        ra, rb, Ja, Jb = P[:, self._ia], P[:, self._ib], J[:, self._ia], J[:, self._ib]
+        return [RobotState(r_a=ra[i], r_b=rb[i], J_a=Ja[i], J_b=Jb[i], B_inv=Binv[i]) for i in range(len(P))]
+
+    def state(self, q: np.ndarray) -> RobotState:
+        """RobotState of one configuration q (n,)."""
+        return self.states(self._check_q(q, 1)[None, :])[0]
+
+    def tool(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tool point position (3,) [m] and positional Jacobian (3, n) in base_frame."""
+        P, J, _ = self._eval.evaluate(self._check_q(q, 1)[None, :])
+        return P[0, self._it], J[0, self._it]
+
+    def tools(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tool positions (N, 3) [m] and Jacobians (N, 3, n) for Q (N, n)."""
+        P, J, _ = self._eval.evaluate(self._check_q(Q, 2))
+        return P[:, self._it], J[:, self._it]
+
+    def frame_position(self, name: str, q: np.ndarray) -> np.ndarray:
+        """Origin of any model frame in base_frame (3,) [m]; ConfigError for an unknown frame."""
+        require_frame(self.model, name, self._file, "frame", "frame_position")
+        data = self.model.createData()
+        qf = self.coords.full_configurations(self._check_q(q, 1)[None, :])[0]
+        pin.framesForwardKinematics(self.model, data, qf)
+        p = data.oMf[self.model.getFrameId(name)].translation.copy()
+        base = self._eval.base
+        return (p - base.p) @ base.R
+
+    def urdf_joint_values(self, q: np.ndarray) -> dict[str, float]:
+        """Every non-fixed URDF joint (moving, held, mimic) -> value [rad or m], to pose a viewer."""
+        return self.coords.value_map(self._check_q(q, 1))
+
+    def map_log_joints(self, log_names: Sequence[str], *, file: str | None = None,
+                       where: str | None = None) -> JointMapping:
+        """Where each of joint_names sits in a log's joint list (joint_map applied)."""
+        return map_log_joints(log_names, self.joint_names, self._joint_map, tuple(self._fixed),
+                              self.mimic, file=file, where=where)
+
+    # ------------------------------------------------------------------ reporting
+    def summary(self) -> dict[str, Any]:
+        """JSON-able description for `inspect` and reports."""
+        return {
+            "source": f"builtin:{self.builtin}" if self.builtin else "urdf",
+            "builtin": self.builtin,
+            "urdf": str(self.urdf_path),
+            "example_robot_data_version": builtin_mod.version() if self.builtin else None,
+            "joint_names": list(self.joint_names),
+            "continuous": list(self.continuous),
+            "fixed_joints": dict(self._fixed),
+            "mimic": dict(self.mimic),
+            "joint_map": dict(self._joint_map),
+            "segments": [{"frame_a": a, "frame_b": b, "label": f"{a}->{b}", "derived": self.segments_derived}
+                         for a, b in self.segments],
+            "segments_derived": self.segments_derived,
+            "tool_frame": self.tool_frame,
+            "base_frame": self.base_frame,
+            "armature": [float(a) for a in self.armature] if self._armature_given else None,
+            "payload": ({"frame": self.payload.frame, "mass": self.payload.mass, "com": list(self.payload.com)}
+                        if self.payload else None),
+            "assumptions": list(self.assumptions),
+            "notes": list(self.notes),
+            "sha256": self.sha256,
+        }
+
+    # ------------------------------------------------------------------ construction helpers
+    def _fail(self, where: str, cause: str) -> ConfigError:
+        return ConfigError(cause, file=self._file, where=where)
+
+    def _add_payload(self, payload: Payload) -> None:
+        """Add the payload as a point mass to the inertia of the body carrying its frame."""
+        require_frame(self.model, payload.frame, self._file, "robot.payload.frame", "payload")
+        frame = self.model.frames[self.model.getFrameId(payload.frame)]
+        lever = frame.placement.act(np.asarray(payload.com, dtype=float))
+        joint = frame.parentJoint
+        self.model.inertias[joint] = self.model.inertias[joint] + pin.Inertia(payload.mass, lever, np.zeros((3, 3)))
+        if joint == 0:
+            self.notes.append(f"payload frame {payload.frame} does not move: the payload changes nothing")
+
+    def _armature(self, armature: Sequence[float] | None) -> np.ndarray:
+        self._armature_given = armature is not None
+        if armature is None:
+            return np.zeros(len(self.joint_names))
+        arm = np.asarray(armature, dtype=float)
+        if arm.shape != (len(self.joint_names),):
+            raise self._fail("robot.armature", f"expected {len(self.joint_names)} rotor inertias (one per "
+                             f"joint: {', '.join(self.joint_names)}), got {arm.size}")
+        if np.any(arm < 0) or not np.all(np.isfinite(arm)):
+            raise self._fail("robot.armature", "rotor inertias must be finite and >= 0 [kg m^2]")
+        return arm
+
+    def _base(self, probe: FrameProbe, base_frame: str | None) -> tuple[str, BaseTransform]:
+        name = base_frame or self._info.root_link
+        require_frame(self.model, name, self._file, "robot.base_frame", "base_frame")
+        if probe.moves(name):
+            raise self._fail("robot.base_frame", f"{name!r} moves with the joints; the base frame must be "
+                             "fixed to the model root")
+        oMb = probe.placements(name)[0]
+        return name, BaseTransform(R=oMb.rotation.copy(), p=oMb.translation.copy())
+
+    def _segments(self, probe: FrameProbe, segments: Sequence[Sequence[str]] | None,
+                  tool_frame: str | None) -> SegmentSet:
+        if tool_frame is not None:
+            require_frame(self.model, tool_frame, self._file, "robot.tool_frame", "tool_frame")
+        if segments:
+            return explicit_segments(probe, tuple((a, b) for a, b in segments), tool_frame, self._file)
+        return derive_segments(probe, self._info.root_link, tool_frame, self._file)
+
+    def _assumptions(self) -> list[str]:
+        out = []
+        if not self._armature_given or not np.any(self.armature > 0):
+            out.append(NO_ARMATURE)
+        out.append("URDF inertial parameters taken as exact")
+        if self.payload is not None:
+            out.append(f"payload {self.payload.mass} kg at {list(self.payload.com)} m in {self.payload.frame} "
+                       "modelled as a point mass (its rotational inertia is neglected: permissive)")
+        if self._fixed:
+            out.append("joints held by fixed_joints are locked in B(q) (rows and columns removed before "
+                       "inversion, the stricter choice): " +
+                       ", ".join(f"{k} = {v}" for k, v in sorted(self._fixed.items())))
+        for follower, m in sorted(self._info.mimic.items()):
+            out.append(f"mimic joint {follower} = {m.multiplier} * {m.leader} + {m.offset}")
+        out.append("segments are lines between frame origins: link thickness is not modelled")
+        return out
+
+    def _builtin_share(self) -> list[Path]:
+        try:
+            return [builtin_mod.share_dir()] if self.builtin else []
+        except ModelError:
+            return []
+
+    def _hash(self) -> str:
+        options = {
+            "builtin": self.builtin, "base_frame": self.base_frame,
+            "segments": [list(s) for s in self.segments], "segments_derived": self.segments_derived,
+            "joint_map": self._joint_map, "fixed_joints": self._fixed, "tool_frame": self.tool_frame,
+            "armature": [float(a) for a in self.armature] if self._armature_given else None,
+            "payload": ({"frame": self.payload.frame, "mass": self.payload.mass, "com": list(self.payload.com)}
+                        if self.payload else None),
+        }
+        h = hashlib.sha256(self._info.data)
+        h.update(json.dumps(options, sort_keys=True, separators=(",", ":")).encode())
+        return h.hexdigest()
+
+    def _check_q(self, q: np.ndarray, ndim: int) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        n = len(self.joint_names)
+        if q.ndim != ndim or q.shape[-1] != n:
+            want = "(n,)" if ndim == 1 else "(N, n)"
+            raise ValueError(f"expected joint values of shape {want} with n = {n}, got {q.shape}")
+        return q
+
+
+def _build_pinocchio(info: UrdfInfo) -> pin.Model:
+    """pinocchio model with every URDF joint as its own joint (mimic applied by JointCoordinates)."""
+    try:
+        return pin.buildModelFromUrdf(str(info.path), mimic=False)
+    except Exception as exc:  # pinocchio raises ValueError / RuntimeError / std::exception wrappers
+        raise ModelError(f"pinocchio cannot parse the URDF: {' '.join(str(exc).split())}",
+                         file=str(info.path)) from None
