@@ -1,0 +1,209 @@
+"""The HTML compliance report (`--report DIR`, `ssmcheck report`).
+
+One self-contained `index.html` per recording: inline CSS, figures as base64 PNG, no script,
+nothing fetched. Every string is escaped by Jinja2's autoescape (nothing from the log is marked
+safe). Beside it: `figures/*.png` and `cycles.csv`. With several recordings, one sub-folder
+each and a top-level `index.html` with the combined summary linking them.
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import jinja2
+import markupsafe
+import numpy as np
+import pandas as pd
+
+from ..audit_types import RecordingResult
+from ..errors import UsageError
+from . import plots, stats
+from .tables import write_cycles
+from .verdict import EXIT_MEANING, VERDICT_TEXT
+
+TEMPLATES = Path(__file__).parent / "templates"
+VERDICT_CLASS = {0: "compliant", 1: "violations", 2: "damaged", 3: "unverifiable"}
+FIGURES = {
+    "timeline": "Utilisation and minimum distance over time",
+    "speed_distance": "Approach speed against distance at the binding pair (cf. Lucci et al., Fig. 1)",
+    "breakdown": "Peak utilisation per body region and per segment",
+    "comparison": "SSM only / PFL only / combined: r and end-effector approach speed",
+}
+
+
+# --------------------------------------------------------------------------- formatting
+
+def fmt(value: Any, digits: int = 4) -> str:
+    """A number for display: None/NaN -> "—", inf -> "∞", otherwise `digits` significant."""
+    if value is None:
+        return "—"
+    if isinstance(value, str):
+        return {"inf": "∞", "-inf": "−∞"}.get(value, value)
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    f = float(value)
+    if math.isnan(f):
+        return "—"
+    if math.isinf(f):
+        return "∞" if f > 0 else "−∞"
+    return f"{f:.{digits}g}"
+
+
+def fmt_p(value: Any) -> str:
+    """A p-value: '< 1e-12' below that, 3 significant digits otherwise."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "—"
+    return "< 1e-12" if value < 1e-12 else f"{value:.3g}"
+
+
+def _environment() -> jinja2.Environment:
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), autoescape=True,
+                             undefined=jinja2.StrictUndefined, trim_blocks=True,
+                             lstrip_blocks=True)
+    env.filters["fmt"] = fmt
+    env.filters["fmt_p"] = fmt_p
+    env.globals["css"] = markupsafe.Markup((TEMPLATES / "_style.css").read_text(encoding="utf-8"))
+    return env
+
+
+def slug(name: str) -> str:
+    """A safe folder name from a recording name (letters, digits, . _ - only)."""
+    s = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._-")[:60]
+    return s or "recording"
+
+
+def _data_uri(png: bytes) -> str:
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+
+def _rows(table: pd.DataFrame) -> list[dict[str, Any]]:
+    return [{"name": str(k), **{c: v for c, v in row.items()}} for k, row in table.iterrows()]
+
+
+# --------------------------------------------------------------------------- context
+
+def cell_parameters(result: RecordingResult) -> dict[str, Any]:
+    """Safety parameters, robot, topics and the body-region limits in force."""
+    cfg = result.config
+    c, mh = cfg.region_constants()
+    used = set(cfg.labels.values())
+    strict = cfg.strictest_region() if "strictest" in used else None
+    regions = []
+    for i, (name, r) in enumerate(cfg.regions.items()):
+        labels = sorted(k for k, v in cfg.labels.items() if v == name or (v == "strictest" and name == strict))
+        regions.append({"name": name, "max_force": r.max_force, "spring_constant": r.spring_constant,
+                        "effective_mass": r.effective_mass, "C": float(c[i]), "mh_inv": float(mh[i]),
+                        "labels": ", ".join(str(k) for k in labels),
+                        "transient_allowed": r.transient_allowed})
+    resolved = cfg.resolved()
+    return {"safety": resolved["safety"], "robot": resolved["robot"], "topics": resolved["topics"],
+            "regions": regions, "ignore_labels": resolved["ignore_labels"]}
+
+
+def comparison_context(df: pd.DataFrame) -> tuple[dict[str, Any], dict[str, dict[str, np.ndarray]]]:
+    """Tables of the SSM / PFL / combined comparison, and the samples for its figure."""
+    comp = stats.comparison(df)
+    checked = df[df["status"].isin(["ok", "violation"])] if "status" in df else df
+    sampled = stats.sample_every(checked, comp["period_s"])
+    samples = {m: stats.criterion_samples(sampled, m) for m in ("r", "tool_speed")}
+    deltas = stats.delta_samples(checked)
+    delta_rows = _rows(comp["deltas"])
+    for row in delta_rows:
+        vals = deltas[row["name"]]
+        row["min"] = float(vals.min()) if vals.size else None
+        row["below_one"] = int((vals < 1 - 1e-12).sum())
+    ctx = {"deltas": delta_rows, "r": _rows(comp["r"]), "tool_speed": _rows(comp["tool_speed"]),
+           "tests": comp["tests"], "n_sampled": comp["n_sampled"], "period_ms": comp["period_s"] * 1000}
+    return ctx, samples
+
+
+def _breakdown(df: pd.DataFrame, by: str) -> list[dict[str, Any]]:
+    return _rows(plots.breakdown_table(df, by))
+
+
+def render_figures(result: RecordingResult, samples: dict[str, dict[str, np.ndarray]]) -> dict[str, bytes]:
+    """PNG bytes of every figure of one recording."""
+    df = result.cycles
+    ts = result.config.safety.stopping_time
+    return {
+        "timeline": plots.timeline(df, result.violations, result.unverifiable),
+        "speed_distance": plots.speed_distance(df, ts),
+        "breakdown": plots.breakdown(df),
+        "comparison": plots.comparison(samples),
+    }
+
+
+def recording_context(result: RecordingResult, rec: dict[str, Any], verdict: dict[str, Any],
+                      figures: dict[str, bytes], comp: dict[str, Any]) -> dict[str, Any]:
+    """Everything the recording template shows (comp: from comparison_context, {} if no cycle)."""
+    status = int(rec["exit_status"])
+    _, pfl_origin = plots.pfl_term(result.cycles, result.config.safety.stopping_time)
+    return {
+        "rec": rec, "verdict": verdict, "status": status,
+        "verdict_text": VERDICT_TEXT[status], "verdict_class": VERDICT_CLASS[status],
+        "exit_meaning": EXIT_MEANING[status],
+        "cell": cell_parameters(result),
+        "figures": [{"key": k, "title": FIGURES[k], "src": _data_uri(v), "file": f"figures/{k}.png"}
+                    for k, v in figures.items()],
+        "pfl_origin": pfl_origin,
+        "regions": _breakdown(result.cycles, "body_region"),
+        "segments": _breakdown(result.cycles, "segment"),
+        "comparison": comp,
+        "has_cycles": bool(len(result.cycles)),
+    }
+
+
+# --------------------------------------------------------------------------- writing
+
+def _write_recording(folder: Path, result: RecordingResult, rec: dict[str, Any],
+                     verdict: dict[str, Any], env: jinja2.Environment) -> None:
+    (folder / "figures").mkdir(parents=True, exist_ok=True)
+    if len(result.cycles):
+        comp, samples = comparison_context(result.cycles)
+    else:
+        comp, samples = {}, {m: {n: np.array([]) for n in stats.CRITERIA} for m in ("r", "tool_speed")}
+    figures = render_figures(result, samples)
+    for key, png in figures.items():
+        (folder / "figures" / f"{key}.png").write_bytes(png)
+    write_cycles(folder / "cycles.csv", [result])
+    html = env.get_template("recording.html.j2").render(**recording_context(result, rec, verdict, figures, comp))
+    (folder / "index.html").write_text(html, encoding="utf-8")
+
+
+def _write_index(out: Path, results: list[RecordingResult], verdict: dict[str, Any],
+                 folders: list[str], env: jinja2.Environment) -> None:
+    status = int(verdict["exit_status"])
+    entries = [{"rec": rec, "href": f"{folder}/index.html", "folder": folder,
+                "verdict_class": VERDICT_CLASS[int(rec["exit_status"])]}
+               for rec, folder in zip(verdict["recordings"], folders)]
+    html = env.get_template("index.html.j2").render(
+        verdict=verdict, status=status, verdict_text=VERDICT_TEXT[status],
+        verdict_class=VERDICT_CLASS[status], exit_meaning=EXIT_MEANING[status], entries=entries)
+    (out / "index.html").write_text(html, encoding="utf-8")
+    write_cycles(out / "cycles.csv", results)
+
+
+def write_report(out_dir: str | Path, results: list[RecordingResult], verdict: dict[str, Any]) -> Path:
+    """Write the report into `out_dir` (created); returns the path of the top `index.html`."""
+    out = Path(out_dir)
+    if len(verdict.get("recordings", [])) != len(results):
+        raise ValueError("the verdict does not describe the given results")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        env = _environment()
+        if len(results) == 1:
+            _write_recording(out, results[0], verdict["recordings"][0], verdict, env)
+            return out / "index.html"
+        folders = [f"{i + 1:02d}_{slug(r.name)}" for i, r in enumerate(results)]
+        for result, rec, folder in zip(results, verdict["recordings"], folders):
+            _write_recording(out / folder, result, rec, verdict, env)
+        _write_index(out, results, verdict, folders, env)
+        return out / "index.html"
+    except OSError as exc:
+        raise UsageError(f"cannot write the report: {exc.strerror or exc}", file=str(out)) from None
