@@ -68,11 +68,11 @@ class Evaluator:
         ids, oMf = self.frame_ids, d.oMf
         for i in range(N):
             q = Qfull[i]
-            J[i] = pin.computeJointJacobians(m, d, q)
+            J[i] = np.reshape(pin.computeJointJacobians(m, d, q), (6, m.nv))
             pin.updateFramePlacements(m, d)
             for k, fid in enumerate(ids):
                 P[i, k] = oMf[fid].translation
-            B[i] = pin.crba(m, d, q)
+            B[i] = np.reshape(pin.crba(m, d, q), (m.nv, m.nv))
         return P, J, B
 
     def evaluate(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -58,7 +58,8 @@ class FrameProbe:
         """Whether the frame's origin has a non-zero Jacobian w.r.t. the moving joints."""
         fid = self.model.getFrameId(name)
         for q in self.Qfull:
-            J = pin.computeFrameJacobian(self.model, self.data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+            J = pin.computeFrameJacobian(self.model, self.data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+            J = np.reshape(J, (6, self.model.nv))[:3]
             if np.max(np.abs(J @ self.coords.G), initial=0.0) > 1e-12:
                 return True
         return False
