@@ -1,0 +1,209 @@
+"""The simulation loop: robot task + operator + camera + online controller -> ROS 2 MCAP.
+
+Deterministic for a seed: every random draw comes from one numpy Generator seeded by it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from mcap_ros2.writer import Writer
+
+from ..config import load_config
+from ..criterion import HumanPoints
+from ..errors import UsageError
+from ..robot import RobotModel
+from . import msgs
+from .camera import DepthCamera
+from .cell import STOPPING_TIMES, TOPICS, cell_toml, write_cell
+from .controller import FAULTS, POLICIES, Controller, ControllerSettings
+from .human import skeleton
+from .scenarios import FLOOR_Z, SCENARIOS, TABLE, HumanMotion, camera
+from .tasks import held_value, make_task
+
+START_NS = 1_717_171_717_000_000_000       # stamp of the first message [ns]
+CAMERA_LATENCY = 0.025                      # cloud stamp -> recorded (log time) [s]
+
+
+@dataclass(frozen=True)
+class SimSpec:
+    """What to simulate. duration [s]; state_rate, cloud_rate [Hz]; decimation: camera
+    pixel decimation (1 = full 512x424 density); force_scale as in [safety]."""
+
+    scenario: str = "handover"
+    policy: str = "mixed"
+    seed: int = 0
+    duration: float = 10.0
+    robot: str = "panda"
+    fault: str | None = None
+    state_rate: float = 200.0
+    cloud_rate: float = 15.0
+    decimation: int = 1
+    force_scale: float = 1.0
+    d_min: float = 0.05
+
+    def validate(self) -> None:
+        """UsageError for an unknown scenario, policy, robot or fault, or bad numbers."""
+        checks = [(self.scenario in SCENARIOS, f"unknown scenario {self.scenario!r} (known: {', '.join(SCENARIOS)})"),
+                  (self.policy in POLICIES, f"unknown policy {self.policy!r} (known: {', '.join(POLICIES)})"),
+                  (self.robot in STOPPING_TIMES, f"unknown robot {self.robot!r} (known: panda, ur5)"),
+                  (self.fault is None or self.fault in FAULTS, f"unknown fault {self.fault!r} (known: {', '.join(FAULTS)})"),
+                  (0 < self.duration <= 3600, "duration must lie in (0, 3600] s"),
+                  (10 <= self.cloud_rate <= 30, "cloud rate must lie in [10, 30] Hz"),
+                  (self.state_rate >= 100, "joint state rate must be >= 100 Hz"),
+                  (self.decimation >= 1, "decimation must be >= 1")]
+        for ok, msg in checks:
+            if not ok:
+                raise UsageError(msg, where="simulate")
+
+
+@dataclass
+class SimSummary:
+    """What was written: paths, counts, mean points per non-empty cloud, deltas applied."""
+
+    mcap: Path
+    toml: Path
+    n_states: int = 0
+    n_clouds: int = 0
+    n_empty: int = 0
+    points_per_cloud: float = 0.0
+    deltas: list[float] = field(default_factory=list)
+
+
+class _Recorder:
+    """Collects messages, then writes them in log-time order as `ros2 bag record` does."""
+
+    def __init__(self) -> None:
+        self.items: list[tuple[int, int, str, str, dict, int]] = []
+        self._n = 0
+
+    def add(self, topic: str, kind: str, msg: dict, stamp_ns: int, log_ns: int | None = None) -> None:
+        self._n += 1
+        self.items.append((log_ns if log_ns is not None else stamp_ns, self._n, topic, kind, msg, stamp_ns))
+
+    def write(self, path: Path) -> None:
+        kinds = {"js": msgs.JOINT_STATE, "pc": msgs.POINT_CLOUD2, "tf": msgs.TF_MESSAGE, "f64": msgs.FLOAT64}
+        with open(path, "wb") as fh:
+            w = Writer(fh)
+            schemas = {k: w.register_msgdef(*v) for k, v in kinds.items()}
+            seq: dict[str, int] = {}
+            for log_ns, _, topic, kind, msg, _stamp in sorted(self.items, key=lambda x: (x[0], x[1])):
+                seq[topic] = seq.get(topic, 0) + 1
+                w.write_message(topic, schemas[kind], msg, log_time=log_ns, publish_time=log_ns,
+                                sequence=seq[topic])
+            w.finish()
+
+
+def _ns(t: float) -> int:
+    return START_NS + int(round(t * 1e9))
+
+
+def simulate(spec: SimSpec, out: str | Path, progress: Callable[[float], None] | None = None) -> SimSummary:
+    """Run the scenario and write OUT.mcap and OUT.toml (the cell to verify it with)."""
+    spec.validate()
+    out = Path(out)
+    toml_path = out.with_suffix(".toml")
+    ts = STOPPING_TIMES[spec.robot]
+    comment = (f"Cell of {out.name}, written by: ssmcheck simulate -o {out.name} --scenario {spec.scenario} "
+               f"--policy {spec.policy} --seed {spec.seed} --duration {spec.duration:g} --robot {spec.robot}"
+               + (f" --fault {spec.fault}" if spec.fault else "")
+               + "\nstopping_time is the one the online controller used.")
+    write_cell(toml_path, cell_toml(spec.robot, ts, spec.d_min, spec.force_scale, comment))
+    cfg = load_config(toml_path)
+    model = RobotModel.from_config(cfg)
+    sim = _Simulation(spec, cfg, model, ts)
+    rec = sim.run(progress)
+    rec.write(out)
+    return SimSummary(out, toml_path, sim.n_states, sim.n_clouds, sim.n_empty,
+                      sim.points / max(1, sim.n_clouds - sim.n_empty), sim.deltas)
+
+
+class _Simulation:
+    """State of one run (kept small: the loop is in `run`)."""
+
+    def __init__(self, spec: SimSpec, cfg, model: RobotModel, ts: float) -> None:
+        self.spec, self.cfg, self.model = spec, cfg, model
+        self.rng = np.random.default_rng(spec.seed)
+        self.task = make_task(spec.robot)
+        self.motion = HumanMotion(spec.scenario, self.rng, spec.duration)
+        self.cam: DepthCamera = camera(spec.decimation)
+        self.names = list(model.joint_names)
+        self.idx = [self.names.index(n) for n in self.task.joint_names]
+        self.held = np.array([held_value(n) for n in self.names])
+        self.cloud_period = 1.0 / spec.cloud_rate
+        self.ctrl = Controller(ControllerSettings(policy=spec.policy, fault=spec.fault, stopping_time=ts,
+                                                  d_min=spec.d_min), self.cloud_period)
+        C, mh = cfg.region_constants()
+        lut = np.array([cfg.label_region_index(i) for i in sorted(cfg.labels)])
+        self.C, self.mh, self.lut = C, mh, lut
+        self.cam_rot, self.cam_pos = self.cam.rotation, self.cam.position
+        self.n_states = self.n_clouds = self.n_empty = self.points = 0
+        self.deltas: list[float] = []
+
+    def full(self, q_task: np.ndarray) -> np.ndarray:
+        """Model-order joint vector from the task's joints (others held)."""
+        q = self.held.copy()
+        q[self.idx] = q_task
+        return q
+
+    def run(self, progress: Callable[[float], None] | None) -> _Recorder:
+        rec, spec = _Recorder(), self.spec
+        rec.add("/tf_static", "tf", msgs.tf_message(_ns(0.0), self.model.base_frame, "camera",
+                                                    self.cam_pos, self.cam.quaternion_xyzw()), _ns(0.0))
+        dt = 1.0 / spec.state_rate
+        n_ticks = int(round(spec.duration * spec.state_rate))
+        sigma, last_cmd = 0.0, np.zeros(len(self.names))
+        next_cloud = 0.0137                                  # clouds are not aligned with ticks
+        for i in range(n_ticks + 1):
+            t = i * dt
+            if self.ctrl.update(t):
+                rec.add(TOPICS["scaling"], "f64", msgs.float64(self.ctrl.delta), _ns(t))
+                self.deltas.append(self.ctrl.delta)
+            q = self.full(self.task.position(sigma))
+            qd_cmd = np.zeros(len(self.names))
+            qd_cmd[self.idx] = self.ctrl.delta * self.task.velocity(sigma)
+            meas = last_cmd + self.rng.normal(0.0, 2e-4, len(last_cmd)) * (last_cmd != 0)
+            rec.add(TOPICS["joint_states"], "js", msgs.joint_state(_ns(t), self.names, q, meas), _ns(t))
+            rec.add(TOPICS["joint_command"], "js", msgs.joint_state(_ns(t), self.names, q, qd_cmd), _ns(t))
+            self.n_states += 1
+            while next_cloud <= t + dt and next_cloud <= spec.duration:
+                # a cloud between this tick and the next: robot position interpolated
+                frac = (next_cloud - t) / dt
+                self.cloud(rec, next_cloud, sigma + frac * self.ctrl.delta * dt)
+                next_cloud += self.cloud_period
+            last_cmd = qd_cmd
+            sigma += self.ctrl.delta * dt
+            if progress is not None and i % 50 == 0:
+                progress(min(1.0, t / spec.duration))
+        if progress is not None:
+            progress(1.0)
+        return rec
+
+    def cloud(self, rec: _Recorder, t: float, sigma: float) -> None:
+        """Capture, record and (unless missed) feed one cloud to the controller."""
+        caps = skeleton(self.motion.pose(t), FLOOR_Z)
+        pts_cam, labels = self.cam.capture(caps, self.rng, TABLE)
+        rec.add(TOPICS["human_cloud"], "pc", msgs.point_cloud(_ns(t), "camera", pts_cam.astype(np.float32), labels),
+                _ns(t), _ns(t + CAMERA_LATENCY))
+        self.n_clouds += 1
+        self.n_empty += len(pts_cam) == 0
+        self.points += len(pts_cam)
+        if self.ctrl.missed(t):
+            return
+        # the controller sees the float32 points, in the base frame
+        pts = pts_cam.astype(np.float32).astype(float) @ self.cam_rot.T + self.cam_pos
+        region = self.lut[labels.astype(int)] if len(labels) else np.zeros(0, int)
+        humans = HumanPoints(pts, self.C[region], self.mh[region], region)
+        lookahead = 0.0 if self.spec.fault == "late" else self.cloud_period
+        sig_pred = sigma + self.ctrl.delta * lookahead if self.spec.fault != "late" else sigma
+        state = self.model.state(self.full(self.task.position(sig_pred)))
+        delta = self.ctrl.decide(state, self.full_velocity(sig_pred), humans, labels)
+        self.ctrl.schedule(t, delta)
+
+    def full_velocity(self, sigma: float) -> np.ndarray:
+        qd = np.zeros(len(self.names))
+        qd[self.idx] = self.task.velocity(sigma)
+        return qd
