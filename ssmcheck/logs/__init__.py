@@ -1,0 +1,6 @@
+"""Log reading: MCAP files and ROS 2 bags -> verified cycles (CONTRACT §3), and inspection."""
+
+from .recording import Recording, open_recording
+from .types import Cycle, FileInfo, Interval, RecordingInfo
+
+__all__ = ["Cycle", "FileInfo", "Interval", "Recording", "RecordingInfo", "open_recording"]

@@ -1,0 +1,68 @@
+"""Static frame tree: /tf_static transforms and the config's fixed [cloud] transform.
+
+Each edge is the pose of a child frame in its parent (as tf2 stores it). A lookup chains
+edges up to the common ancestor, so a cloud frame anywhere in the tree maps to the base.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import transform_matrix
+from .decode import StaticTransform, frame_name
+
+
+class FrameTree:
+    """child -> (parent, 4x4 child-to-parent matrix, source) for static transforms."""
+
+    def __init__(self) -> None:
+        self.edges: dict[str, tuple[str, np.ndarray, str]] = {}
+        self.notes: list[str] = []
+
+    def add(self, t: StaticTransform, source: str) -> None:
+        """Add (or, from a later source, replace) the pose of t.child in t.parent."""
+        parent, child = frame_name(t.parent), frame_name(t.child)
+        try:
+            matrix = transform_matrix(t.translation, t.rotation_xyzw)
+        except ValueError as exc:
+            self.notes.append(f"ignored transform {parent} -> {child} from {source}: {exc}")
+            return
+        if not np.all(np.isfinite(matrix)):
+            self.notes.append(f"ignored non-finite transform {parent} -> {child} from {source}")
+            return
+        old = self.edges.get(child)
+        if old is not None and old[0] != parent:
+            self.notes.append(f"frame {child!r}: parent {old[0]!r} ({old[2]}) replaced by "
+                              f"{parent!r} ({source})")
+        self.edges[child] = (parent, matrix, source)
+
+    def _chain(self, frame: str) -> dict[str, np.ndarray]:
+        """ancestor -> matrix mapping `frame` coordinates to that ancestor's (frame itself too)."""
+        out = {frame: np.eye(4)}
+        current, acc = frame, np.eye(4)
+        while current in self.edges:
+            parent, m, _ = self.edges[current]
+            if parent in out:  # a cycle in the tree: stop
+                break
+            acc = m @ acc
+            out[parent] = acc
+            current = parent
+        return out
+
+    def lookup(self, target: str, source: str) -> np.ndarray | None:
+        """4x4 matrix mapping `source` coordinates to `target`, or None when not connected."""
+        target, source = frame_name(target), frame_name(source)
+        up_source = self._chain(source)
+        if target in up_source:
+            return up_source[target]
+        up_target = self._chain(target)
+        for ancestor, m_src in up_source.items():
+            if ancestor in up_target:
+                return np.linalg.inv(up_target[ancestor]) @ m_src
+        return None
+
+    def path(self, target: str, source: str) -> str:
+        """Human-readable description of where the chain's edges come from."""
+        sources = sorted({s for c, (_, _, s) in self.edges.items() if c in self._chain(source)
+                          or c in self._chain(target)})
+        return ", ".join(sources)

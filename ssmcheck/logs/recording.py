@@ -1,0 +1,326 @@
+"""open_recording: one LOG argument (file or bag directory) -> a stream of verified Cycles."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator, Sequence
+
+import numpy as np
+
+from ..config import CellConfig
+from ..errors import InputError
+from .assembler import CycleAssembler, PendingCloud, Sample
+from .decode import Decoders, JointSample, StaticTransform, check_role
+from .frames import FrameTree
+from .pointcloud import CloudData, decode_cloud
+from .source import Damage, McapFile, RawMessage, merged_messages, open_files, sha256_file
+from .types import Cycle, FileInfo, Interval, RecordingInfo
+
+TF_STATIC = "/tf_static"
+
+
+class JointMapper:
+    """Log joint names -> model order, per distinct name list (cached)."""
+
+    def __init__(self, cfg: CellConfig, joint_names: Sequence[str], topic: str) -> None:
+        self.model = list(joint_names)
+        self.joint_map = dict(cfg.robot.joint_map)
+        self.fixed = dict(cfg.robot.fixed_joints)
+        self.topic = topic
+        self._cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.notes: list[str] = []
+
+    def layout(self, names: tuple[str, ...], file: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(index into the message per model joint or -1, fixed values, mask of fixed joints)."""
+        hit = self._cache.get(names)
+        if hit is not None:
+            return hit
+        where: dict[str, int] = {}
+        for i, n in enumerate(names):
+            model_name = self.joint_map.get(n, n)
+            if model_name in where:
+                raise InputError(f"joint names {names[where[model_name]]!r} and {n!r} both map to "
+                                 f"model joint {model_name!r}", file=file, where=self.topic)
+            where[model_name] = i
+        idx = np.full(len(self.model), -1, dtype=np.int64)
+        fixed = np.zeros(len(self.model))
+        missing = []
+        for j, m in enumerate(self.model):
+            if m in where:
+                idx[j] = where[m]
+            elif m in self.fixed:
+                fixed[j] = self.fixed[m]
+            else:
+                missing.append(m)
+        if missing:
+            raise InputError(f"no value for model joint(s) {', '.join(missing)} (log names: "
+                             f"{', '.join(names) or 'none'}; map them with [robot] joint_map)",
+                             file=file, where=self.topic)
+        extra = [n for n in names if self.joint_map.get(n, n) not in set(self.model)]
+        if extra:
+            self.notes.append(f"{self.topic}: log joints not in the model ignored: {', '.join(extra)}")
+        self._cache[names] = (idx, fixed, idx < 0)
+        return self._cache[names]
+
+    def map(self, s: JointSample, file: str) -> Sample:
+        """The sample's positions and velocities in model order (fixed joints: value, speed 0)."""
+        idx, fixed, mask = self.layout(s.names, file)
+        safe = np.where(mask, 0, idx)
+        q = np.where(mask, fixed, s.position[safe]) if len(s.position) else fixed.copy()
+        v = None
+        if s.velocity is not None:
+            v = np.where(mask, 0.0, s.velocity[safe])
+        return Sample(s.stamp_ns, q, v)
+
+
+class CloudProcessor:
+    """Decoded cloud -> finite points in the base frame with region indices."""
+
+    def __init__(self, cfg: CellConfig, tree: FrameTree, base_frame: str | None, topic: str) -> None:
+        self.cfg, self.tree, self.base, self.topic = cfg, tree, base_frame, topic
+        self._frames: dict[str, np.ndarray | None] = {}
+        self._labels: dict[int, int] = {}
+        self.notes: list[str] = []
+
+    def transform(self, frame: str, file: str) -> np.ndarray | None:
+        """4x4 cloud-frame -> base matrix; None for the identity."""
+        if frame in self._frames:
+            return self._frames[frame]
+        if self.base is None:
+            self.notes.append(f"no base frame configured: clouds in frame {frame!r} taken as in the "
+                              "robot base frame")
+            self.base = frame
+        if frame == self.base:
+            m = None
+        else:
+            if not frame:
+                raise InputError(f"cloud has an empty frame_id (base frame is {self.base!r})",
+                                 file=file, where=self.topic)
+            m = self.tree.lookup(self.base, frame)
+            if m is None:
+                known = ", ".join(sorted(self.tree.edges)) or "none"
+                raise InputError(f"no transform from cloud frame {frame!r} to base frame {self.base!r} "
+                                 f"(static frames known: {known}; add /tf_static or [cloud] transform)",
+                                 file=file, where=self.topic)
+            self.notes.append(f"clouds in frame {frame!r} transformed to {self.base!r} "
+                              f"({self.tree.path(self.base, frame)})")
+        self._frames[frame] = m
+        return m
+
+    def region_of(self, label: int, file: str) -> int:
+        hit = self._labels.get(label)
+        if hit is None:
+            try:
+                r = self.cfg.label_region_index(int(label))
+            except KeyError:
+                raise InputError(f"unmapped label {label} (map it in [labels] or list it in "
+                                 "[labels] ignore)", file=file, where=self.topic) from None
+            hit = -1 if r is None else r
+            self._labels[label] = hit
+        return hit
+
+    def process(self, cloud: CloudData, log_time: int, file: str) -> PendingCloud:
+        if cloud.label is None:
+            raise InputError("point cloud has no 'label' field", file=file, where=self.topic)
+        m = self.transform(cloud.frame_id, file)
+        n_raw = len(cloud.xyz)
+        finite = np.isfinite(cloud.xyz).all(axis=1)
+        xyz, label = cloud.xyz[finite], cloud.label[finite]
+        if len(label):
+            uniq, inv = np.unique(label, return_inverse=True)
+            regions = np.array([self.region_of(int(u), file) for u in uniq], dtype=np.int64)[inv]
+        else:
+            regions = np.zeros(0, dtype=np.int64)
+        keep = regions >= 0
+        xyz, regions = xyz[keep], regions[keep]
+        if m is not None and len(xyz):
+            xyz = xyz @ m[:3, :3].T + m[:3, 3]
+        n_nonfinite = int(n_raw - finite.sum())
+        return PendingCloud(cloud.stamp_ns, 0, log_time, cloud.frame_id, np.ascontiguousarray(xyz),
+                            regions, n_dropped=n_raw - len(xyz), n_nonfinite=n_nonfinite, n_raw=n_raw)
+
+
+@dataclass
+class Recording:
+    """One recording: `info` (complete once `cycles()` is exhausted) and the cycle stream."""
+
+    info: RecordingInfo
+    cfg: CellConfig
+    files: list[McapFile]
+    joint_names: list[str]
+    continuous: list[bool]
+    base_frame: str | None = None
+    _file_names: list[str] = field(default_factory=list)
+
+    def cycles(self) -> Iterator[Cycle]:
+        """Cycles in stamp order; every one is yielded (unverifiable ones carry a reason)."""
+        self._reset_info()
+        yield from _Run(self).run()
+
+    def _reset_info(self) -> None:
+        info = self.info
+        info.first_ns = info.last_ns = None
+        info.velocity_source = "command" if self.cfg.topics.joint_command else "measured"
+        info.has_measured_velocity = False
+        info.has_scaling = self.cfg.topics.scaling is not None
+        info.damage, info.gaps, info.notes, info.topics = [], [], [], {}
+
+
+def open_recording(paths: Sequence[Path], cfg: CellConfig, joint_names: Sequence[str],
+                   continuous: Sequence[bool], base_frame: str | None = None) -> Recording:
+    """Open one LOG argument (an .mcap file or a ROS 2 bag directory) for the audit.
+
+    base_frame: the robot model's base frame, used when [robot] base_frame is not configured.
+    Raises InputError for unreadable input (not MCAP, missing topic, unsupported schema).
+    """
+    if len(joint_names) != len(continuous):
+        raise ValueError("joint_names and continuous differ in length")
+    name, files = open_files([Path(p) for p in paths])
+    info = RecordingInfo(name=name)
+    rec = Recording(info, cfg, files, list(joint_names), list(continuous),
+                    cfg.robot.base_frame or base_frame, [str(f.path) for f in files])
+    for f in files:
+        f.scan_channels()
+        info.files.append(FileInfo(f.path, f.size, sha256_file(f.path)))
+    _check_topics(rec, str(paths[0]))
+    rec._reset_info()
+    return rec
+
+
+def _roles(cfg: CellConfig) -> dict[str, str]:
+    t = cfg.topics
+    roles = {t.joint_states: "joint", t.human_cloud: "cloud"}
+    if t.joint_command:
+        roles[t.joint_command] = "command"
+    if t.scaling:
+        roles[t.scaling] = "scaling"
+    return roles
+
+
+def _check_topics(rec: Recording, log: str) -> None:
+    roles = _roles(rec.cfg)
+    t = rec.cfg.topics
+    configured = [x for x in (t.joint_states, t.human_cloud, t.joint_command, t.scaling) if x]
+    if len(set(configured)) != len(configured):
+        raise InputError("the same topic is configured for two roles", file=log, where="[topics]")
+    present: dict[str, int] = {}
+    for f in rec.files:
+        for ch in f.channels.values():
+            present[ch.topic] = present.get(ch.topic, 0) + 1
+            role = roles.get(ch.topic)
+            if role is not None:
+                check_role("joint" if role == "command" else role, ch, f.schemas.get(ch.schema_id), str(f.path))
+            elif ch.topic == TF_STATIC:
+                check_role("tf", ch, f.schemas.get(ch.schema_id), str(f.path))
+    for topic in roles:
+        if topic not in present:
+            known = ", ".join(sorted(present)) or "none"
+            raise InputError(f"topic not found in the log (topics present: {known})", file=log, where=topic)
+
+
+class _Run:
+    """One pass over a recording's messages."""
+
+    def __init__(self, rec: Recording) -> None:
+        self.rec, self.cfg, self.info = rec, rec.cfg, rec.info
+        self.dec = Decoders(rec._file_names)
+        t = self.cfg.topics
+        self.roles = _roles(self.cfg)
+        self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states)
+        self.commands = JointMapper(self.cfg, rec.joint_names, t.joint_command or "")
+        self.asm = CycleAssembler(self.cfg.safety, rec.continuous, t.joint_command is not None,
+                                  t.scaling is not None, t.joint_states, t.joint_command or "")
+        self.damage: dict[int, list[Damage]] = {}
+        self.offset = 0  # stamp - log time of the latest message [ns], to place damage in stamp time
+        self.dropped = 0
+
+    def run(self) -> Iterator[Cycle]:
+        tree = self._frame_tree()
+        self.clouds = CloudProcessor(self.cfg, tree, self.rec.base_frame, self.cfg.topics.human_cloud)
+        for msg in merged_messages(self.rec.files, list(self.roles), self.damage):
+            self._take(msg)
+            yield from self._count(self.asm.ready(msg.log_time))
+        yield from self._count(self.asm.flush())
+        self._finish(tree)
+
+    def _count(self, cycles: Iterator[Cycle]) -> Iterator[Cycle]:
+        for c in cycles:
+            self.dropped += c.n_dropped
+            yield c
+
+    def _frame_tree(self) -> FrameTree:
+        tree = FrameTree()
+        if any(ch.topic == TF_STATIC for f in self.rec.files for ch in f.channels.values()):
+            for msg in merged_messages(self.rec.files, [TF_STATIC], {}):
+                for t in self.dec.transforms(msg):
+                    tree.add(t, TF_STATIC)
+        ct = self.cfg.cloud_transform
+        if ct is not None:
+            tree.add(StaticTransform(ct.parent, ct.child, ct.translation, ct.rotation_xyzw),
+                     "[cloud] transform")
+        return tree
+
+    def _take(self, msg: RawMessage) -> None:
+        role = self.roles[msg.channel.topic]
+        file = self.dec.file(msg)
+        if role == "cloud":
+            cloud = decode_cloud(self.dec, msg)
+            stamp = cloud.stamp_ns
+            self.asm.add_cloud(self.clouds.process(cloud, msg.log_time, file))
+        elif role == "scaling":
+            stamp, delta = self.dec.scaling(msg)
+            self.asm.scaling.add(Sample(stamp, np.array([delta if np.isfinite(delta) else np.nan])))
+        else:
+            js = self.dec.joint(msg, command=role == "command")
+            stamp = js.stamp_ns
+            if role == "joint":
+                s = self.states.map(js, file)
+                self.info.has_measured_velocity |= s.velocity is not None
+                self.asm.states.add(s)
+            else:
+                s = self.commands.map(js, file)
+                self.asm.commands.add(Sample(stamp, s.values, s.velocity))
+        self._stat(msg, stamp)
+
+    def _stat(self, msg: RawMessage, stamp: int) -> None:
+        info = self.info
+        info.first_ns = stamp if info.first_ns is None else min(info.first_ns, stamp)
+        info.last_ns = stamp if info.last_ns is None else max(info.last_ns, stamp)
+        self.offset = stamp - msg.log_time
+        st = info.topics.setdefault(msg.channel.topic, {
+            "role": self.roles[msg.channel.topic], "schema": msg.schema.name if msg.schema else "",
+            "encoding": msg.channel.message_encoding, "count": 0, "first_ns": stamp, "last_ns": stamp})
+        st["count"] += 1
+        st["first_ns"], st["last_ns"] = min(st["first_ns"], stamp), max(st["last_ns"], stamp)
+
+    def _finish(self, tree: FrameTree) -> None:
+        info = self.info
+        for st in info.topics.values():
+            span = (st["last_ns"] - st["first_ns"]) / 1e9
+            st["rate_hz"] = (st["count"] - 1) / span if span > 0 else None
+        gaps = list(self.asm.gaps) + self.asm.edge_gaps(info.first_ns, info.last_ns)
+        gaps += self._damage_gaps()
+        info.gaps = sorted(gaps, key=lambda g: (g.start_ns, g.end_ns))
+        notes = self.states.notes + self.commands.notes + self.clouds.notes + tree.notes
+        if self.dropped:
+            notes.append(f"{self.dropped} cloud points dropped (non-finite or ignored labels)")
+        if self.asm.out_of_order:
+            notes.append(f"{self.asm.out_of_order} clouds arrived with stamps out of order")
+        if any(f.crc_missing for f in self.rec.files):
+            notes.append("some chunks carry no CRC: corruption there cannot be detected")
+        info.notes = list(dict.fromkeys(notes))
+
+    def _damage_gaps(self) -> list[Interval]:
+        out = []
+        last = self.info.last_ns if self.info.last_ns is not None else 0
+        for f in self.rec.files:
+            items = list(f.damage) + self.damage.get(f.index, [])
+            for d in items:
+                self.info.damage.append(f"{f.path}: {d.text}")
+                if d.start_ns is None:
+                    continue
+                start = d.start_ns + self.offset
+                end = last if d.tail or d.end_ns is None else d.end_ns + self.offset
+                out.append(Interval(start, max(start, end), f"log damaged: {d.text}"))
+        return out
