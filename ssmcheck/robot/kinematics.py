@@ -1,7 +1,7 @@
 """Batch kinematics and joint-space inertia on pinocchio, with one reused Data.
 
 Per configuration only two pinocchio calls run in the Python loop (computeJointJacobians and
-crba, plus updateFramePlacements); everything else (point Jacobians of the frames, reduction to
+crba, plus one updateFramePlacement per frame); everything else (point Jacobians of the frames, reduction to
 the moving joints, Cholesky inversion) is numpy over the whole batch.
 
 Point Jacobians: pinocchio's data.J (WORLD convention) holds per joint column the spatial
@@ -56,6 +56,7 @@ class Evaluator:
         self.mask = mask
         self.armature = np.diag(np.asarray(armature, dtype=float))
         self.base = base
+        self._base_identity = base.identity
         self._triu = np.triu(np.ones((model.nv, model.nv), dtype=bool))
 
     def raw(self, Qfull: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -65,14 +66,16 @@ class Evaluator:
         P = np.empty((N, F, 3))
         J = np.empty((N, 6, m.nv))
         B = np.empty((N, m.nv, m.nv))
-        ids, oMf = self.frame_ids, d.oMf
+        ids = list(enumerate(self.frame_ids))
+        cjj, crba, place = pin.computeJointJacobians, pin.crba, pin.updateFramePlacement
+        shape_j, shape_b = (6, m.nv), (m.nv, m.nv)
         for i in range(N):
             q = Qfull[i]
-            J[i] = np.reshape(pin.computeJointJacobians(m, d, q), (6, m.nv))
-            pin.updateFramePlacements(m, d)
-            for k, fid in enumerate(ids):
-                P[i, k] = oMf[fid].translation
-            B[i] = np.reshape(pin.crba(m, d, q), (m.nv, m.nv))
+            J[i] = cjj(m, d, q).reshape(shape_j)
+            Pi = P[i]
+            for k, fid in ids:
+                Pi[k] = place(m, d, fid).translation
+            B[i] = crba(m, d, q).reshape(shape_b)
         return P, J, B
 
     def evaluate(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -93,7 +96,7 @@ class Evaluator:
         G = self.coords.G
         Br = G.T @ B @ G + self.armature
         Binv = self._inverse(0.5 * (Br + np.swapaxes(Br, 1, 2)), Q)
-        if not self.base.identity:
+        if not self._base_identity:
             R, p = self.base.R, self.base.p
             P = (P - p) @ R
             Jp = np.einsum("ji,nfjk->nfik", R, Jp)
