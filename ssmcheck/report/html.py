@@ -83,7 +83,8 @@ def _data_uri(png: bytes) -> str:
 
 
 def _rows(table: pd.DataFrame) -> list[dict[str, Any]]:
-    return [{"name": str(k), **{c: v for c, v in row.items()}} for k, row in table.iterrows()]
+    records = table.to_dict("records")
+    return [{"name": str(k), **rec} for k, rec in zip(table.index, records)]
 
 
 # --------------------------------------------------------------------------- context

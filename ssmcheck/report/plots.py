@@ -89,7 +89,7 @@ def timeline(df: pd.DataFrame, violations: Sequence[ViolationInterval],
         ax_u.axhline(1.0, color=COLOURS["violation"], lw=1, ls=":", label="bound (1)")
         ax_u.set_ylim(0, top)
         ax_u.set_ylabel("utilisation v/allowed [-]")
-        ax_u.legend(loc="upper right", fontsize=7, ncol=2)
+        ax_u.legend(loc="lower left", bbox_to_anchor=(0, 1.01), fontsize=7, ncol=3, frameon=False)
         _shade(ax_d, violations, unverifiable, pad)
         ax_d.plot(t, _col(df, "min_distance"), color="#455a64", lw=1, label="minimum distance")
         ax_d.set_ylabel("minimum distance [m]")
@@ -101,28 +101,31 @@ def timeline(df: pd.DataFrame, violations: Sequence[ViolationInterval],
 def pfl_term(df: pd.DataFrame, stopping_time: float) -> tuple[float | None, str]:
     """The PFL allowance C sqrt(m_R^-1 + m_H^-1) [m/s] for drawing Fig. 1, and its origin.
 
-    Taken from a `pfl_speed` column at the worst cycle when the audit provides one; otherwise
-    estimated there as allowed_speed - d/T_s with d the binding (or minimum) distance.
+    Taken at the checked cycle with the largest finite utilisation and a positive allowed
+    speed: from a `pfl_speed` column when the audit provides one, otherwise estimated there
+    as allowed_speed - d/T_s with d the binding (or, without that column, minimum) distance.
     """
-    checked = df[df["status"].isin(["ok", "violation"])] if "status" in df else df
-    if not len(checked):
+    if not len(df) or "status" not in df:
         return None, ""
-    u = _col(checked, "utilisation")
-    i = int(np.argmax(np.where(np.isnan(u), -np.inf, u)))
-    row = checked.iloc[i]
-    if "pfl_speed" in checked and np.isfinite(float(row["pfl_speed"])):
-        return float(row["pfl_speed"]), "at the worst cycle"
-    d = float(row["binding_distance"]) if "binding_distance" in checked else float(row.get("min_distance", np.nan))
-    allowed = float(row.get("allowed_speed", np.nan))
-    if not (np.isfinite(d) and np.isfinite(allowed)):
+    u, allowed = _col(df, "utilisation"), _col(df, "allowed_speed")
+    usable = df["status"].isin(["ok", "violation"]).to_numpy() & np.isfinite(u) & (allowed > 0)
+    if not usable.any():
         return None, ""
-    return max(allowed - d / stopping_time, 0.0), "estimated at the worst cycle as allowed − d/Tₛ"
+    i = int(np.argmax(np.where(usable, u, -np.inf)))
+    row = df.iloc[i]
+    where = f"at the cycle of largest finite utilisation, t = {float(row['t']):.4g} s"
+    if "pfl_speed" in df and np.isfinite(float(row["pfl_speed"])):
+        return float(row["pfl_speed"]), where
+    d = float(row["binding_distance"] if "binding_distance" in df else row["min_distance"])
+    if not np.isfinite(d):
+        return None, ""
+    return max(float(allowed[i]) - d / stopping_time, 0.0), f"estimated as allowed − d/Tₛ {where}"
 
 
 def speed_distance(df: pd.DataFrame, stopping_time: float) -> bytes:
     """Approach speed against distance at the binding pair, with the SSM, PFL, combined curves."""
     with matplotlib.rc_context(RC):
-        fig, ax = _figure(7.0, 4.6)
+        fig, ax = _figure(9.0, 4.6)
         xcol = "binding_distance" if "binding_distance" in df else "min_distance"
         x, v = _col(df, xcol), _col(df, "approach_speed")
         status = df["status"].astype(str).to_numpy() if "status" in df else np.array([""] * len(df))
@@ -137,7 +140,7 @@ def speed_distance(df: pd.DataFrame, stopping_time: float) -> bytes:
         term, origin = pfl_term(df, stopping_time)
         if term is not None:
             ax.plot(grid, np.full_like(grid, term), color=COLOURS["pfl"], lw=1.5,
-                    label=f"PFL: C·√(m_R⁻¹+m_H⁻¹) = {term:.3g} m/s ({origin})")
+                    label=f"PFL: C·√(m_R⁻¹+m_H⁻¹)\n= {term:.3g} m/s")
             ax.plot(grid, grid / stopping_time + term, color=COLOURS["combined"], lw=2,
                     label="combined: d/Tₛ + PFL")
         finite_v = v[np.isfinite(v)]
@@ -146,7 +149,7 @@ def speed_distance(df: pd.DataFrame, stopping_time: float) -> bytes:
         ax.set_xlim(0, xmax)
         ax.set_xlabel(("binding" if xcol == "binding_distance" else "minimum") + " distance d [m]")
         ax.set_ylabel("approach speed at the binding pair [m/s]")
-        ax.legend(loc="upper left", fontsize=7)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
         return _png(fig)
 
 
@@ -173,14 +176,15 @@ def _bars(ax: Any, table: pd.DataFrame, title: str) -> None:
     cap = max(1.25, float(finite.max()) * 1.1) if finite.size else 1.25
     shown = np.where(np.isinf(vals), cap, vals)
     colours = [COLOURS["violation"] if v > 1 + 1e-9 else COLOURS["ok"] for v in vals]
-    labels = [str(k) if len(str(k)) <= 40 else str(k)[:37] + "..." for k in table.index]
-    ax.barh(np.arange(len(table)), shown, color=colours)
+    labels = [str(k) if len(str(k)) <= 32 else str(k)[:29] + "..." for k in table.index]
+    ax.barh(np.arange(len(table)), shown, color=colours,
+            hatch=["//" if np.isinf(v) else "" for v in vals])
     ax.set_yticks(np.arange(len(table)), labels)
     for i, (v, n) in enumerate(zip(vals, table["cycles"])):
-        ax.text(min(shown[i], cap) , i, f" {'inf' if np.isinf(v) else f'{v:.3f}'} ({n} cycles)",
+        ax.text(shown[i], i, f" {'inf' if np.isinf(v) else f'{v:.3f}'} ({n} cycles)",
                 va="center", fontsize=7)
     ax.axvline(1.0, color=COLOURS["violation"], ls=":", lw=1)
-    ax.set_xlim(0, cap * 1.35)
+    ax.set_xlim(0, cap * 1.9)
     ax.set_xlabel("peak utilisation [-]")
     ax.set_title(title, fontsize=9)
     if not len(table):
@@ -207,7 +211,8 @@ def comparison(samples: dict[str, dict[str, np.ndarray]]) -> bytes:
         for ax, (metric, per) in zip(axes, samples.items()):
             names = list(per)
             data = [per[n] if per[n].size else np.array([np.nan]) for n in names]
-            bp = ax.boxplot(data, tick_labels=names, showfliers=False, patch_artist=True)
+            bp = ax.boxplot(data, tick_labels=names, showfliers=False, patch_artist=True,
+                            medianprops={"color": "black"})
             for patch, key in zip(bp["boxes"], ("ssm", "pfl", "combined")):
                 patch.set_facecolor(COLOURS[key])
                 patch.set_alpha(0.45)

@@ -56,13 +56,13 @@ DEPENDENCIES = {
 
 def combine_exit_status(statuses: Iterable[int]) -> int:
     """The most severe status: 2, then 1, then 3, then 0 (0 for an empty list)."""
-    present = set(statuses)
-    for code in PRECEDENCE:
-        if code in present:
-            return code
+    present = {int(s) for s in statuses}
     unknown = present - set(PRECEDENCE)
     if unknown:
         raise ValueError(f"unknown exit status {sorted(unknown)}")
+    for code in PRECEDENCE:
+        if code in present:
+            return code
     return 0
 
 

@@ -84,7 +84,8 @@ def make_result(tmp: Path, name: str = "run.mcap", *, n: int = 300, violate=(), 
     u_pfl = v / (PFL * 1.6)
     status = np.where(unv, "unverifiable", np.where(viol, "violation", "ok"))
     n_points = rng.integers(200, 900, n)
-    n_points[5:9] = 0  # no human
+    n_points[5:9] = 0  # no human (unless the cycle is made to violate)
+    n_points[viol] = np.maximum(n_points[viol], 50)
     tool_d = np.clip(d + 0.1, 0.05, None)
     tool_v = 0.4 * np.sin(t * 2.3) + 0.05
     r = np.where((tool_v > 0) & (tool_d <= 0.4), tool_v / tool_d, np.nan)
@@ -118,7 +119,7 @@ def make_result(tmp: Path, name: str = "run.mcap", *, n: int = 300, violate=(), 
     df.loc[unv, ["segment", "body_region"]] = ""
     df = df[list(CYCLE_COLUMNS)]
     files = [FileInfo(tmp / f"{name}", 123456, hashlib.sha256(name.encode()).hexdigest())]
-    info = RecordingInfo(name=name, files=files, first_ns=int(stamp[0]), last_ns=int(stamp[-1]),
+    info = RecordingInfo(name=name, files=files, first_ns=int(stamp[0]) if n else None, last_ns=int(stamp[-1]) if n else None,
                          velocity_source="command", has_measured_velocity=True, has_scaling=scaling,
                          damage=[f"truncated after record 4711 {SCRIPT}"] if damage else [],
                          notes=[f"topic {HOSTILE_TOPIC if hostile else '/x'}: 12 points dropped"])
