@@ -234,3 +234,13 @@ class RerunSink:
             self.rec.log(EV_RECORDING, rr.TextLog(f"damage: {text}", level=rr.TextLogLevel.ERROR))
         for text in list(result.assumptions) + self.notes:
             self.rec.log(EV_RECORDING, rr.TextLog(text, level=rr.TextLogLevel.INFO))
+
+    def abort(self) -> None:
+        """Stop writing and remove the unfinished file (the audit failed before `close`)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self.rec.disconnect()
+        finally:
+            self.path.unlink(missing_ok=True)

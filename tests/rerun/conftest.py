@@ -1,7 +1,6 @@
 """Fixtures: a real Panda (pinocchio, example-robot-data), a cell, and hand-built cycles.
 
-The model is ssmcheck.robot.RobotModel when it is available; until then a small pinocchio
-stand-in with the same attributes the Rerun writer uses.
+The model is the real ssmcheck.robot.RobotModel of the built-in Panda (URDF through pinocchio).
 """
 
 from __future__ import annotations
@@ -18,10 +17,10 @@ from ssmcheck.audit_types import CYCLE_COLUMNS, RecordingResult, ViolationInterv
 from ssmcheck.config import parse_config
 from ssmcheck.criterion.types import RobotState
 from ssmcheck.logs.types import Cycle, RecordingInfo
+from ssmcheck.robot import RobotModel
 
 CELL = {
-    "robot": {"builtin": "panda", "base_frame": "panda_link0",
-              "segments": [["panda_link3", "panda_link4"], ["panda_link5", "panda_link7"]]},
+    "robot": {"builtin": "panda", "base_frame": "panda_link0"},
     "topics": {"joint_states": "/joint_states", "human_cloud": "/human/points"},
     "safety": {"stopping_time": 0.25},
     "labels": {"0": "upper_arm", "1": "hand", "2": "chest"},
@@ -42,51 +41,8 @@ def cfg():
     return parse_config(CELL, None)
 
 
-class PinPanda:
-    """Minimal pinocchio stand-in for RobotModel (urdf_path, package_dirs, state, ...)."""
-
-    def __init__(self) -> None:
-        import pinocchio as pin
-        from ssmcheck.robot.builtin import builtin_urdf_path, share_dir
-
-        self.pin = pin
-        self.urdf_path = builtin_urdf_path("panda")
-        self.package_dirs = [share_dir()]
-        self.model = pin.buildModelFromUrdf(str(self.urdf_path))
-        self.data = self.model.createData()
-        self.base_frame = "panda_link0"
-        self.segments = tuple(tuple(s) for s in CELL["robot"]["segments"])
-        self.segment_labels = [f"{a}->{b}" for a, b in self.segments]
-        self.joint_names = [f"panda_joint{i}" for i in range(1, 8)]
-        self.fingers = 0.02
-
-    def _full(self, q: np.ndarray) -> np.ndarray:
-        return np.concatenate([np.asarray(q, float), [self.fingers, self.fingers]])
-
-    def urdf_joint_values(self, q: np.ndarray) -> dict[str, float]:
-        out = {n: float(v) for n, v in zip(self.joint_names, q)}
-        out["panda_finger_joint1"] = self.fingers
-        out["panda_finger_joint2"] = self.fingers
-        return out
-
-    def state(self, q: np.ndarray) -> RobotState:
-        pin, m, d = self.pin, self.model, self.data
-        pin.framesForwardKinematics(m, d, self._full(q))
-        pos = {name: d.oMf[m.getFrameId(name)].translation.copy()
-               for seg in self.segments for name in seg}
-        r_a = np.array([pos[a] for a, _ in self.segments])
-        r_b = np.array([pos[b] for _, b in self.segments])
-        n = len(self.joint_names)
-        J = np.zeros((len(self.segments), 3, n))
-        return RobotState(r_a=r_a, r_b=r_b, J_a=J, J_b=J.copy(), B_inv=np.eye(n))
-
-
 @pytest.fixture(scope="session")
 def model(cfg):
-    try:
-        from ssmcheck.robot import RobotModel  # type: ignore[attr-defined]
-    except ImportError:
-        return PinPanda()
     return RobotModel.from_config(cfg)
 
 
@@ -130,13 +86,14 @@ def make_log(model, cfg, n: int = 30, violating: tuple[range, ...] = (range(8, 1
     bad = {i for r in violating for i in r}
     cycles, rows, states = [], [], []
     for k in range(n):
-        q = np.array([0.1 * np.sin(0.2 * k), -0.4, 0.0, -2.0, 0.0, 1.6, 0.8])
+        q = np.zeros(len(model.joint_names))
+        q[:7] = [0.1 * np.sin(0.2 * k), -0.4, 0.0, -2.0, 0.0, 1.6, 0.8]
         stamp = T0 + k * PERIOD
         P = 0 if k in empty else n_points
         pts = rng.normal([0.55, 0.1, 0.6], 0.08, (P, 3))
         reg = np.array(labels, dtype=np.int64)[np.arange(P) % 3]
         unv = k in unverifiable
-        cycles.append(Cycle(index=k, stamp_ns=stamp, q=None if unv else q, qd_cmd=np.zeros(7),
+        cycles.append(Cycle(index=k, stamp_ns=stamp, q=None if unv else q, qd_cmd=np.zeros(len(q)),
                             qd_meas=None, points=pts, region=reg,
                             reason="stale robot state" if unv else None))
         state = None if unv else model.state(q)

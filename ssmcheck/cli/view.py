@@ -1,0 +1,93 @@
+"""`ssmcheck view LOG --config CELL -o REC.rrd [--spawn]`: audit a log into a Rerun recording."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import click
+
+from . import guarded, main
+
+
+def _human_size(n: int) -> str:
+    """Bytes as B / kB / MB (powers of 1000)."""
+    for unit, scale in (("MB", 1e6), ("kB", 1e3)):
+        if n >= scale:
+            return f"{n / scale:.1f} {unit}"
+    return f"{n} B"
+
+
+def spawn_viewer(path: Path) -> str | None:
+    """Open the Rerun viewer of the installed rerun-sdk on `path`, detached; None if started,
+    else why it could not be started."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return "no display (DISPLAY / WAYLAND_DISPLAY unset)"
+    try:
+        subprocess.Popen([sys.executable, "-m", "rerun", str(path)], stdin=subprocess.DEVNULL,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    except OSError as exc:
+        return f"{exc.__class__.__name__}: {exc}"
+    return None
+
+
+@main.command("view")
+@click.argument("log", type=click.Path(exists=True, path_type=Path))
+@click.option("--config", "config_path", required=True, type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              help="Cell configuration (TOML).")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="Rerun recording to write (.rrd).")
+@click.option("--spawn", is_flag=True, help="Open the Rerun viewer on the recording when done.")
+@click.option("--cloud-every", type=click.IntRange(min=1), default=None,
+              help="Away from violations keep the human cloud of every N-th cycle only "
+                   "[default: every cycle for the first 3000 cycles, then every 10th].")
+@click.option("--max-points", type=click.IntRange(min=1), default=None,
+              help="Away from violations keep at most N points per cloud (evenly strided) [default: all].")
+@guarded
+def view(log: Path, config_path: Path, output: Path, spawn: bool, cloud_every: int | None,
+         max_points: int | None) -> None:
+    """Audit LOG and write a Rerun recording of it for review in the Rerun viewer.
+
+    The recording holds the robot (URDF meshes) and its checked segments, the labelled human
+    cloud, the binding link-point -> human-point pair per cycle, the time series of delta,
+    utilisation, margin and minimum distance, and every violation interval as a warning.
+    Clouds within 1 s of a violation are always kept whole. Exits with the audit's status
+    (0 ok, 1 violation, 2 unreadable input, 3 unverifiable cycles).
+
+    \b
+    Examples:
+      ssmcheck view run.mcap --config cell.toml -o run.rrd
+      ssmcheck view run.mcap --config cell.toml -o run.rrd --spawn
+      ssmcheck view bag_dir/ --config cell.toml -o long.rrd --cloud-every 5 --max-points 2000
+      rerun run.rrd        # open it later
+    """
+    from ..audit import audit_recording
+    from ..config import load_config
+    from ..rerun_rec import RerunSink
+    from ..robot import RobotModel
+
+    cfg = load_config(config_path)
+    model = RobotModel.from_config(cfg)
+    sink = RerunSink(output, cfg, model, cloud_every=cloud_every, max_points=max_points,
+                     recording_name=log.name)
+    try:
+        result = audit_recording([log], cfg, model, sinks=[sink])
+    except BaseException:
+        sink.abort()
+        raise
+    sink.close(result)  # idempotent: the audit may already have closed it
+    counts = result.counts()
+    click.echo(f"wrote {output} ({_human_size(sink.size_bytes or 0)}): {counts['cycles']} cycles, "
+               f"{sink.n_clouds} clouds, {counts['violations']} violating cycles in "
+               f"{len(result.violations)} intervals, {counts['unverifiable']} unverifiable; "
+               f"exit status {result.exit_status}")
+    for note in sink.notes:
+        click.echo(f"note: {note}", err=True)
+    if spawn:
+        why = spawn_viewer(output)
+        if why:
+            click.echo(f"ssmcheck: could not start the Rerun viewer ({why}); open it with: rerun {output}",
+                       err=True)
+    sys.exit(result.exit_status)
