@@ -12,7 +12,7 @@ import pinocchio as pin
 
 from ..config import CellConfig, Payload
 from ..criterion.types import RobotState
-from ..errors import ConfigError, ModelError
+from ..errors import ConfigError, InputError, ModelError
 from . import builtin as builtin_mod
 from .coords import JointCoordinates
 from .kinematics import BaseTransform, Evaluator
@@ -246,6 +246,9 @@ class RobotModel:
         if q.ndim != ndim or q.shape[-1] != n:
             want = "(n,)" if ndim == 1 else "(N, n)"
             raise ValueError(f"expected joint values of shape {want} with n = {n}, got {q.shape}")
+        if not np.all(np.isfinite(q)):
+            bad = sorted({self.joint_names[i] for i in np.nonzero(~np.isfinite(q))[-1]})
+            raise InputError(f"non-finite joint values for {', '.join(bad)}")
         return q
 
 

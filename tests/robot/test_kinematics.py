@@ -168,3 +168,13 @@ def fk_pose(m: RobotModel, frame: str, q: np.ndarray) -> pin.SE3:
     data = m.model.createData()
     pin.framesForwardKinematics(m.model, data, q)
     return data.oMf[m.model.getFrameId(frame)].copy()
+
+
+def test_non_finite_or_misshaped_q_is_refused(panda_locked):
+    from ssmcheck.errors import InputError
+    q = np.zeros(7)
+    q[3] = np.nan
+    with pytest.raises(InputError, match="panda_joint4"):
+        panda_locked.state(q)
+    with pytest.raises(ValueError, match="shape"):
+        panda_locked.states(np.zeros((3, 8)))
