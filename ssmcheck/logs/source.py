@@ -137,6 +137,9 @@ class McapFile:
                 head = stream.read(MAGIC_SIZE)
         except OSError as exc:
             raise InputError(f"cannot read: {exc.strerror or exc}", file=str(path)) from None
+        if head == b"version ":
+            raise InputError("a Git LFS pointer, not the MCAP data (fetch it with `git lfs pull`)",
+                             file=str(path))
         if head != MAGIC:
             raise InputError("not an MCAP file (bad magic bytes)", file=str(path))
         f._read_summary()
