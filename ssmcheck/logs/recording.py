@@ -232,7 +232,10 @@ class _Run:
         self.asm = CycleAssembler(self.cfg.safety, rec.continuous, t.joint_command is not None,
                                   t.scaling is not None, t.joint_states, t.joint_command or "")
         self.damage: dict[int, list[Damage]] = {}
-        self.offset = 0  # stamp - log time of the latest message [ns], to place damage in stamp time
+        # range of (stamp - log time) [ns] over the messages: damage found in log time is widened
+        # by it to cover every stamp the lost messages could have had
+        self.off_min: int | None = None
+        self.off_max: int | None = None
         self.dropped = 0
 
     def run(self) -> Iterator[Cycle]:
@@ -287,7 +290,9 @@ class _Run:
         info = self.info
         info.first_ns = stamp if info.first_ns is None else min(info.first_ns, stamp)
         info.last_ns = stamp if info.last_ns is None else max(info.last_ns, stamp)
-        self.offset = stamp - msg.log_time
+        off = stamp - msg.log_time
+        self.off_min = off if self.off_min is None else min(self.off_min, off)
+        self.off_max = off if self.off_max is None else max(self.off_max, off)
         st = info.topics.setdefault(msg.channel.topic, {
             "role": self.roles[msg.channel.topic], "schema": msg.schema.name if msg.schema else "",
             "encoding": msg.channel.message_encoding, "count": 0, "first_ns": stamp, "last_ns": stamp})
@@ -320,7 +325,7 @@ class _Run:
                 self.info.damage.append(f"{f.path}: {d.text}")
                 if d.start_ns is None:
                     continue
-                start = d.start_ns + self.offset
-                end = last if d.tail or d.end_ns is None else d.end_ns + self.offset
+                start = d.start_ns + (self.off_min or 0)
+                end = last if d.tail or d.end_ns is None else d.end_ns + (self.off_max or 0)
                 out.append(Interval(start, max(start, end), f"log damaged: {d.text}"))
         return out

@@ -129,12 +129,14 @@ def to_frame(xyz: np.ndarray, translation, quat) -> np.ndarray:
 
 
 def write_log(path: Path | str, spec: Spec, writer: Writer | None = None,
-              window: tuple[float, float] | None = None) -> Path:
+              window: tuple[float, float] | None = None, compression: str = "zstd") -> Path:
     """Write the spec's messages (those with stamps inside `window`, default all) to `path`."""
     path = Path(path)
     own = writer is None
     if own:
-        writer = Writer(str(path), chunk_size=64 * 1024)
+        from mcap.writer import CompressionType
+
+        writer = Writer(str(path), chunk_size=64 * 1024, compression=CompressionType[compression.upper()])
     js = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_DEF)
     pc = writer.register_msgdef("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)
     tf = writer.register_msgdef("tf2_msgs/msg/TFMessage", TF_DEF)
