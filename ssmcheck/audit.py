@@ -1,0 +1,375 @@
+"""The audit core: cycles -> per-cycle results -> a RecordingResult (verdict data).
+
+For every cycle the robot state is computed (batched), the checked velocities go through the
+engine, and a row of CYCLE_COLUMNS is produced. Violation and unverifiable intervals, counts
+and the exit status follow (CONTRACT §1, §4, §5). Nothing here prints or exits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .audit_types import (
+    CYCLE_COLUMNS,
+    CycleSink,
+    RecordingResult,
+    UnverifiableInterval,
+    ViolationInterval,
+)
+from .config import CellConfig
+from .criterion import HumanPoints, evaluate_cycle
+from .criterion.engine import delta_from_utilisation
+from .criterion.terms import NonRigidSegmentError
+from .criterion.types import CycleEvaluation, RobotState
+from .errors import InputError
+from .logs import open_recording
+from .logs.types import Cycle, RecordingInfo
+
+#: A cycle is a violation when its utilisation exceeds 1 by more than this (CONTRACT §4).
+VIOLATION_TOLERANCE = 1e-9
+#: r is only defined for cycles with the tool within this distance of the human [m].
+R_MAX_DISTANCE = 0.4
+#: Cycles whose robot state is computed in one batch.
+BATCH = 256
+
+EXIT_MEANING = {
+    0: "compliant: every cycle verified, none exceeds the bound",
+    1: "violation: at least one cycle exceeds the bound",
+    2: "input error or damaged input: the log cannot be fully read or trusted",
+    3: "not verifiable: no violation, but some cycles or intervals could not be verified",
+}
+
+ProgressFn = Callable[[int, int | None], None]
+
+
+@dataclass(frozen=True)
+class AuditOptions:
+    """Frozen audit options: culling on/off (results identical), batch size."""
+
+    cull: bool = True
+    batch: int = BATCH
+
+
+def is_violation(utilisation: float) -> bool:
+    """CONTRACT §4: utilisation > 1 + 1e-9 (inf included)."""
+    return bool(utilisation > 1.0 + VIOLATION_TOLERANCE)
+
+
+def exit_status(damaged: bool, violations: int, unverifiable: int) -> int:
+    """2 damaged, then 1 violations, then 3 unverifiable, else 0."""
+    if damaged:
+        return 2
+    if violations:
+        return 1
+    if unverifiable:
+        return 3
+    return 0
+
+
+def combine_exit_statuses(statuses: Iterable[int]) -> int:
+    """Most severe over several recordings: 2, then 1, then 3, then 0."""
+    order = {2: 0, 1: 1, 3: 2, 0: 3}
+    statuses = list(statuses)
+    return min(statuses, key=lambda s: order.get(s, -1)) if statuses else 0
+
+
+def recording_name(paths: Sequence[Path]) -> str:
+    """The `log` column value: the file name, or the bag directory's name."""
+    p = Path(paths[0])
+    return p.name
+
+
+def audit_recording(
+    paths: Sequence[Path] | Path,
+    cfg: CellConfig,
+    model: Any,
+    *,
+    sinks: Sequence[CycleSink] = (),
+    progress: ProgressFn | None = None,
+    options: AuditOptions = AuditOptions(),
+) -> RecordingResult:
+    """Audit one recording (one .mcap file or one bag directory) against the cell."""
+    if isinstance(paths, (str, Path)):
+        paths = [Path(paths)]
+    paths = [Path(p) for p in paths]
+    rec = open_recording(paths, cfg, model.joint_names, model.continuous)
+    auditor = _CycleAuditor(cfg, model, rec.info, recording_name(paths), options)
+    rows: list[dict[str, Any]] = []
+    total = _expected_cycles(rec.info, cfg)
+    for cycle, row, state in auditor.run(rec.cycles()):
+        rows.append(row)
+        for sink in sinks:
+            sink.add(cycle, row, state)
+        if progress:
+            progress(len(rows), total)
+    result = _result(rows, rec.info, cfg, model, auditor)
+    for sink in sinks:
+        sink.close(result)
+    return result
+
+
+def _expected_cycles(info: RecordingInfo, cfg: CellConfig) -> int | None:
+    st = info.topics.get(cfg.topics.human_cloud) if info.topics else None
+    return int(st["count"]) if st and st.get("count") else None
+
+
+class _CycleAuditor:
+    """Turns cycles into result rows, batching the robot-state computation."""
+
+    def __init__(self, cfg: CellConfig, model: Any, info: RecordingInfo, name: str,
+                 options: AuditOptions) -> None:
+        self.cfg, self.model, self.info, self.name, self.options = cfg, model, info, name, options
+        self.C, self.mh = cfg.region_constants()
+        self.region_names = cfg.region_names()
+        self.first_ns: int | None = None
+        self.n_fallback = 0
+
+    def run(self, cycles: Iterator[Cycle]) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
+        batch: list[Cycle] = []
+        for cycle in cycles:
+            batch.append(cycle)
+            if len(batch) >= self.options.batch:
+                yield from self._batch(batch)
+                batch = []
+        if batch:
+            yield from self._batch(batch)
+
+    def _batch(self, batch: list[Cycle]):
+        if self.first_ns is None:
+            self.first_ns = self.info.first_ns if self.info.first_ns is not None else batch[0].stamp_ns
+        checkable = [c for c in batch if c.reason is None and c.q is not None and np.all(np.isfinite(c.q))]
+        states: dict[int, RobotState] = {}
+        tools: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        if checkable:
+            Q = np.stack([c.q for c in checkable])
+            for c, st, tp, tj in zip(checkable, self.model.states(Q), *self.model.tools(Q)):
+                states[id(c)] = st
+                tools[id(c)] = (tp, tj)
+        for c in batch:
+            st = states.get(id(c))
+            row = self._row(c, st, tools.get(id(c)))
+            yield c, row, st
+
+    def _row(self, c: Cycle, state: RobotState | None, tool) -> dict[str, Any]:
+        row = empty_row(self.name, c, self.first_ns or 0)
+        reason = c.reason
+        if reason is None and state is None:
+            reason = "robot state unavailable or not finite"
+        checked, source = self._checked_velocity(c)
+        if reason is None and checked is None:
+            reason = "no usable checked velocity (command or measured)"
+        if reason is not None:
+            row.update(status="unverifiable", reason=reason)
+            return row
+        humans = self._humans(c)
+        try:
+            ev = evaluate_cycle(state, checked, humans, self.cfg.safety.stopping_time,
+                                self.cfg.safety.d_min, cull=self.options.cull)
+            ev_meas = None
+            if source == "command" and c.qd_meas is not None and np.all(np.isfinite(c.qd_meas)):
+                ev_meas = evaluate_cycle(state, c.qd_meas, humans, self.cfg.safety.stopping_time,
+                                         self.cfg.safety.d_min, cull=self.options.cull)
+        except (NonRigidSegmentError, FloatingPointError, np.linalg.LinAlgError) as exc:
+            row.update(status="unverifiable", reason=f"engine could not evaluate: {exc}")
+            return row
+        self.n_fallback += ev.n_fallback + (ev_meas.n_fallback if ev_meas else 0)
+        self._fill(row, c, ev, ev_meas, humans, state, source)
+        self._fill_tool(row, c, tool, checked)
+        return row
+
+    def _checked_velocity(self, c: Cycle) -> tuple[np.ndarray | None, str]:
+        if self.info.velocity_source == "command" or self.cfg.topics.joint_command:
+            v = c.qd_cmd
+            return (v if v is not None and np.all(np.isfinite(v)) else None), "command"
+        v = c.qd_meas
+        return (v if v is not None and np.all(np.isfinite(v)) else None), "measured"
+
+    def _humans(self, c: Cycle) -> HumanPoints:
+        region = np.asarray(c.region, dtype=np.intp)
+        return HumanPoints(points=np.asarray(c.points, dtype=float), C=self.C[region],
+                           mh_inv=self.mh[region], region=region)
+
+    def _fill(self, row, c, ev: CycleEvaluation, ev_meas, humans, state, source) -> None:
+        u = ev.utilisation
+        u_meas = ev_meas.utilisation if ev_meas else math.nan
+        violation = is_violation(u) or (ev_meas is not None and is_violation(u_meas))
+        binding_meas = ev_meas is not None and u_meas > u
+        ref = ev_meas if binding_meas else ev
+        row.update(
+            status="violation" if violation else "ok",
+            delta=ev.delta, utilisation=u, margin=ev.margin, min_distance=ev.min_distance,
+            segment=self.model.segment_labels[ref.segment] if ref.segment >= 0 else "",
+            body_region=self.region_names[int(humans.region[ref.point])] if ref.point >= 0 else "",
+            delta_ssm=ev.delta_ssm, delta_pfl=ev.delta_pfl, utilisation_ssm=ev.utilisation_ssm,
+            utilisation_pfl=ev.utilisation_pfl, utilisation_measured=u_meas,
+            delta_measured=ev_meas.delta if ev_meas else math.nan,
+            approach_speed=ev.approach_speed, allowed_speed=ev.allowed_speed, s_star=ev.s_star,
+            close_range=ev.close_range, checked_velocity=source, binding_velocity=(
+                "measured" if binding_meas else source),
+            binding_point=ref.point,
+        )
+        if c.delta_applied is not None and math.isfinite(c.delta_applied):
+            row["delta_applied"] = c.delta_applied
+            if c.delta_applied > 0:
+                row["delta_nominal"] = delta_from_utilisation(u / c.delta_applied) if u > 0 else 1.0
+        if ref.segment >= 0:
+            r_a, L = state.r_a[ref.segment], state.r_b[ref.segment] - state.r_a[ref.segment]
+            row["binding_link_xyz"] = r_a + ref.s_star * L
+            row["binding_point_xyz"] = np.asarray(humans.points[ref.point], dtype=float)
+
+    def _fill_tool(self, row, c: Cycle, tool, qd: np.ndarray) -> None:
+        if tool is None or len(c.points) == 0:
+            return
+        p_t, J_t = tool
+        diff = np.asarray(c.points, dtype=float) - p_t
+        dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        i = int(np.argmin(dist))
+        d_tool = float(dist[i])
+        row["tool_distance"] = d_tool
+        if d_tool <= 0:
+            return
+        speed = float((diff[i] / d_tool) @ (J_t @ qd))
+        row["tool_speed"] = speed
+        if speed > 0 and d_tool <= R_MAX_DISTANCE:
+            row["r"] = speed / d_tool
+
+
+def empty_row(name: str, c: Cycle, first_ns: int) -> dict[str, Any]:
+    """A row with every column, NaN / empty where not (yet) known."""
+    row: dict[str, Any] = {col: math.nan for col in CYCLE_COLUMNS}
+    row.update(log=name, cycle=c.index, stamp_ns=int(c.stamp_ns), t=(c.stamp_ns - first_ns) / 1e9,
+               status="", segment="", body_region="", reason="", checked_velocity="",
+               n_points=int(len(c.points)), n_dropped=int(c.n_dropped), close_range=False,
+               binding_velocity="", binding_point=-1, binding_link_xyz=None, binding_point_xyz=None)
+    return row
+
+
+def _result(rows, info: RecordingInfo, cfg: CellConfig, model, auditor: _CycleAuditor) -> RecordingResult:
+    first = info.first_ns if info.first_ns is not None else (rows[0]["stamp_ns"] if rows else 0)
+    df = cycles_frame(rows, first)
+    violations = violation_intervals(df)
+    unverifiable = unverifiable_intervals(df, info, first)
+    n_viol = int((df["status"] == "violation").sum()) if len(df) else 0
+    n_unv = int((df["status"] == "unverifiable").sum()) if len(df) else 0
+    if len(df) == 0 and not unverifiable:
+        unverifiable.append(UnverifiableInterval(0.0, 0.0, first, first, 0, "no cycle in the log"))
+    status = exit_status(bool(info.damage), n_viol, n_unv + len(unverifiable))
+    return RecordingResult(
+        name=auditor.name, info=info, config=cfg, model_sha256=model.sha256,
+        model_summary=model.summary(), cycles=df, violations=violations,
+        unverifiable=unverifiable, assumptions=assumptions(cfg, model, info),
+        exit_status=status,
+    )
+
+
+def cycles_frame(rows: list[dict[str, Any]], first_ns: int) -> pd.DataFrame:
+    """The per-cycle DataFrame: CYCLE_COLUMNS first, typed, t recomputed from first_ns."""
+    extra = ("binding_velocity", "binding_point")
+    columns = list(CYCLE_COLUMNS) + list(extra)
+    df = pd.DataFrame([{k: r.get(k) for k in columns} for r in rows], columns=columns)
+    if len(df):
+        df["t"] = (df["stamp_ns"].astype("int64") - int(first_ns)) / 1e9
+    for col in ("stamp_ns", "cycle", "n_points", "n_dropped", "binding_point"):
+        df[col] = df[col].astype("int64")
+    df["close_range"] = df["close_range"].astype(bool)
+    for col in ("status", "segment", "body_region", "reason", "checked_velocity", "binding_velocity", "log"):
+        df[col] = df[col].astype(object)
+    return df
+
+
+def violation_intervals(df: pd.DataFrame) -> list[ViolationInterval]:
+    """Consecutive violating cycles as intervals, with peak utilisation and its binding."""
+    out: list[ViolationInterval] = []
+    for block in _runs(df, df["status"] == "violation"):
+        util = np.maximum(block["utilisation"].to_numpy(float),
+                          np.nan_to_num(block["utilisation_measured"].to_numpy(float), nan=-np.inf))
+        i = int(np.argmax(util))
+        peak = block.iloc[i]
+        out.append(ViolationInterval(
+            start_t=float(block["t"].iloc[0]), end_t=float(block["t"].iloc[-1]),
+            start_ns=int(block["stamp_ns"].iloc[0]), end_ns=int(block["stamp_ns"].iloc[-1]),
+            n_cycles=len(block), peak_utilisation=float(util[i]), peak_t=float(peak["t"]),
+            segment=str(peak["segment"]), body_region=str(peak["body_region"])))
+    return out
+
+
+def unverifiable_intervals(df: pd.DataFrame, info: RecordingInfo, first_ns: int) -> list[UnverifiableInterval]:
+    """Runs of unverifiable cycles (split by reason) and the reader's gaps, in time order."""
+    out: list[UnverifiableInterval] = []
+    mask = df["status"] == "unverifiable"
+    for block in _runs(df, mask, by=df["reason"]):
+        out.append(UnverifiableInterval(
+            start_t=float(block["t"].iloc[0]), end_t=float(block["t"].iloc[-1]),
+            start_ns=int(block["stamp_ns"].iloc[0]), end_ns=int(block["stamp_ns"].iloc[-1]),
+            n_cycles=len(block), reason=str(block["reason"].iloc[0])))
+    for gap in info.gaps:
+        out.append(UnverifiableInterval(
+            start_t=(gap.start_ns - first_ns) / 1e9, end_t=(gap.end_ns - first_ns) / 1e9,
+            start_ns=int(gap.start_ns), end_ns=int(gap.end_ns), n_cycles=0, reason=gap.reason))
+    return sorted(out, key=lambda u: (u.start_ns, u.end_ns, u.reason))
+
+
+def _runs(df: pd.DataFrame, mask: pd.Series, by: pd.Series | None = None) -> Iterator[pd.DataFrame]:
+    """Maximal runs of consecutive rows where mask holds (and `by` is constant)."""
+    if not len(df):
+        return
+    m = mask.to_numpy(bool)
+    key = by.to_numpy(object) if by is not None else None
+    start = None
+    for i in range(len(m) + 1):
+        boundary = i == len(m) or not m[i] or (start is not None and key is not None and key[i] != key[start])
+        if start is not None and boundary:
+            yield df.iloc[start:i]
+            start = None
+        if i < len(m) and m[i] and start is None:
+            start = i
+
+
+def assumptions(cfg: CellConfig, model: Any, info: RecordingInfo) -> list[str]:
+    """The assumptions in force for this verdict, in plain words."""
+    out = list(getattr(model, "assumptions", []))
+    s = cfg.safety
+    if info.velocity_source == "measured":
+        out.append("no command topic: the measured joint velocity was checked instead of the commanded one")
+    elif info.has_measured_velocity:
+        out.append("both the commanded and the measured joint velocity were checked")
+    out.append(f"contact model: {s.contact}"
+               + (" (F_max doubled and m_H^-1 added, except skull_forehead and face)" if s.contact == "transient" else
+                  " (m_H^-1 = 0)"))
+    if s.force_scale != 1.0:
+        out.append(f"force_scale = {s.force_scale:g}: every F_max multiplied by it")
+    out.append(f"stopping time T_s = {s.stopping_time:g} s includes every latency (sensing, processing, reaction)")
+    out.append(f"pairs closer than d_min = {s.d_min:g} m are also checked by pure PFL on the full point speed")
+    out.append("human points are taken as static during T_s; link thickness is not modelled; "
+               "ISO/TS 15066 force limits only (no pressure limits)")
+    if any(v == "strictest" for v in cfg.labels.values()):
+        out.append(f"label(s) mapped to 'strictest' use region {cfg.strictest_region()}")
+    return list(dict.fromkeys(out))
+
+
+def failed_result(paths: Sequence[Path], cfg: CellConfig, model: Any, error: str) -> RecordingResult:
+    """A result for a recording that could not be read at all: no cycles, exit status 2."""
+    from .logs.types import FileInfo
+    from .logs.source import sha256_file  # type: ignore[attr-defined]
+
+    info = RecordingInfo(name=recording_name(paths))
+    for p in paths:
+        p = Path(p)
+        files = sorted(p.glob("*.mcap")) if p.is_dir() else [p]
+        for f in files:
+            try:
+                info.files.append(FileInfo(f, f.stat().st_size, sha256_file(f)))
+            except OSError:
+                pass
+    df = cycles_frame([], 0)
+    return RecordingResult(
+        name=info.name, info=info, config=cfg, model_sha256=getattr(model, "sha256", ""),
+        model_summary=model.summary() if model is not None else {}, cycles=df,
+        assumptions=[], exit_status=2, error=error,
+    )

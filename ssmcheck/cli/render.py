@@ -1,0 +1,79 @@
+"""Terminal rendering shared by commands: progress bars and the verdict summary (rich)."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from typing import Any, Iterator
+
+import click
+
+VERDICT_WORDS = {
+    0: "COMPLIANT",
+    1: "VIOLATIONS FOUND",
+    2: "INPUT ERROR / DAMAGED LOG",
+    3: "NOT FULLY VERIFIABLE",
+}
+
+
+@contextlib.contextmanager
+def progress_context(enabled: bool, label: str) -> Iterator[Any]:
+    """A rich progress bar on stderr as a callback(n_done, total), or None when disabled."""
+    if not enabled:
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("cycles"), TimeRemainingColumn(),
+                  console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task(label, total=None)
+
+        def update(done: int, total: int | None) -> None:
+            if done % 64 == 0 or (total is not None and done >= total):
+                bar.update(task, completed=done, total=total)
+
+        yield update
+
+
+def _fmt(x: Any, digits: int = 3) -> str:
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if math.isnan(x):
+        return "-"
+    if math.isinf(x):
+        return "inf"
+    return f"{x:.{digits}f}"
+
+
+def print_summary(results: list[Any], verdict: dict[str, Any]) -> None:
+    """Cycles, ok, violations, unverifiable, worst utilisation (time, segment, region), verdict."""
+    for result in results:
+        c = result.counts()
+        click.echo(f"{result.name}: {c['cycles']} cycles, {c['ok']} ok ({c['no_human']} without a human), "
+                   f"{c['violations']} violations, {c['unverifiable']} unverifiable, "
+                   f"{len(result.unverifiable)} unverifiable intervals")
+        if result.error:
+            click.echo(f"  error: {result.error}")
+        for d in result.info.damage:
+            click.echo(f"  damage: {d}")
+        df = result.cycles
+        checked = df[df["status"] != "unverifiable"] if len(df) else df
+        if len(checked):
+            i = checked["utilisation"].astype(float).fillna(-1).idxmax()
+            w = checked.loc[i]
+            click.echo(f"  worst utilisation {_fmt(w['utilisation'])} (delta {_fmt(w['delta'], 4)}) at "
+                       f"t = {_fmt(w['t'], 2)} s, segment {w['segment'] or '-'}, "
+                       f"body region {w['body_region'] or '-'}")
+        for v in result.violations[:5]:
+            click.echo(f"  violation {_fmt(v.start_t, 2)}-{_fmt(v.end_t, 2)} s: peak {_fmt(v.peak_utilisation)} "
+                       f"on {v.segment} / {v.body_region}")
+        if len(result.violations) > 5:
+            click.echo(f"  ... {len(result.violations) - 5} more violation intervals")
+        click.echo(f"  verdict: {VERDICT_WORDS.get(result.exit_status, '?')} (exit {result.exit_status})")
+    if len(results) > 1:
+        status = int(verdict["exit_status"])
+        click.echo(f"overall: {VERDICT_WORDS.get(status, '?')} (exit {status})")

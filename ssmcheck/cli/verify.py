@@ -1,0 +1,162 @@
+"""`ssmcheck verify` and `ssmcheck report`: audit logs, render the verdict, exit with its status."""
+
+from __future__ import annotations
+
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any, Sequence
+
+import click
+
+from ..errors import SsmcheckError, UsageError
+from . import guarded, main
+from .render import print_summary, progress_context
+
+
+def _log_paths(ctx_logs: Sequence[str]) -> list[Path]:
+    paths = [Path(p) for p in ctx_logs]
+    for p in paths:
+        if not p.exists():
+            raise UsageError("no such file or directory", file=str(p))
+    return paths
+
+
+def rrd_path_for(base: Path | None, log: Path, several: bool) -> Path | None:
+    """The recording path for one log: the given path, or <stem>-<log>.rrd with several logs."""
+    if base is None:
+        return None
+    if not several:
+        return base
+    return base.with_name(f"{base.stem}-{log.stem}{base.suffix or '.rrd'}")
+
+
+def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int | None,
+              max_points: int | None, show_progress: bool) -> Any:
+    """Audit one LOG (in this process or a worker); input errors become a failed result."""
+    from ..audit import audit_recording, failed_result
+    from ..config import load_config
+    from ..robot import RobotModel
+
+    cfg = load_config(config_path)
+    model = RobotModel.from_config(cfg)
+    sinks = []
+    if rrd is not None:
+        from ..rerun_rec import RerunSink
+
+        sinks.append(RerunSink(rrd, cfg, model, cloud_every=cloud_every, max_points=max_points))
+    try:
+        with progress_context(show_progress, log.name) as progress:
+            return audit_recording([log], cfg, model, sinks=sinks, progress=progress)
+    except SsmcheckError as exc:
+        click.echo(f"ssmcheck: error: {exc.one_line()}", err=True)
+        return failed_result([log], cfg, model, exc.one_line())
+
+
+def run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, quiet: bool,
+               cloud_every: int | None = None, max_points: int | None = None) -> list[Any]:
+    """Audit every LOG (in parallel with jobs > 1), in argument order."""
+    from ..config import load_config
+    from ..robot import RobotModel
+
+    RobotModel.from_config(load_config(config))  # config and model errors: exit 2 before any work
+    several = len(logs) > 1
+    show = not quiet and sys.stdout.isatty()
+    args = [(log, config, rrd_path_for(rrd, log, several), cloud_every, max_points, show and jobs <= 1)
+            for log in logs]
+    if jobs > 1 and several:
+        with ProcessPoolExecutor(max_workers=min(jobs, len(logs))) as pool:
+            return list(pool.map(audit_one, *zip(*args)))
+    return [audit_one(*a) for a in args]
+
+
+def write_outputs(results: list[Any], json_path: str | None, cycles_path: str | None,
+                  report_dir: str | None, argv: list[str]) -> dict[str, Any]:
+    """Build the verdict; write the JSON, the cycles table and the report where asked."""
+    from ..report.verdict import build_verdict, write_verdict
+
+    verdict = build_verdict(results, command=argv)
+    if json_path:
+        write_verdict(json_path, verdict)
+    if cycles_path:
+        from ..report.tables import write_cycles
+
+        write_cycles(cycles_path, results)
+    if report_dir:
+        from ..report.html import write_report
+
+        write_report(report_dir, results, verdict)
+    return verdict
+
+
+LOG_ARG = click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=str))
+CONFIG_OPT = click.option("--config", "config", required=True,
+                          type=click.Path(exists=True, dir_okay=False, path_type=Path),
+                          help="The cell configuration (TOML).")
+
+
+@main.command("verify")
+@LOG_ARG
+@CONFIG_OPT
+@click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the verdict JSON.")
+@click.option("--cycles", "cycles_path", type=click.Path(dir_okay=False),
+              help="Write the per-cycle table (.csv or .parquet).")
+@click.option("--report", "report_dir", type=click.Path(file_okay=False), help="Write the HTML report here.")
+@click.option("--rrd", "rrd", type=click.Path(dir_okay=False, path_type=Path), help="Write a Rerun recording.")
+@click.option("--cloud-every", type=click.IntRange(min=1), default=None,
+              help="With --rrd: keep every N-th cloud away from violations.")
+@click.option("--max-points", type=click.IntRange(min=1), default=None,
+              help="With --rrd: at most N points per cloud away from violations.")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Parallel workers (over several logs).")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
+@guarded
+def verify(logs: tuple[str, ...], config: Path, json_path: str | None, cycles_path: str | None,
+           report_dir: str | None, rrd: Path | None, cloud_every: int | None, max_points: int | None,
+           jobs: int, quiet: bool) -> None:
+    """Check every cycle of each LOG against the combined SSM+PFL bound.
+
+    LOG is an .mcap file or a ROS 2 bag directory; several LOGs are independent recordings.
+
+    \b
+    Exit status: 0 compliant; 1 a cycle exceeds the bound; 2 input error or damaged log;
+    3 no violation but some cycles or intervals could not be verified.
+
+    \b
+    Examples:
+      ssmcheck verify run.mcap --config cell.toml
+      ssmcheck verify run.mcap --config cell.toml --json verdict.json --cycles cycles.parquet \\
+          --report report/ --rrd run.rrd
+      ssmcheck verify shift1/ shift2/ --config cell.toml --jobs 2 --json fleet.json
+    """
+    paths = _log_paths(logs)
+    results = run_audits(paths, config, rrd, jobs, quiet, cloud_every, max_points)
+    verdict = write_outputs(results, json_path, cycles_path, report_dir, ["ssmcheck", "verify", *sys.argv[2:]])
+    if not quiet:
+        print_summary(results, verdict)
+    sys.exit(int(verdict["exit_status"]))
+
+
+@main.command("report")
+@click.argument("log", type=click.Path(path_type=str))
+@CONFIG_OPT
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="Directory for index.html and its figures.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
+@guarded
+def report(log: str, config: Path, out_dir: str, quiet: bool) -> None:
+    """Write the compliance report of LOG (index.html, figures, cycles table) to a directory.
+
+    Exits with the same status as `verify`.
+
+    \b
+    Example:
+      ssmcheck report run.mcap --config cell.toml -o report/
+    """
+    paths = _log_paths([log])
+    results = run_audits(paths, config, None, 1, quiet)
+    verdict = write_outputs(results, None, None, out_dir, ["ssmcheck", "report", *sys.argv[2:]])
+    if not quiet:
+        print_summary(results, verdict)
+        click.echo(f"report: {Path(out_dir) / 'index.html'}")
+    sys.exit(int(verdict["exit_status"]))
