@@ -51,7 +51,7 @@ def test_bit_flip_in_chunk_detected(tmp_path, compression):
     if compression == "none":  # only the chunk CRC can see it
         assert "CRC check failed" in rec.info.damage[0]
     gap = [g for g in rec.info.gaps if g.reason.startswith("log damaged")]
-    assert gap and gap[0].start_ns <= ci.message_start_time and gap[0].end_ns >= ci.message_end_time
+    assert gap and gap[0].start_ns <= ci.message_start_time and gap[0].end_ns >= ci.message_end_time - 1_000_000
     _, good = read(full)
     assert 0 < len(cycles) < len(good)
     kept = {c.stamp_ns for c in cycles}

@@ -54,7 +54,7 @@ def _mutated_log(tmp_path, mutate):
 
 @pytest.mark.parametrize("mutate,match", [
     (lambda m: m.update(data=m["data"][:-1]), "cloud data has .* bytes, its layout needs"),
-    (lambda m: m.update(width=10**9, row_step=17 * 10**9), "its layout needs"),
+    (lambda m: m.update(width=10**8, row_step=17 * 10**8), "its layout needs"),
     (lambda m: m["fields"][0].update(count=3), "count 3"),
     (lambda m: m["fields"][3].update(datatype=7), "'label' must be an integer"),
     (lambda m: m["fields"][0].update(datatype=5), "'x' must be a float"),
