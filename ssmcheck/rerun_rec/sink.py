@@ -172,7 +172,8 @@ class RerunSink:
                  f"{row.get('segment') or ''} -> {row.get('body_region') or ''}").strip()
         self.rec.log(BINDING, rr.Arrows3D(origins=[link], vectors=[human - link],
                                           colors=utilisation_colors(np.array([u])),
-                                          radii=ARROW_RADIUS, labels=[label]))
+                                          radii=ARROW_RADIUS, labels=[label],
+                                          show_labels=not violation))
         if violation:
             self.rec.log(VIOLATION, rr.Arrows3D(origins=[link], vectors=[human - link],
                                                 colors=[VIOLATION_RED], radii=VIOLATION_RADIUS,
