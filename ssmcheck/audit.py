@@ -220,8 +220,13 @@ class _CycleAuditor:
                 row["delta_nominal"] = delta_from_utilisation(u / c.delta_applied) if u > 0 else 1.0
         if ref.segment >= 0:
             r_a, L = state.r_a[ref.segment], state.r_b[ref.segment] - state.r_a[ref.segment]
-            row["binding_link_xyz"] = r_a + ref.s_star * L
-            row["binding_point_xyz"] = np.asarray(humans.points[ref.point], dtype=float)
+            link = r_a + ref.s_star * L
+            point = np.asarray(humans.points[ref.point], dtype=float)
+            row["binding_link_xyz"], row["binding_point_xyz"] = link, point
+            distance = float(np.linalg.norm(point - link))
+            row["binding_distance"] = distance
+            ts = self.cfg.safety.stopping_time
+            row["pfl_speed"] = ref.allowed_speed if ref.close_range else ref.allowed_speed - distance / ts
 
     def _fill_tool(self, row, c: Cycle, tool, qd: np.ndarray) -> None:
         if tool is None or len(c.points) == 0:

@@ -18,7 +18,8 @@ CYCLE_COLUMNS = (
     "min_distance", "segment", "body_region", "delta_ssm", "delta_pfl",
     "utilisation_ssm", "utilisation_pfl", "utilisation_measured", "delta_measured",
     "delta_applied", "delta_nominal", "r", "tool_speed", "tool_distance", "n_points",
-    "n_dropped", "approach_speed", "allowed_speed", "s_star", "close_range",
+    "n_dropped", "approach_speed", "allowed_speed", "binding_distance", "pfl_speed", "s_star",
+    "close_range",
     "checked_velocity", "reason",
 )
 

@@ -47,7 +47,11 @@ def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int |
         sinks.append(RerunSink(rrd, cfg, model, cloud_every=cloud_every, max_points=max_points))
     try:
         with progress_context(show_progress, log.name) as progress:
-            return audit_recording([log], cfg, model, sinks=sinks, progress=progress)
+            result = audit_recording([log], cfg, model, sinks=sinks, progress=progress)
+        if result.info.damage:
+            click.echo(f"ssmcheck: error: {log}: damaged log: {result.info.damage[0]} "
+                       f"({len(result.info.damage)} problem(s); the readable part was verified)", err=True)
+        return result
     except SsmcheckError as exc:
         click.echo(f"ssmcheck: error: {exc.one_line()}", err=True)
         return failed_result([log], cfg, model, exc.one_line())
