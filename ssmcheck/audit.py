@@ -98,7 +98,8 @@ def audit_recording(
     if isinstance(paths, (str, Path)):
         paths = [Path(paths)]
     paths = [Path(p) for p in paths]
-    rec = open_recording(paths, cfg, model.joint_names, model.continuous)
+    rec = open_recording(paths, cfg, model.joint_names, model.continuous,
+                         base_frame=getattr(model, "base_frame", None))
     auditor = _CycleAuditor(cfg, model, rec.info, recording_name(paths), options)
     rows: list[dict[str, Any]] = []
     total = _expected_cycles(rec.info, cfg)
