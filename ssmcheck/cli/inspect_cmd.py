@@ -95,6 +95,12 @@ def inspect_command(log: Path, config_path: Path | None, as_json: bool) -> None:
     """Check that LOG (an .mcap file or a ROS 2 bag directory) is readable and sane.
 
     Exit status 0 when sane, 2 when unreadable or damaged.
+
+    \b
+    Examples:
+      ssmcheck inspect run.mcap
+      ssmcheck inspect run.mcap --config cell.toml          # also segments, labels, gaps
+      ssmcheck inspect bag_dir/ --config cell.toml --json > inspect.json
     """
     from ..config import load_config
     from ..logs.inspect import inspect_log

@@ -18,7 +18,8 @@ from . import guarded, main
 @click.option("--mass", "mass", default=14.0, show_default=True, type=float,
               help="Robot reflected mass m_R [kg].")
 @click.option("--stopping-time", default=0.5, show_default=True, type=float, help="T_s [s].")
-@click.option("--contact", default="quasi-static", show_default=True, type=click.Choice(CONTACT_MODES))
+@click.option("--contact", default="quasi-static", show_default=True, type=click.Choice(CONTACT_MODES),
+              help="Contact model: transient doubles F_max and adds m_H^-1.")
 @click.option("--force-scale", default=1.0, show_default=True, type=float, help="Multiplies F_max, in (0, 1].")
 @click.option("--max-distance", default=0.5, show_default=True, type=float, help="Table range [m].")
 @click.option("--step", default=0.05, show_default=True, type=float, help="Table step [m].")
