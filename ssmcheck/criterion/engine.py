@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from . import _kernel
 from .pfl import maximize_pfl, pfl_at
 from .ratio import maximize_pairs
 from .terms import SegmentTerms, closest_parameter, ratio_at, segment_terms
@@ -64,6 +65,11 @@ def evaluate_cycle(
     pts = np.asarray(humans.points, dtype=float)
     C = np.asarray(humans.C, dtype=float)
     mh = np.asarray(humans.mh_inv, dtype=float)
+    compiled = _kernel.numba_kernel()
+    if compiled is not None:
+        result = _evaluate_compiled(compiled, seg, pts, C, mh, float(stopping_time), float(d_min), cull)
+        if result is not None:
+            return result
     pairs = PairGeometry.build(seg, pts)
     close = (pairs.dist < d_min) | pairs.on_segment
 
@@ -74,8 +80,33 @@ def evaluate_cycle(
     u_comb, kind, binding = comb
     if close_u > u_comb:
         u_comb, kind, binding = close_u, "pfl", close_binding
-    return _assemble(seg, pts, C, mh, stopping_time, pairs.dist, u_comb, kind, binding,
-                     ssm[0], u_pfl, fallbacks + nfb)
+    return _assemble(seg, pts, C, mh, stopping_time, float(pairs.dist.min()), u_comb, kind,
+                     binding, ssm[0], u_pfl, fallbacks + nfb)
+
+
+_EMPTY_VALUES = np.zeros(0)
+_EMPTY_INDEX = np.zeros(0, dtype=np.int64)
+
+
+def _evaluate_compiled(kernel, seg: SegmentTerms, pts, C, mh, T: float, d_min: float, cull: bool):
+    """The cycle through the compiled kernel (_kernel_numba.cycle); None: use the numpy path
+    (a point exactly on a segment)."""
+    c = np.ascontiguousarray
+    args = (c(seg.r_a), c(seg.L), c(seg.w_a), c(seg.dw), c(seg.M_aa), c(seg.M_s), c(seg.M_dd),
+            c(pts), c(C), c(mh), T, d_min, bool(cull))
+    out = kernel.cycle(*args, _EMPTY_VALUES, _EMPTY_INDEX)
+    if out[0] == 2:  # many distinct m_H^-1: group them here
+        values, index = np.unique(mh, return_inverse=True)
+        out = kernel.cycle(*args, c(values), c(index.reshape(-1).astype(np.int64)))
+    status, min_d, u_c, ck, cp, cs, u_s, u_p, close_u, lk, lp, ls, n_fb = out
+    if status != 0:
+        return None
+    u_comb, kind = float(u_c), "combined"
+    binding = (int(ck), int(cp), float(cs)) if ck >= 0 else None
+    if close_u > u_comb:
+        u_comb, kind, binding = float(close_u), "pfl", (int(lk), int(lp), float(ls))
+    return _assemble(seg, pts, C, mh, T, float(min_d), u_comb, kind, binding, float(u_s),
+                     float(u_p), int(n_fb))
 
 
 class PairGeometry:
@@ -298,8 +329,8 @@ def _on_segment_limits(seg, pairs: PairGeometry, C, mh, ssm):
     return best, binding
 
 
-def _assemble(seg, pts, C, mh, T, dist, u, kind, binding, u_ssm, u_pfl, fallbacks) -> CycleEvaluation:
-    min_distance = float(dist.min())
+def _assemble(seg, pts, C, mh, T, min_distance, u, kind, binding, u_ssm, u_pfl,
+              fallbacks) -> CycleEvaluation:
     u_r, u_ssm_r, u_pfl_r = round_up(u), round_up(u_ssm), round_up(u_pfl)
     if binding is None or not u > 0:
         base = _nothing(min_distance)

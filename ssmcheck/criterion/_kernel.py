@@ -1,0 +1,54 @@
+"""Selection of the engine's kernel: the compiled numba kernel or the pure-numpy path.
+
+Environment variable SSMCHECK_KERNEL = "auto" (default: numba if it imports, else numpy),
+"numba" or "numpy"; or call set_kernel() (tests, benchmarks). Both kernels compute the same
+exact quantities (tests/criterion/test_kernels.py checks them against each other).
+"""
+
+from __future__ import annotations
+
+import os
+
+_CHOICES = ("auto", "numba", "numpy")
+_requested = os.environ.get("SSMCHECK_KERNEL", "auto").strip().lower() or "auto"
+_numba_module = None
+_numba_error: str | None = None
+
+
+def _load_numba():
+    """The compiled kernel module, or None (with the reason kept) if numba is unavailable."""
+    global _numba_module, _numba_error
+    if _numba_module is None and _numba_error is None:
+        try:
+            from . import _kernel_numba
+        except Exception as exc:  # numba missing or broken: the numpy path stays exact
+            _numba_error = f"{type(exc).__name__}: {exc}"
+        else:
+            _numba_module = _kernel_numba
+    return _numba_module
+
+
+def set_kernel(name: str) -> None:
+    """Select "auto", "numba" or "numpy" for subsequent evaluate_cycle calls."""
+    global _requested
+    name = name.strip().lower()
+    if name not in _CHOICES:
+        raise ValueError(f"unknown kernel {name!r}: expected one of {', '.join(_CHOICES)}")
+    _requested = name
+
+
+def active_kernel() -> str:
+    """The kernel evaluate_cycle uses now: "numba" or "numpy"."""
+    if _requested == "numpy" or _requested not in _CHOICES:
+        return "numpy"
+    return "numba" if _load_numba() is not None else "numpy"
+
+
+def numba_kernel():
+    """The compiled module when the numba kernel is active, else None."""
+    return _load_numba() if active_kernel() == "numba" else None
+
+
+def unavailable_reason() -> str | None:
+    """Why numba could not be loaded (None if it loaded or was never tried)."""
+    return _numba_error
