@@ -72,8 +72,14 @@ def _render_config(con: Any, cfg: dict, escape: Any) -> None:
         con.print(f"  label {label}: {v['points']} points -> {escape(str(v['region']))}")
     robot = cfg.get("robot")
     if robot:
-        for seg in robot.get("segment_labels", robot.get("segments", [])):
-            con.print(f"  segment {escape(str(seg))}")
+        for seg in robot.get("segments", []):
+            if isinstance(seg, dict):
+                how = "derived from the joint origins" if seg.get("derived") else "from the config"
+                con.print(f"  segment {escape(str(seg.get('label')))} ({how})")
+            else:
+                con.print(f"  segment {escape(str(seg))}")
+        for note in robot.get("notes", []):
+            con.print(f"  robot note: {escape(str(note))}")
     cyc = cfg.get("cycles")
     if cyc and "cycles" in cyc:
         con.print(f"  cycles {cyc['cycles']}, unverifiable {cyc['unverifiable']} "
