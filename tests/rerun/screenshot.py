@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 
 def demo_recording(path: Path) -> None:
-    from conftest import CELL, feed, make_log  # noqa: E402
+    from rr_fakelog import CELL, feed, make_log  # noqa: E402
     from ssmcheck.config import parse_config
     from ssmcheck.rerun_rec import RerunSink
     from ssmcheck.robot import RobotModel

@@ -9,8 +9,8 @@ from hypothesis import given, settings, strategies as st
 from ssmcheck.rerun_rec import RerunSink
 from ssmcheck.rerun_rec.clouds import AUTO_EVERY, AUTO_FULL_CYCLES, CloudSelector, subsample
 
-from conftest import PERIOD, feed, make_log
-from readback import read_rrd
+from rr_fakelog import PERIOD, feed, make_log
+from rr_readback import read_rrd
 
 MS = 1_000_000
 

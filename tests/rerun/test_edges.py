@@ -9,8 +9,8 @@ from ssmcheck.errors import UsageError
 from ssmcheck.rerun_rec import RerunSink
 from ssmcheck.rerun_rec.series import UTILISATION_PLOT_CAP
 
-from conftest import feed, make_log
-from readback import read_rrd
+from rr_fakelog import feed, make_log
+from rr_readback import read_rrd
 
 
 def test_missing_directory_is_a_usage_error(tmp_path, cfg, model):

@@ -8,8 +8,8 @@ import pytest
 from ssmcheck.rerun_rec import RerunSink
 from ssmcheck.rerun_rec.series import SERIES
 
-from conftest import PERIOD, T0, feed, make_log
-from readback import read_rrd, stamps_ns
+from rr_fakelog import PERIOD, T0, feed, make_log
+from rr_readback import read_rrd, stamps_ns
 
 
 @pytest.fixture(scope="module")

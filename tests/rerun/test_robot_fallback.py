@@ -7,8 +7,8 @@ from types import SimpleNamespace
 from ssmcheck.rerun_rec import RerunSink
 from ssmcheck.robot import RobotModel
 
-from conftest import feed, make_log
-from readback import read_rrd
+from rr_fakelog import feed, make_log
+from rr_readback import read_rrd
 
 
 def test_unresolvable_package_uris_are_reported(tmp_path, cfg, model):
