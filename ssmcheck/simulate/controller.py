@@ -42,8 +42,8 @@ class ControllerSettings:
     stopping_time: float = 0.3
     d_min: float = 0.05
     reaction_delay: float = 0.04
-    human_speed: float = 1.6
-    noise_margin: float = 0.02
+    human_speed: float = 0.8
+    noise_margin: float = 0.01
     safety_factor: float = 0.95
     ignored_label: int = 9
     drop_every: float = 2.0
@@ -51,8 +51,9 @@ class ControllerSettings:
 
 
 def approach_dilation(points: np.ndarray, state: RobotState, margin: float) -> np.ndarray:
-    """Move each point toward its nearest robot segment point by `margin` [m] (not past it)."""
-    if len(points) == 0 or margin <= 0:
+    """Move each point toward its nearest robot segment point by `margin` [m] (not past it);
+    a negative margin moves it away."""
+    if len(points) == 0 or margin == 0:
         return points
     L = state.r_b - state.r_a                                              # (S, 3)
     e = points[None, :, :] - state.r_a[:, None, :]                         # (S, P, 3)
@@ -62,7 +63,7 @@ def approach_dilation(points: np.ndarray, state: RobotState, margin: float) -> n
     k = np.argmin(d2, axis=0)
     vec = diff[k, np.arange(len(points))]
     dist = np.sqrt(d2[k, np.arange(len(points))])
-    step = np.minimum(margin, np.maximum(dist - 1e-3, 0.0))
+    step = np.minimum(margin, np.maximum(dist - 1e-3, 0.0)) if margin > 0 else np.full(len(dist), margin)
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = np.where(dist[:, None] > 0, vec / dist[:, None], 0.0)
     return points - step[:, None] * unit
@@ -91,6 +92,8 @@ class Controller:
         if s.fault == "ignore-region":
             keep = labels != s.ignored_label
         margin = s.human_speed * self.period + s.noise_margin
+        if s.fault == "sign":      # n = (r_s - p)/d: the margin pushes points away, approach <-> recede
+            margin = -margin
         pts = approach_dilation(humans.points[keep], state, margin)
         dil = HumanPoints(pts, humans.C[keep], humans.mh_inv[keep], humans.region[keep])
         qd = -qd_nominal if s.fault == "sign" else qd_nominal

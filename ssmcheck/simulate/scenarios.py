@@ -106,13 +106,13 @@ def intrusion_pose(t: float, visits: list[Visit], reaches: list[Reach]) -> Pose:
     """Walking in (facing the robot), working at the station, walking out (back to the robot)."""
     for v in visits:
         if v.arrive - WALK_TIME <= t < v.arrive:                 # walking in
-            x = (t - (v.arrive - WALK_TIME)) / WALK_TIME
+            x = float(_minjerk((t - (v.arrive - WALK_TIME)) / WALK_TIME))
             rx = FAR_X + (STATION[0] - FAR_X) * x
             return Pose(root=(rx, STATION[1] + 0.1 * (1 - x)), heading=np.pi, gait=2 * np.pi * 1.8 * t)
         if v.arrive <= t < v.arrive + v.stay:                    # at the station
             return handover_pose(t, reaches)
         if v.arrive + v.stay <= t < v.arrive + v.stay + WALK_TIME:   # walking out
-            x = (t - v.arrive - v.stay) / WALK_TIME
+            x = float(_minjerk((t - v.arrive - v.stay) / WALK_TIME))
             rx = STATION[0] + (FAR_X - STATION[0]) * x
             return Pose(root=(rx, STATION[1]), heading=0.0, gait=2 * np.pi * 1.8 * t)
     return Pose(root=(FAR_X + 2.0, 0.0), heading=0.0)            # away: out of range

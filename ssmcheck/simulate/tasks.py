@@ -33,7 +33,7 @@ _UR5_WAYPOINTS = [
     [-1.03, -1.445, 1.62, -1.616, -1.753, 0.0],
 ]
 #: nominal durations of the four legs pick->via->hand-over->place->pick [s]
-_LEGS = (0.7, 0.7, 0.7, 1.1)
+_LEGS = (0.55, 0.55, 0.55, 0.85)
 
 
 @dataclass(frozen=True)
