@@ -53,8 +53,14 @@ def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int |
                        f"({len(result.info.damage)} problem(s); the readable part was verified)", err=True)
         return result
     except SsmcheckError as exc:
+        for sink in sinks:
+            sink.abort()
         click.echo(f"ssmcheck: error: {exc.one_line()}", err=True)
         return failed_result([log], cfg, model, exc.one_line())
+    except BaseException:
+        for sink in sinks:
+            sink.abort()
+        raise
 
 
 def run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, quiet: bool,

@@ -103,6 +103,7 @@ def make_result(tmp: Path, name: str = "run.mcap", *, n: int = 300, violate=(), 
         "delta_nominal": np.where(scaling, np.clip(0.8 + 0.2 * np.sin(t), 0, 1.3), np.nan),
         "r": r, "tool_speed": tool_v, "tool_distance": tool_d, "n_points": n_points,
         "n_dropped": rng.integers(0, 3, n), "approach_speed": v, "allowed_speed": allowed_out,
+        "binding_distance": d, "pfl_speed": np.maximum(allowed_out - d / 0.25, 0.0),
         "s_star": rng.random(n), "close_range": d < 0.05, "checked_velocity": "command",
         "reason": np.where(unv, HOSTILE_REASON if hostile else "stale joint state", None),
     })

@@ -75,8 +75,8 @@ def test_other_suffix_is_a_usage_error(result_factory, tmp_path, name):
 
 def test_extra_columns_follow_and_empty_results_still_have_a_header(result_factory, tmp_path):
     r = result_factory(n=5, hostile=False)
-    r.cycles["binding_distance"] = 0.5
-    assert list(cycles_table([r]).columns)[-1] == "binding_distance"
+    r.cycles["extra_evidence"] = 0.5
+    assert list(cycles_table([r]).columns)[-1] == "extra_evidence"
     empty = result_factory(n=0, hostile=False)
     write_cycles(tmp_path / "e.csv", [empty])
     assert pd.read_csv(tmp_path / "e.csv").columns[0] == "log"
