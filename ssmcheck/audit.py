@@ -7,7 +7,10 @@ and the exit status follow (CONTRACT §1, §4, §5). Nothing here prints or exit
 
 from __future__ import annotations
 
+import contextlib
 import math
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Sequence
@@ -54,6 +57,7 @@ class AuditOptions:
 
     cull: bool = True
     batch: int = BATCH
+    jobs: int = 1
 
 
 def is_violation(utilisation: float) -> bool:
@@ -100,19 +104,31 @@ def audit_recording(
     paths = [Path(p) for p in paths]
     rec = open_recording(paths, cfg, model.joint_names, model.continuous,
                          base_frame=getattr(model, "base_frame", None))
-    auditor = _CycleAuditor(cfg, model, rec.info, recording_name(paths), options)
-    rows: list[dict[str, Any]] = []
-    total = _expected_cycles(rec.info, cfg)
-    for cycle, row, state in auditor.run(rec.cycles()):
-        rows.append(row)
-        for sink in sinks:
-            sink.add(cycle, row, state)
-        if progress:
-            progress(len(rows), total)
+    with _pool(options.jobs) as pool:
+        auditor = _CycleAuditor(cfg, model, rec.info, recording_name(paths), options, pool)
+        rows: list[dict[str, Any]] = []
+        total = _expected_cycles(rec.info, cfg)
+        for cycle, row, state in auditor.run(rec.cycles()):
+            rows.append(row)
+            for sink in sinks:
+                sink.add(cycle, row, state)
+            if progress:
+                progress(len(rows), total)
     result = _result(rows, rec.info, cfg, model, auditor)
     for sink in sinks:
         sink.close(result)
     return result
+
+
+@contextlib.contextmanager
+def _pool(jobs: int) -> Iterator[Any]:
+    """A process pool for the engine work when jobs > 1 (engine only: numpy, no pinocchio)."""
+    if jobs <= 1:
+        yield None
+        return
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        yield pool
 
 
 def _expected_cycles(info: RecordingInfo, cfg: CellConfig) -> int | None:
@@ -120,28 +136,58 @@ def _expected_cycles(info: RecordingInfo, cfg: CellConfig) -> int | None:
     return int(st["count"]) if st and st.get("count") else None
 
 
+def evaluate_task(task: tuple) -> tuple[CycleEvaluation | None, CycleEvaluation | None, str | None]:
+    """Engine work of one cycle (picklable, for worker processes): (checked, measured, error)."""
+    state, checked, qd_meas, humans, stopping_time, d_min, cull = task
+    try:
+        ev = evaluate_cycle(state, checked, humans, stopping_time, d_min, cull=cull)
+        ev_meas = None
+        if qd_meas is not None:
+            ev_meas = evaluate_cycle(state, qd_meas, humans, stopping_time, d_min, cull=cull)
+    except (NonRigidSegmentError, FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
+        return None, None, f"engine could not evaluate: {exc}"
+    return ev, ev_meas, None
+
+
+def _evaluate_batch(tasks: list[tuple]) -> list[tuple]:
+    return [evaluate_task(t) for t in tasks]
+
+
 class _CycleAuditor:
-    """Turns cycles into result rows, batching the robot-state computation."""
+    """Turns cycles into result rows: robot states batched here, engine work serial or in a pool.
+
+    With a pool (jobs > 1) batches are pipelined: this process reads and prepares the next
+    batches while workers evaluate the previous ones; results are taken in order, so the
+    output is identical to jobs = 1.
+    """
 
     def __init__(self, cfg: CellConfig, model: Any, info: RecordingInfo, name: str,
-                 options: AuditOptions) -> None:
+                 options: AuditOptions, pool: Any = None) -> None:
         self.cfg, self.model, self.info, self.name, self.options = cfg, model, info, name, options
         self.C, self.mh = cfg.region_constants()
         self.region_names = cfg.region_names()
         self.first_ns: int | None = None
         self.n_fallback = 0
+        self.pool = pool
+        self.jobs = getattr(pool, "_max_workers", 1) if pool is not None else 1
 
     def run(self, cycles: Iterator[Cycle]) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
+        pending: list[tuple[list, Any]] = []
         batch: list[Cycle] = []
         for cycle in cycles:
             batch.append(cycle)
             if len(batch) >= self.options.batch:
-                yield from self._batch(batch)
+                pending.append(self._submit(batch))
                 batch = []
+                while len(pending) > self.jobs:
+                    yield from self._finish(*pending.pop(0))
         if batch:
-            yield from self._batch(batch)
+            pending.append(self._submit(batch))
+        while pending:
+            yield from self._finish(*pending.pop(0))
 
-    def _batch(self, batch: list[Cycle]):
+    def _submit(self, batch: list[Cycle]) -> tuple[list, Any]:
+        """Prepare a batch: states, rows for unverifiable cycles, engine tasks for the rest."""
         if self.first_ns is None:
             self.first_ns = self.info.first_ns if self.info.first_ns is not None else batch[0].stamp_ns
         checkable = [c for c in batch if c.reason is None and c.q is not None and np.all(np.isfinite(c.q))]
@@ -152,13 +198,34 @@ class _CycleAuditor:
             for c, st, tp, tj in zip(checkable, self.model.states(Q), *self.model.tools(Q)):
                 states[id(c)] = st
                 tools[id(c)] = (tp, tj)
+        prepared, tasks = [], []
         for c in batch:
             st = states.get(id(c))
-            row = self._row(c, st, tools.get(id(c)))
-            yield c, row, st
+            item = self._prepare(c, st, tools.get(id(c)))
+            prepared.append(item)
+            if item["task"] is not None:
+                tasks.append(item["task"])
+        if self.pool is not None and tasks:
+            return prepared, self.pool.submit(_evaluate_batch, tasks)
+        return prepared, _evaluate_batch(tasks)
 
-    def _row(self, c: Cycle, state: RobotState | None, tool) -> dict[str, Any]:
+    def _finish(self, prepared: list, results: Any) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
+        results = iter(results.result() if hasattr(results, "result") else results)
+        for item in prepared:
+            c, row, state = item["cycle"], item["row"], item["state"]
+            if item["task"] is not None:
+                ev, ev_meas, error = next(results)
+                if error is not None:
+                    row.update(status="unverifiable", reason=error)
+                else:
+                    self.n_fallback += ev.n_fallback + (ev_meas.n_fallback if ev_meas else 0)
+                    self._fill(row, c, ev, ev_meas, item["humans"], state, item["source"])
+                    self._fill_tool(row, c, item["tool"], item["checked"])
+            yield c, row, state
+
+    def _prepare(self, c: Cycle, state: RobotState | None, tool) -> dict[str, Any]:
         row = empty_row(self.name, c, self.first_ns or 0)
+        item = {"cycle": c, "row": row, "state": state, "tool": tool, "task": None}
         reason = c.reason
         if reason is None and state is None:
             reason = "robot state unavailable or not finite"
@@ -167,22 +234,15 @@ class _CycleAuditor:
             reason = "no usable checked velocity (command or measured)"
         if reason is not None:
             row.update(status="unverifiable", reason=reason)
-            return row
+            return item
         humans = self._humans(c)
-        try:
-            ev = evaluate_cycle(state, checked, humans, self.cfg.safety.stopping_time,
-                                self.cfg.safety.d_min, cull=self.options.cull)
-            ev_meas = None
-            if source == "command" and c.qd_meas is not None and np.all(np.isfinite(c.qd_meas)):
-                ev_meas = evaluate_cycle(state, c.qd_meas, humans, self.cfg.safety.stopping_time,
-                                         self.cfg.safety.d_min, cull=self.options.cull)
-        except (NonRigidSegmentError, FloatingPointError, np.linalg.LinAlgError) as exc:
-            row.update(status="unverifiable", reason=f"engine could not evaluate: {exc}")
-            return row
-        self.n_fallback += ev.n_fallback + (ev_meas.n_fallback if ev_meas else 0)
-        self._fill(row, c, ev, ev_meas, humans, state, source)
-        self._fill_tool(row, c, tool, checked)
-        return row
+        qd_meas = None
+        if source == "command" and c.qd_meas is not None and np.all(np.isfinite(c.qd_meas)):
+            qd_meas = c.qd_meas
+        item.update(humans=humans, source=source, checked=checked,
+                    task=(state, checked, qd_meas, humans, self.cfg.safety.stopping_time,
+                          self.cfg.safety.d_min, self.options.cull))
+        return item
 
     def _checked_velocity(self, c: Cycle) -> tuple[np.ndarray | None, str]:
         if self.info.velocity_source == "command" or self.cfg.topics.joint_command:

@@ -32,9 +32,9 @@ def rrd_path_for(base: Path | None, log: Path, several: bool) -> Path | None:
 
 
 def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int | None,
-              max_points: int | None, show_progress: bool) -> Any:
+              max_points: int | None, show_progress: bool, jobs: int = 1) -> Any:
     """Audit one LOG (in this process or a worker); input errors become a failed result."""
-    from ..audit import audit_recording, failed_result
+    from ..audit import AuditOptions, audit_recording, failed_result
     from ..config import load_config
     from ..robot import RobotModel
 
@@ -47,7 +47,8 @@ def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int |
         sinks.append(RerunSink(rrd, cfg, model, cloud_every=cloud_every, max_points=max_points))
     try:
         with progress_context(show_progress, log.name) as progress:
-            result = audit_recording([log], cfg, model, sinks=sinks, progress=progress)
+            result = audit_recording([log], cfg, model, sinks=sinks, progress=progress,
+                                     options=AuditOptions(jobs=jobs))
         if result.info.damage:
             click.echo(f"ssmcheck: error: {log}: damaged log: {result.info.damage[0]} "
                        f"({len(result.info.damage)} problem(s); the readable part was verified)", err=True)
@@ -72,8 +73,9 @@ def run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, quie
     RobotModel.from_config(load_config(config))  # config and model errors: exit 2 before any work
     several = len(logs) > 1
     show = not quiet and sys.stdout.isatty()
-    args = [(log, config, rrd_path_for(rrd, log, several), cloud_every, max_points, show and jobs <= 1)
-            for log in logs]
+    inner_jobs = jobs if not several else 1  # one log: parallel over its cycles; several: over logs
+    args = [(log, config, rrd_path_for(rrd, log, several), cloud_every, max_points,
+             show and (jobs <= 1 or not several), inner_jobs) for log in logs]
     if jobs > 1 and several:
         with ProcessPoolExecutor(max_workers=min(jobs, len(logs))) as pool:
             return list(pool.map(audit_one, *zip(*args)))
@@ -99,6 +101,17 @@ def write_outputs(results: list[Any], json_path: str | None, cycles_path: str | 
     return verdict
 
 
+def command_line(name: str, logs: Sequence[str], options: dict[str, Any]) -> list[str]:
+    """The command as given, rebuilt from the parsed parameters (recorded in the verdict)."""
+    argv = ["ssmcheck", name, *[str(x) for x in logs]]
+    for key, value in options.items():
+        if value is None or value is False:
+            continue
+        flag = "--" + key.replace("_", "-")
+        argv += [flag] if value is True else [flag, str(value)]
+    return argv
+
+
 LOG_ARG = click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=str))
 CONFIG_OPT = click.option("--config", "config", required=True,
                           type=click.Path(exists=True, dir_okay=False, path_type=Path),
@@ -118,7 +131,7 @@ CONFIG_OPT = click.option("--config", "config", required=True,
 @click.option("--max-points", type=click.IntRange(min=1), default=None,
               help="With --rrd: at most N points per cloud away from violations.")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), default=1, show_default=True,
-              help="Parallel workers (over several logs).")
+              help="Parallel worker processes: over the cycles of one log, or over several logs.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
 @guarded
 def verify(logs: tuple[str, ...], config: Path, json_path: str | None, cycles_path: str | None,
@@ -141,7 +154,10 @@ def verify(logs: tuple[str, ...], config: Path, json_path: str | None, cycles_pa
     """
     paths = _log_paths(logs)
     results = run_audits(paths, config, rrd, jobs, quiet, cloud_every, max_points)
-    verdict = write_outputs(results, json_path, cycles_path, report_dir, ["ssmcheck", "verify", *sys.argv[2:]])
+    argv = command_line("verify", logs, {"config": config, "json": json_path, "cycles": cycles_path,
+                                         "report": report_dir, "rrd": rrd, "cloud_every": cloud_every,
+                                         "max_points": max_points, "jobs": jobs, "quiet": quiet})
+    verdict = write_outputs(results, json_path, cycles_path, report_dir, argv)
     if not quiet:
         print_summary(results, verdict)
     sys.exit(int(verdict["exit_status"]))
@@ -165,7 +181,8 @@ def report(log: str, config: Path, out_dir: str, quiet: bool) -> None:
     """
     paths = _log_paths([log])
     results = run_audits(paths, config, None, 1, quiet)
-    verdict = write_outputs(results, None, None, out_dir, ["ssmcheck", "report", *sys.argv[2:]])
+    argv = command_line("report", [log], {"config": config, "output": out_dir, "quiet": quiet})
+    verdict = write_outputs(results, None, None, out_dir, argv)
     if not quiet:
         print_summary(results, verdict)
         click.echo(f"report: {Path(out_dir) / 'index.html'}")
