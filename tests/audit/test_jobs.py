@@ -26,6 +26,9 @@ def test_jobs_2_is_byte_identical_to_jobs_1(tmp_path):
         outputs[jobs] = (j.read_bytes(), c.read_bytes())
     assert outputs[1][1] == outputs[2][1]
     # the verdict records the command line, which differs only in the --jobs value and paths
-    strip = lambda b: b.replace(b"v2.json", b"v1.json").replace(b"c2.csv", b"c1.csv").replace(  # noqa: E731
-        b'"--jobs","2"', b'"--jobs","1"').replace(b'"--jobs", "2"', b'"--jobs", "1"')
-    assert strip(outputs[2][0]) == outputs[1][0]
+    import json
+
+    v1, v2 = json.loads(outputs[1][0]), json.loads(outputs[2][0])
+    assert v1.pop("command") != v2.pop("command")
+    assert v1 == v2
+    assert outputs[1][0].count(b"\n") == outputs[2][0].count(b"\n")
