@@ -62,11 +62,7 @@ def _register() -> None:
     import importlib
 
     for name in ("limits", "verify", "inspect_cmd", "view", "simulate_cmd", "compare"):
-        try:
-            importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"{__name__}.{name}":
-                raise
+        importlib.import_module(f"{__name__}.{name}")
 
 
 _register()
