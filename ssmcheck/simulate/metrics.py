@@ -37,9 +37,10 @@ def tool_metric(tool_pos: np.ndarray, tool_jac: np.ndarray, qd: np.ndarray, poin
     return r, v, d
 
 
-def cycle_metrics(paths: Sequence[str | Path], cfg: CellConfig, model) -> pd.DataFrame:
+def cycle_metrics(paths: Sequence[str | Path], cfg: CellConfig, model, evaluate: bool = True) -> pd.DataFrame:
     """One row per cycle: t [s], status, utilisation (command and measured), delta,
-    delta_ssm, delta_pfl, delta_applied, r [1/s], tool_speed [m/s], tool_distance [m], n_points."""
+    delta_ssm, delta_pfl, delta_applied, r [1/s], tool_speed [m/s], tool_distance [m], n_points.
+    evaluate=False skips the engine (only r and the tool speed; status is then "unchecked")."""
     rec = open_recording([Path(p) for p in paths], cfg, model.joint_names, model.continuous, model.base_frame)
     C, mh = cfg.region_constants()
     ts, dmin = cfg.safety.stopping_time, cfg.safety.d_min
@@ -51,6 +52,12 @@ def cycle_metrics(paths: Sequence[str | Path], cfg: CellConfig, model) -> pd.Dat
         if cyc.reason is not None or cyc.q is None or cyc.qd_cmd is None:
             rows.append({**row, "status": "unverifiable"})
             continue
+        pos, jac = model.tool(cyc.q)
+        r, v, d = tool_metric(pos, jac, cyc.qd_cmd, cyc.points)
+        row.update(r=r, tool_speed=v, tool_distance=d)
+        if not evaluate:
+            rows.append({**row, "status": "unchecked"})
+            continue
         state = model.state(cyc.q)
         humans = HumanPoints(cyc.points, C[cyc.region], mh[cyc.region], cyc.region)
         ev = evaluate_cycle(state, cyc.qd_cmd, humans, ts, dmin)
@@ -59,9 +66,6 @@ def cycle_metrics(paths: Sequence[str | Path], cfg: CellConfig, model) -> pd.Dat
             um = evaluate_cycle(state, cyc.qd_meas, humans, ts, dmin).utilisation
             row["utilisation_measured"] = um
             u = max(u, um)
-        pos, jac = model.tool(cyc.q)
-        r, v, d = tool_metric(pos, jac, cyc.qd_cmd, cyc.points)
         rows.append({**row, "status": "violation" if u > 1 + 1e-9 else "ok", "utilisation": ev.utilisation,
-                     "delta": ev.delta, "delta_ssm": ev.delta_ssm, "delta_pfl": ev.delta_pfl,
-                     "r": r, "tool_speed": v, "tool_distance": d})
+                     "delta": ev.delta, "delta_ssm": ev.delta_ssm, "delta_pfl": ev.delta_pfl})
     return pd.DataFrame(rows)
