@@ -11,10 +11,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ssmcheck.criterion import evaluate_cycle
+from ssmcheck.criterion import _kernel, evaluate_cycle
 
 from .cases import random_cycle
 from .reference import batch_ratio, batch_reference, cycle_reference
@@ -112,21 +113,33 @@ def _tally() -> dict:
     return dict(cycles=0, pairs=0, close=0, transient=0, binding=0, s_star=0)
 
 
-def test_random_pairs_match_reference():
-    tally = _tally()
+@pytest.fixture(params=["numba", "numpy"])
+def kernel(request):
+    """Both engine kernels (the compiled one falls back to numpy if numba is unavailable)."""
+    _kernel.set_kernel(request.param)
+    yield _kernel.active_kernel()
+    _kernel.set_kernel("auto")
 
-    @settings(max_examples=PAIR_EXAMPLES, deadline=None, derandomize=True, database=None)
+
+def test_random_pairs_match_reference(kernel):
+    """10,000 single pairs on the compiled kernel (the production path); 2,000 on numpy."""
+    tally = _tally()
+    examples = PAIR_EXAMPLES if kernel == "numba" else PAIR_EXAMPLES // 5
+
+    @settings(max_examples=examples, deadline=None, derandomize=True, database=None)
     @given(seed=SEEDS)
     def one_batch(seed):
         _run(seed, PAIRS_PER_EXAMPLE, lambda rng: (1, 1), tally)
 
     one_batch()
-    assert tally["pairs"] >= 10_000, tally
-    assert tally["close"] >= 1000 and tally["transient"] >= 1000, tally
-    assert tally["binding"] >= 4000 and tally["s_star"] >= 3000, tally
+    want = PAIRS_PER_EXAMPLE * examples
+    assert want >= (10_000 if kernel == "numba" else 2_000)
+    assert tally["pairs"] >= want, tally
+    assert tally["close"] >= want // 10 and tally["transient"] >= want // 10, tally
+    assert tally["binding"] >= 0.4 * want and tally["s_star"] >= 0.3 * want, tally
 
 
-def test_random_cycles_match_reference():
+def test_random_cycles_match_reference(kernel):
     tally = _tally()
 
     @settings(max_examples=CYCLE_EXAMPLES, deadline=None, derandomize=True, database=None)
@@ -139,3 +152,28 @@ def test_random_cycles_match_reference():
     assert tally["cycles"] >= 500, tally
     assert tally["close"] >= 100 and tally["transient"] >= 100, tally
     assert tally["binding"] >= 250, tally
+
+
+def test_checker_can_fail():
+    """The comparison rejects an evaluation that is off by 1e-8 in delta or binds elsewhere."""
+    import dataclasses
+
+    rng = np.random.default_rng(4)
+    bad = 0
+    for _ in range(40):
+        c = random_cycle(rng, 3, 6, close=False, contact="quasi-static", n=5)
+        _, _, arrays = c.pair_arrays()
+        ref = cycle_reference(batch_reference(arrays, c.d_min), slice(None), c.humans.n_points)
+        ev = evaluate_cycle(c.state, c.qd, c.humans, c.T, c.d_min)
+        check_cycle(ev, ref, arrays, c.humans.n_points)
+        if not (ev.delta < 1 and ref["gap"] > 1e-6):
+            continue
+        worse = [dataclasses.replace(ev, delta=ev.delta * (1 + 1e-8)),
+                 dataclasses.replace(ev, utilisation=ev.utilisation * (1 - 1e-8)),
+                 dataclasses.replace(ev, s_star=min(ev.s_star + 0.01, 1.0) if ev.s_star < 1 else 0.99),
+                 dataclasses.replace(ev, point=(ev.point + 1) % c.humans.n_points)]
+        for w in worse:
+            with pytest.raises(AssertionError):
+                check_cycle(w, ref, arrays, c.humans.n_points)
+        bad += 1
+    assert bad >= 5
