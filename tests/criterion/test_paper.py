@@ -182,7 +182,7 @@ def test_random_pairs_paper_equals_engine(seed):
     paper's check accepts the engine's delta and rejects delta (1 + 1e-6)."""
     rng = np.random.default_rng(seed)
     checked = 0
-    for _ in range(8):
+    for _ in range(80):
         n = int(rng.integers(1, 8))
         r_a, r_b, J_a, J_b = random_rigid_segment(rng, n)
         p = r_a + rng.uniform(-0.2, 1.2) * (r_b - r_a) + rng.normal(size=3) * 0.3
@@ -194,4 +194,6 @@ def test_random_pairs_paper_equals_engine(seed):
         if ev.delta < 1:
             assert brackets_delta(pair, ev.delta, "corrected")
             checked += 1
-    assert checked >= 0
+            if checked == 5:
+                break
+    assert checked >= 3
