@@ -332,6 +332,62 @@ def _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, e0x, e0y, e0z, C, mh, T, work, chain,
 
 
 @njit(**_OPT)
+def _line_bound(k, L, w_a, dw, e0x, e0y, e0z, c, T):
+    """Upper bound of the ratio on [0, 1] with the C sqrt(Q) term replaced by its lower bound c.
+
+    About the closest line point s_c (t = s - s_c): D = D_c + |L|^2 t^2 exactly and
+    alpha = alpha_c + a1 t - (L . dw) t^2 <= A + a1 t, A = alpha_c + |L . dw| h^2 (L . dw = 0 for
+    a rigid segment). g(t) = (A + a1 t) / (D/T + c) is maximised in closed form (its stationary
+    points solve a1 |L|^2 t^2 + 2 A |L|^2 t - a1 (D_c + c T) = 0); rounding slack is added.
+    """
+    Lx, Ly, Lz = L[k, 0], L[k, 1], L[k, 2]
+    LL = Lx * Lx + Ly * Ly + Lz * Lz
+    s_c = (e0x * Lx + e0y * Ly + e0z * Lz) / LL if LL > 0 else 0.0
+    ecx, ecy, ecz = e0x - s_c * Lx, e0y - s_c * Ly, e0z - s_c * Lz
+    wcx = w_a[k, 0] + s_c * dw[k, 0]
+    wcy = w_a[k, 1] + s_c * dw[k, 1]
+    wcz = w_a[k, 2] + s_c * dw[k, 2]
+    t_lo, t_hi = -s_c, 1.0 - s_c
+    h2 = max(t_lo * t_lo, t_hi * t_hi)
+    Ldw = Lx * dw[k, 0] + Ly * dw[k, 1] + Lz * dw[k, 2]
+    A = (ecx * wcx + ecy * wcy + ecz * wcz) + abs(Ldw) * h2
+    a1 = (ecx * dw[k, 0] + ecy * dw[k, 1] + ecz * dw[k, 2]) - (Lx * wcx + Ly * wcy + Lz * wcz)
+    D_c = ecx * ecx + ecy * ecy + ecz * ecz
+    slack_num = 1e-13 * (abs(A) + abs(a1) * math.sqrt(h2))
+    slack_D = 1e-13 * (e0x * e0x + e0y * e0y + e0z * e0z + s_c * s_c * LL)
+    K = D_c + c * T
+    best = -np.inf
+    for i in range(4):
+        if i == 0:
+            t = t_lo
+        elif i == 1:
+            t = t_hi
+        else:
+            if LL > 0 and a1 != 0.0:
+                # a1 LL t^2 + 2 A LL t - a1 K = 0, stable roots
+                b = A * LL
+                disc = math.sqrt(b * b + a1 * a1 * LL * K)
+                q = -(b + disc) if b >= 0 else -(b - disc)
+                t = (q / (a1 * LL)) if i == 2 else ((-a1 * K) / q if q != 0.0 else 0.0)
+            elif i == 2:
+                t = 0.0
+            else:
+                continue
+            if not np.isfinite(t):
+                continue
+            t = min(max(t, t_lo), t_hi)
+        num = A + a1 * t + slack_num
+        den = max(D_c + LL * t * t - slack_D, 0.0) / T + c
+        if den > 0:
+            g = num / den
+        else:
+            g = np.inf if num > 0 else 0.0
+        if g > best:
+            best = g
+    return best * (1.0 + 1e-12) if best > 0 else best
+
+
+@njit(**_OPT)
 def _quadratic_min(c0, c1, c2):
     """Minimum over s in [0, 1] of c0 + c1 s + c2 s^2."""
     m = min(c0, c0 + c1 + c2)
@@ -343,8 +399,9 @@ def _quadratic_min(c0, c1, c2):
 
 
 @njit(**_OPT)
-def _q_upper_bound(k, L, Maa, Ms, Mdd, e0x, e0y, e0z, C, mh, T, a_max, D_min):
-    """a_max / (D_min/T + C sqrt(Q_min)), Q_min a rounded-down lower bound of Q on [0, 1]."""
+def _pfl_floor(k, L, Maa, Ms, Mdd, e0x, e0y, e0z, C, mh):
+    """C sqrt(Q_min) / d-free part of the allowed speed: Q_min a rounded-down lower bound of
+    Q(s) = e^T M(s) e + m_H^-1 D(s) on [0, 1] (the full quartic)."""
     Lx, Ly, Lz = L[k, 0], L[k, 1], L[k, 2]
     d0 = e0x * e0x + e0y * e0y + e0z * e0z
     d1 = -2.0 * (e0x * Lx + e0y * Ly + e0z * Lz)
@@ -365,8 +422,7 @@ def _q_upper_bound(k, L, Maa, Ms, Mdd, e0x, e0y, e0z, C, mh, T, a_max, D_min):
     q_min -= 1e-9 * (abs(c0) + abs(c1) + abs(c2) + abs(c3) + abs(c4))
     if q_min < 0.0:
         q_min = 0.0
-    den = D_min * (1.0 - 1e-9) / T + C * math.sqrt(q_min)
-    return a_max / den if den > 0 else np.inf
+    return C * math.sqrt(q_min) * (1.0 - 1e-12)
 
 
 # ----------------------------------------------------------------------------- pure PFL
@@ -477,6 +533,37 @@ def _distinct(values, index):
 
 
 @njit(**_OPT)
+def _geometry(r_a, L, w_a, dw, pts, Dm, amax):
+    """Squared distance to the segment D_min and a_max = max(alpha(0), alpha(1)) of every pair."""
+    S = L.shape[0]
+    P = pts.shape[0]
+    px = np.ascontiguousarray(pts[:, 0])
+    py = np.ascontiguousarray(pts[:, 1])
+    pz = np.ascontiguousarray(pts[:, 2])
+    for k in range(S):
+        Lx, Ly, Lz = L[k, 0], L[k, 1], L[k, 2]
+        LL = Lx * Lx + Ly * Ly + Lz * Lz
+        inv_LL = 1.0 / LL if LL > 0 else 0.0
+        rx, ry, rz = r_a[k, 0], r_a[k, 1], r_a[k, 2]
+        wax, way, waz = w_a[k, 0], w_a[k, 1], w_a[k, 2]
+        wbx, wby, wbz = wax + dw[k, 0], way + dw[k, 1], waz + dw[k, 2]
+        Lwb = Lx * wbx + Ly * wby + Lz * wbz
+        Dk = Dm[k]
+        ak = amax[k]
+        for p in range(P):
+            ex = px[p] - rx
+            ey = py[p] - ry
+            ez = pz[p] - rz
+            t = (ex * Lx + ey * Ly + ez * Lz) * inv_LL
+            s_cl = min(max(t, 0.0), 1.0)
+            cx = ex - s_cl * Lx
+            cy = ey - s_cl * Ly
+            cz = ez - s_cl * Lz
+            Dk[p] = cx * cx + cy * cy + cz * cz
+            ak[p] = max(ex * wax + ey * way + ez * waz, (ex * wbx + ey * wby + ez * wbz) - Lwb)
+
+
+@njit(**_OPT)
 def _pfl_ratio(u, C):
     if C > 0:
         return u / C
@@ -488,7 +575,7 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     """One cycle. mh_vals/mh_idx: distinct m_H^-1 and each point's column (empty: computed here).
 
     Returns (status, min_distance, u_comb, seg, point, s, u_ssm, u_pfl, close_u, close_seg,
-    close_point, close_s, n_fallback); status 1: a point lies on a segment (use the numpy path);
+    close_point, close_s, n_fallback, n_exact); status 1: a point lies on a segment (use the numpy path);
     status 2: too many distinct m_H^-1 (pass mh_vals/mh_idx).
     """
     S = L.shape[0]
@@ -498,13 +585,14 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
         mh_idx = np.empty(P, dtype=np.int64)
         mh_vals, ok = _distinct(mh, mh_idx)
         if not ok:
-            return 2, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0
+            return 2, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
     work = np.zeros(8)
     chain = np.zeros((8, 8))
     b1 = np.zeros(_BUF)
     b2 = np.zeros(_BUF)
     roots = np.zeros(2 * _BUF)
     n_fb = 0
+    n_exact = 0  # pairs maximised exactly (SSM-alone and combined), for benchmarks
     # pure PFL table per (segment, distinct m_H^-1)
     M = mh_vals.shape[0]
     U = np.empty((S, M))
@@ -520,54 +608,46 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     u_pfl = -np.inf
     for p in range(P):
         u_pfl = max(u_pfl, _pfl_ratio(umax[mh_idx[p]], C[p]))
-    # pass 1: geometry of every pair, close-range PFL, picks for the lower bound
+    # pass 1: geometry of every pair (branch-free, vectorisable), then a scan for the minimum
+    # distance, points on a segment, close-range PFL and the picks for the lower bound
     Dm = np.empty((S, P))
     amax = np.empty((S, P))
-    min_d = np.inf
+    _geometry(r_a, L, w_a, dw, pts, Dm, amax)
+    min_D = np.inf
+    dmin2 = d_min * d_min * (1.0 + 1e-12)
     close_u, close_d, cl_k, cl_p, cl_s = -np.inf, np.inf, -1, -1, nan
-    pick_ub, pick_ub_k, pick_ub_p = -np.inf, -1, -1
+    pick_ub_a, pick_ub_D, pick_ub_k, pick_ub_p = 0.0, 1.0, -1, -1
     pick_d, pick_d_k, pick_d_p = np.inf, -1, -1
     pick_a, pick_a_k, pick_a_p = -np.inf, -1, -1
     any_cand = False
     for k in range(S):
-        Lx, Ly, Lz = L[k, 0], L[k, 1], L[k, 2]
-        LL = Lx * Lx + Ly * Ly + Lz * Lz
-        inv_LL = 1.0 / LL if LL > 0 else 0.0
-        wax, way, waz = w_a[k, 0], w_a[k, 1], w_a[k, 2]
-        wbx, wby, wbz = wax + dw[k, 0], way + dw[k, 1], waz + dw[k, 2]
-        Lwb = Lx * wbx + Ly * wby + Lz * wbz
         for p in range(P):
-            ex = pts[p, 0] - r_a[k, 0]
-            ey = pts[p, 1] - r_a[k, 1]
-            ez = pts[p, 2] - r_a[k, 2]
-            s_cl = min(max((ex * Lx + ey * Ly + ez * Lz) * inv_LL, 0.0), 1.0)
-            cx, cy, cz = ex - s_cl * Lx, ey - s_cl * Ly, ez - s_cl * Lz
-            D = cx * cx + cy * cy + cz * cz
-            if D == 0.0:
-                return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0
-            d = math.sqrt(D)
-            min_d = min(min_d, d)
-            a = max(ex * wax + ey * way + ez * waz, (ex * wbx + ey * wby + ez * wbz) - Lwb)
-            Dm[k, p] = D
-            amax[k, p] = a
-            if d < d_min:
-                m = mh_idx[p]
-                pr = _pfl_ratio(U[k, m], C[p])
-                if pr > close_u or (pr == close_u and d < close_d):
-                    close_u, close_d, cl_k, cl_p, cl_s = pr, d, k, p, Us[k, m]
+            D = Dm[k, p]
+            if D < min_D:
+                min_D = D
+            if D <= dmin2:
+                if D == 0.0:
+                    return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
+                d = math.sqrt(D)
+                if d < d_min:
+                    m = mh_idx[p]
+                    pr = _pfl_ratio(U[k, m], C[p])
+                    if pr > close_u or (pr == close_u and d < close_d):
+                        close_u, close_d, cl_k, cl_p, cl_s = pr, d, k, p, Us[k, m]
+            a = amax[k, p]
             if a > 0:
                 any_cand = True
-                ub = T * a / D
-                if ub > pick_ub:
-                    pick_ub, pick_ub_k, pick_ub_p = ub, k, p
+                if a * pick_ub_D > pick_ub_a * D:  # T a / D larger, without a division
+                    pick_ub_a, pick_ub_D, pick_ub_k, pick_ub_p = a, D, k, p
                 if D < pick_d:
                     pick_d, pick_d_k, pick_d_p = D, k, p
                 if a > pick_a:
                     pick_a, pick_a_k, pick_a_p = a, k, p
+    min_d = math.sqrt(min_D)  # sqrt is monotone and correctly rounded: = min of the distances
     best_c, ck, cp, cs = 0.0, -1, -1, nan
     best_s = 0.0
     if not any_cand:
-        return 0, min_d, best_c, ck, cp, cs, best_s, u_pfl, close_u, cl_k, cl_p, cl_s, n_fb
+        return 0, min_d, best_c, ck, cp, cs, best_s, u_pfl, close_u, cl_k, cl_p, cl_s, n_fb, n_exact
     # lower bounds of the combined and SSM-alone maxima: exact maxima of the picks
     thr_c = -np.inf
     thr_s = -np.inf
@@ -597,28 +677,38 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
             if not a > 0:
                 continue
             D = Dm[k, p]
-            ub = T * a / D
-            if ub < thr_s and ub < thr_c:
+            ta = T * a  # T a / D >= thr  <=>  T a >= thr D  (D > 0)
+            ok_s = ta >= thr_s * D
+            ok_c = ta >= thr_c * D
+            if not (ok_s or ok_c):
                 continue
             ex = pts[p, 0] - r_a[k, 0]
             ey = pts[p, 1] - r_a[k, 1]
             ez = pts[p, 2] - r_a[k, 2]
-            if ub >= thr_s:
+            if cull:  # the closed-form bound without the PFL term bounds both ratios
+                g0 = _line_bound(k, L, w_a, dw, ex, ey, ez, 0.0, T)
+                ok_s = ok_s and g0 >= thr_s
+                ok_c = ok_c and g0 >= thr_c
+            if ok_s:
                 u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T,
                                      work, chain, b1, b2, roots)
                 n_fb += fb
+                n_exact += 1
                 if u > best_s:
                     best_s = u
                     if cull:
                         thr_s = max(thr_s, u * (1.0 - CULL_SLACK))
-            if ub >= thr_c:
-                if cull and _q_upper_bound(k, L, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T, a, D) < thr_c:
-                    continue
+            if ok_c and ta >= thr_c * D:
+                if cull:
+                    c = _pfl_floor(k, L, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p])
+                    if _line_bound(k, L, w_a, dw, ex, ey, ez, c, T) < thr_c:
+                        continue
                 u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T,
                                      work, chain, b1, b2, roots)
                 n_fb += fb
+                n_exact += 1
                 if u > best_c:
                     best_c, ck, cp, cs = u, k, p, s
                     if cull:
                         thr_c = max(thr_c, u * (1.0 - CULL_SLACK))
-    return 0, min_d, best_c, ck, cp, cs, best_s, u_pfl, close_u, cl_k, cl_p, cl_s, n_fb
+    return 0, min_d, best_c, ck, cp, cs, best_s, u_pfl, close_u, cl_k, cl_p, cl_s, n_fb, n_exact

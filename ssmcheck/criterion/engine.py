@@ -98,7 +98,7 @@ def _evaluate_compiled(kernel, seg: SegmentTerms, pts, C, mh, T: float, d_min: f
     if out[0] == 2:  # many distinct m_H^-1: group them here
         values, index = np.unique(mh, return_inverse=True)
         out = kernel.cycle(*args, c(values), c(index.reshape(-1).astype(np.int64)))
-    status, min_d, u_c, ck, cp, cs, u_s, u_p, close_u, lk, lp, ls, n_fb = out
+    status, min_d, u_c, ck, cp, cs, u_s, u_p, close_u, lk, lp, ls, n_fb, _n_exact = out
     if status != 0:
         return None
     u_comb, kind = float(u_c), "combined"
