@@ -425,7 +425,7 @@ def _parse_labels(r: _Reader, regions: Mapping[str, BodyRegion]) -> tuple[dict[i
             raise r.fail(key, f"unknown body region {value!r} (known: {', '.join(regions)}, {STRICTEST})")
         labels[label] = value
     if not labels:
-        raise r.fail("", "at least one label id must map to a body region")
+        raise ConfigError("at least one label id must map to a body region", file=r.file, where="[labels]")
     both = ignore & set(labels)
     if both:
         raise r.fail("ignore", f"label ids both mapped and ignored: {sorted(both)}")

@@ -36,14 +36,26 @@ class Sample:
 
 
 class Series:
-    """A stamp-sorted buffer of samples with bounded length (see prune)."""
+    """A stamp-sorted buffer of samples with bounded length (see prune).
 
-    def __init__(self) -> None:
+    Samples arrive in log-time order; a sample stamped at or before the newest stamp so far
+    (the clock went back, or two different samples share a stamp) makes the stretch
+    [stamp - margin, newest + margin] [ns] suspect: cycles there are unverifiable (see
+    `suspect_at`). An exact repeat of the newest sample is dropped. margin None: not tracked.
+    """
+
+    def __init__(self, margin: int | None = None) -> None:
         self.stamps: list[int] = []
         self.samples: list[Sample] = []
         self.max_stamp: int | None = None
+        self.margin = margin
+        self.suspect: list[tuple[int, int, str]] = []
 
     def add(self, s: Sample) -> None:
+        if self.margin is not None and self.max_stamp is not None and s.stamp_ns <= self.max_stamp:
+            if self._repeat(s):
+                return
+            self._mark(s.stamp_ns, self.max_stamp)
         if not self.stamps or s.stamp_ns >= self.stamps[-1]:
             self.stamps.append(s.stamp_ns)
             self.samples.append(s)
@@ -52,6 +64,33 @@ class Series:
             self.stamps.insert(i, s.stamp_ns)
             self.samples.insert(i, s)
         self.max_stamp = s.stamp_ns if self.max_stamp is None else max(self.max_stamp, s.stamp_ns)
+
+    def _repeat(self, s: Sample) -> bool:
+        """True when s repeats the newest sample exactly (same stamp, values and velocities)."""
+        last = self.samples[-1] if self.samples else None
+        if last is None or last.stamp_ns != s.stamp_ns:
+            return False
+        same_v = (last.velocity is None) == (s.velocity is None) and (
+            s.velocity is None or np.array_equal(last.velocity, s.velocity, equal_nan=True))
+        return same_v and np.array_equal(last.values, s.values, equal_nan=True)
+
+    def _mark(self, stamp: int, newest: int) -> None:
+        assert self.margin is not None
+        lo, hi = stamp - self.margin, newest + self.margin
+        why = (f"stamp {stamp} repeated with different values" if stamp == newest else
+               f"stamp went back by {(newest - stamp) / 1e9:.3f} s")
+        if self.suspect and lo <= self.suspect[-1][1]:
+            plo, phi, pwhy = self.suspect[-1]
+            self.suspect[-1] = (min(plo, lo), max(phi, hi), pwhy)
+        else:
+            self.suspect.append((lo, hi, why))
+
+    def suspect_at(self, t: int) -> str | None:
+        """Why stamp t [ns] lies in a stretch with non-monotonic stamps, or None."""
+        for lo, hi, why in self.suspect:
+            if lo <= t <= hi:
+                return why
+        return None
 
     def at_or_before(self, t: int) -> Sample | None:
         i = bisect.bisect_right(self.stamps, t)
@@ -67,6 +106,8 @@ class Series:
         if i > 0:
             del self.stamps[:i]
             del self.samples[:i]
+        if self.suspect and self.suspect[0][1] < cutoff - KEEP_NS:
+            self.suspect = [x for x in self.suspect if x[1] >= cutoff - KEEP_NS]
 
 
 @dataclass(order=True)
@@ -82,13 +123,15 @@ class PendingCloud:
     n_dropped: int = field(compare=False, default=0)
     n_nonfinite: int = field(compare=False, default=0)
     n_raw: int = field(compare=False, default=0)
+    stamp_problem: str = field(compare=False, default="")
 
 
 def interpolate(a: np.ndarray, b: np.ndarray, w: float, continuous: np.ndarray) -> np.ndarray:
     """(1 - w) a + w b, with continuous joints along the shorter arc of the circle [rad]."""
-    d = b - a
-    d = np.where(continuous, (d + math.pi) % (2 * math.pi) - math.pi, d)
-    return a + w * d
+    with np.errstate(invalid="ignore", over="ignore"):  # inf / NaN states: caught by the caller
+        d = b - a
+        d = np.where(continuous, (d + math.pi) % (2 * math.pi) - math.pi, d)
+        return a + w * d
 
 
 class CycleAssembler:
@@ -102,7 +145,10 @@ class CycleAssembler:
         self.continuous = np.asarray(continuous, dtype=bool)
         self.has_command, self.has_scaling = has_command, has_scaling
         self.state_topic, self.command_topic = state_topic, command_topic
-        self.states, self.commands, self.scaling = Series(), Series(), Series()
+        self.states = Series(self.max_state_age)
+        self.commands = Series(self.max_command_age)
+        self.scaling = Series()
+        self.max_cloud_stamp: int | None = None
         self.pending: list[PendingCloud] = []
         self.index = 0
         self.last_emitted: int | None = None
@@ -116,6 +162,12 @@ class CycleAssembler:
     def add_cloud(self, cloud: PendingCloud) -> None:
         cloud.seq = self._seq
         self._seq += 1
+        if self.max_cloud_stamp is not None and cloud.stamp_ns <= self.max_cloud_stamp:
+            back = self.max_cloud_stamp - cloud.stamp_ns
+            how = f"went back by {back / 1e9:.3f} s" if back else "same stamp twice"
+            cloud.stamp_problem = f"cloud stamp not after the previous cloud's ({how}): its time is not trusted"
+        else:
+            self.max_cloud_stamp = cloud.stamp_ns
         heapq.heappush(self.pending, cloud)
 
     def ready(self, now_log: int) -> Iterator[Cycle]:
@@ -166,6 +218,7 @@ class CycleAssembler:
         elif q is not None and qd_meas is None:
             reasons.append("no measured joint velocity (velocity field empty) and no command topic")
         scaling = self.scaling.at_or_before(s) if self.has_scaling else None
+        reasons += self._stamp_problems(c)
         if c.n_raw and not len(c.points) and c.n_nonfinite:
             reasons.append(f"all {c.n_raw} cloud points dropped ({c.n_nonfinite} non-finite)")
         cycle = Cycle(index=self.index, stamp_ns=s, q=q, qd_cmd=qd_cmd, qd_meas=qd_meas,
@@ -174,6 +227,14 @@ class CycleAssembler:
                       reason="; ".join(reasons) if reasons else None, frame_id=c.frame_id)
         self.index += 1
         return cycle
+
+    def _stamp_problems(self, c: PendingCloud) -> list[str]:
+        out = [c.stamp_problem] if c.stamp_problem else []
+        for series, topic in ((self.states, self.state_topic), (self.commands, self.command_topic)):
+            why = series.suspect_at(c.stamp_ns)
+            if why:
+                out.append(f"non-monotonic stamps on {topic} near the cloud stamp ({why})")
+        return out
 
     def _track_gap(self, s: int) -> None:
         if self.first_cloud is None:
@@ -206,7 +267,8 @@ class CycleAssembler:
             return None, None, [f"non-finite joint position on {topic}"]
         qd = None
         if before.velocity is not None and after.velocity is not None:
-            qd = before.velocity + w * (after.velocity - before.velocity)
+            with np.errstate(invalid="ignore", over="ignore"):
+                qd = before.velocity + w * (after.velocity - before.velocity)
             if not np.all(np.isfinite(qd)):
                 return q, None, [f"non-finite measured joint velocity on {topic}"]
         return q, qd, []

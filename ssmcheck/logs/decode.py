@@ -14,6 +14,8 @@ and topic. Stamps are header stamps [ns]; a zero stamp is replaced by the log ti
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 from dataclasses import dataclass
@@ -108,7 +110,8 @@ class Decoders:
         if dec is None:
             factory = self._factories.setdefault(msg.file_index, DecoderFactory())
             try:
-                dec = factory.decoder_for(msg.channel.message_encoding, msg.schema)
+                with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
+                    dec = factory.decoder_for(msg.channel.message_encoding, msg.schema)  # prints on bad text
             except Exception as exc:  # noqa: BLE001 - bad message definition text
                 raise self.fail(msg, f"cannot parse the message definition: {exc}") from None
             if dec is None:

@@ -112,6 +112,9 @@ def _check_layout(dec: Decoders, msg: RawMessage, lay: Layout, length: int) -> N
     if lay.width < 0 or lay.height < 0:
         raise dec.fail(msg, "negative cloud width or height")
     if lay.width * lay.height == 0:
+        if length:
+            raise dec.fail(msg, f"cloud data has {length} bytes but width {lay.width} * height "
+                           f"{lay.height} = 0 points")
         return
     if lay.row_step < lay.width * lay.point_step:
         raise dec.fail(msg, f"row_step {lay.row_step} < width {lay.width} * point_step {lay.point_step}")

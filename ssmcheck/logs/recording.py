@@ -216,7 +216,9 @@ def _check_topics(rec: Recording, log: str) -> None:
     for topic in roles:
         if topic not in present:
             known = ", ".join(sorted(present)) or "none"
-            raise InputError(f"topic not found in the log (topics present: {known})", file=log, where=topic)
+            damage = [d.text for f in rec.files for d in f.damage]
+            hint = f"; the file is damaged: {damage[0]}" if damage else ""
+            raise InputError(f"topic not found in the log (topics present: {known}{hint})", file=log, where=topic)
 
 
 class _Run:

@@ -25,7 +25,7 @@ from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import SeekingReader
-from mcap.records import Channel, Chunk, ChunkIndex, Message, Schema
+from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Message, Schema
 from mcap.stream_reader import MAGIC_SIZE, StreamReader, breakup_chunk
 from mcap.summary import Summary
 
@@ -245,7 +245,9 @@ class McapFile:
             if ci.uncompressed_size > MAX_CHUNK_BYTES:
                 raise McapError(f"chunk claims {ci.uncompressed_size} bytes uncompressed")
             chunk = Chunk.read(ReadDataStream(stream))
-            if chunk.uncompressed_size != ci.uncompressed_size or chunk.compression != ci.compression:
+            if (chunk.uncompressed_size != ci.uncompressed_size or chunk.compression != ci.compression
+                    or chunk.message_start_time != ci.message_start_time
+                    or chunk.message_end_time != ci.message_end_time):
                 raise McapError("chunk does not match its index")
             return self._chunk_messages(chunk, ids)
         except Exception as exc:  # noqa: BLE001 - damage: salvage the other chunks
@@ -285,6 +287,8 @@ class McapFile:
                     damage.append(Damage(f"unreadable from about byte {stream.tell()}: {_describe(exc)}; "
                                          "the rest of the file is lost", last_time, None, tail=True))
                     return
+                if isinstance(rec, DataEnd):  # the summary section after it repeats the data section's
+                    return                    # records; read linearly, its copy is not trusted
                 for msg in self._linear_record(rec, wanted, damage):
                     last_time = msg.log_time if last_time is None else max(last_time, msg.log_time)
                     yield msg
