@@ -14,7 +14,8 @@ and the result is multiplied by ``safety_factor``.
 Faults (for the auditor to catch; each is a realistic integration bug):
 - ``late``: delta is applied one cloud period later than intended (a buffered queue);
 - ``drop``: the controller misses clouds in bursts and holds the last delta meanwhile;
-- ``ignore-region``: the controller drops the points of one body region (``hand``);
+- ``ignore-region``: the controller drops the points of one ISO/TS 15066 body area, the upper
+  extremities (upper_arm, lower_arm, hand: a label table that lost their ids);
 - ``sign``: the approach direction is computed with the wrong sign (evaluated on -qd).
 """
 
@@ -34,7 +35,7 @@ FAULTS = ("late", "drop", "ignore-region", "sign")
 class ControllerSettings:
     """policy; fault (None or one of FAULTS); stopping_time T_s [s]; d_min [m];
     reaction_delay [s] from a cloud's stamp to the new delta taking effect; human_speed [m/s];
-    noise_margin [m]; safety_factor in (0, 1]; ignored_label: label id dropped by the
+    noise_margin [m]; safety_factor in (0, 1]; ignored_labels: label ids dropped by the
     ``ignore-region`` fault; drop_every / drop_for [s]: the ``drop`` fault's burst pattern."""
 
     policy: str = "mixed"
@@ -45,7 +46,7 @@ class ControllerSettings:
     human_speed: float = 0.8
     noise_margin: float = 0.01
     safety_factor: float = 0.95
-    ignored_label: int = 9
+    ignored_labels: tuple[int, ...] = (7, 8, 9)
     drop_every: float = 2.0
     drop_for: float = 0.7
 
@@ -90,7 +91,7 @@ class Controller:
         s = self.s
         keep = np.ones(humans.n_points, dtype=bool)
         if s.fault == "ignore-region":
-            keep = labels != s.ignored_label
+            keep = ~np.isin(labels, s.ignored_labels)
         margin = s.human_speed * self.period + s.noise_margin
         if s.fault == "sign":      # n = (r_s - p)/d: the margin pushes points away, approach <-> recede
             margin = -margin

@@ -110,6 +110,7 @@ def simulate(spec: SimSpec, out: str | Path, progress: Callable[[float], None] |
     comment = (f"Cell of {out.name}, written by: ssmcheck simulate -o {out.name} --scenario {spec.scenario} "
                f"--policy {spec.policy} --seed {spec.seed} --duration {spec.duration:g} --robot {spec.robot}"
                + (f" --fault {spec.fault}" if spec.fault else "")
+               + f" --cloud-rate {spec.cloud_rate:g} --decimation {spec.decimation}"
                + "\nstopping_time is the one the online controller used.")
     write_cell(toml_path, cell_toml(spec.robot, ts, spec.d_min, spec.force_scale, comment))
     cfg = load_config(toml_path)
