@@ -106,11 +106,12 @@ def _run(seed: int, count: int, shape, tally: dict) -> None:
         tally["transient"] += int(c.contact == "transient")
         tally["binding"] += got["binding"]
         tally["s_star"] += got["s_star"]
+        tally["fallback"] += int(ev.n_fallback > 0)
         offset += si.size
 
 
 def _tally() -> dict:
-    return dict(cycles=0, pairs=0, close=0, transient=0, binding=0, s_star=0)
+    return dict(cycles=0, pairs=0, close=0, transient=0, binding=0, s_star=0, fallback=0)
 
 
 @pytest.fixture(params=["numba", "numpy"])
@@ -137,6 +138,7 @@ def test_random_pairs_match_reference(kernel):
     assert tally["pairs"] >= want, tally
     assert tally["close"] >= want // 10 and tally["transient"] >= want // 10, tally
     assert tally["binding"] >= 0.4 * want and tally["s_star"] >= 0.3 * want, tally
+    assert tally["fallback"] <= 0.01 * want, tally  # the exact path, not the safety net, decides
 
 
 def test_random_cycles_match_reference(kernel):
@@ -152,6 +154,7 @@ def test_random_cycles_match_reference(kernel):
     assert tally["cycles"] >= 500, tally
     assert tally["close"] >= 100 and tally["transient"] >= 100, tally
     assert tally["binding"] >= 250, tally
+    assert tally["fallback"] <= 5, tally
 
 
 def test_checker_can_fail():
