@@ -33,6 +33,7 @@ FALLBACK_N = 513
 FALLBACK_INFLATION = 1e-9
 CULL_SLACK = 1e-6
 GOLDEN_ITERATIONS = 80
+SCOUT_STRIDE = 16
 MAX_DISTINCT_MH = 64
 _BUF = 24
 
@@ -564,6 +565,61 @@ def _geometry(r_a, L, w_a, dw, pts, Dm, amax):
 
 
 @njit(**_OPT)
+def _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, cull, thr_c, thr_s,
+                 stride, work, chain, b1, b2, roots):
+    """Pass 2 over the points p = 0, stride, 2 stride, ... of every segment: bounds, then the
+    exact maximum of the pairs that can reach the thresholds. Returns (thr_c, thr_s, best_c,
+    seg, point, s, best_s, n_fallback, n_exact)."""
+    S = L.shape[0]
+    P = pts.shape[0]
+    best_c, ck, cp, cs = 0.0, -1, -1, np.nan
+    best_s = 0.0
+    n_fb = 0
+    n_exact = 0
+    for k in range(S):
+        for p in range(0, P, stride):
+            a = amax[k, p]
+            if not a > 0:
+                continue
+            D = Dm[k, p]
+            ta = T * a  # T a / D >= thr  <=>  T a >= thr D  (D > 0)
+            ok_s = ta >= thr_s * D
+            ok_c = ta >= thr_c * D
+            if not (ok_s or ok_c):
+                continue
+            ex = pts[p, 0] - r_a[k, 0]
+            ey = pts[p, 1] - r_a[k, 1]
+            ez = pts[p, 2] - r_a[k, 2]
+            if cull:  # the closed-form bound without the PFL term bounds both ratios
+                g0 = _line_bound(k, L, w_a, dw, ex, ey, ez, 0.0, T)
+                ok_s = ok_s and g0 >= thr_s
+                ok_c = ok_c and g0 >= thr_c
+            if ok_s:
+                u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T,
+                                     work, chain, b1, b2, roots)
+                n_fb += fb
+                n_exact += 1
+                if u > best_s:
+                    best_s = u
+                    if cull:
+                        thr_s = max(thr_s, u * (1.0 - CULL_SLACK))
+            if ok_c and ta >= thr_c * D:
+                if cull:
+                    c = _pfl_floor(k, L, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p])
+                    if _line_bound(k, L, w_a, dw, ex, ey, ez, c, T) < thr_c:
+                        continue
+                u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T,
+                                     work, chain, b1, b2, roots)
+                n_fb += fb
+                n_exact += 1
+                if u > best_c:
+                    best_c, ck, cp, cs = u, k, p, s
+                    if cull:
+                        thr_c = max(thr_c, u * (1.0 - CULL_SLACK))
+    return thr_c, thr_s, best_c, ck, cp, cs, best_s, n_fb, n_exact
+
+
+@njit(**_OPT)
 def _pfl_ratio(u, C):
     if C > 0:
         return u / C
@@ -670,45 +726,17 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
             thr_c = lower_c * (1.0 - CULL_SLACK)
         if lower_s > 0:
             thr_s = lower_s * (1.0 - CULL_SLACK)
-    # pass 2: exact maxima of the pairs that can reach the threshold (raised as we go)
-    for k in range(S):
-        for p in range(P):
-            a = amax[k, p]
-            if not a > 0:
-                continue
-            D = Dm[k, p]
-            ta = T * a  # T a / D >= thr  <=>  T a >= thr D  (D > 0)
-            ok_s = ta >= thr_s * D
-            ok_c = ta >= thr_c * D
-            if not (ok_s or ok_c):
-                continue
-            ex = pts[p, 0] - r_a[k, 0]
-            ey = pts[p, 1] - r_a[k, 1]
-            ez = pts[p, 2] - r_a[k, 2]
-            if cull:  # the closed-form bound without the PFL term bounds both ratios
-                g0 = _line_bound(k, L, w_a, dw, ex, ey, ez, 0.0, T)
-                ok_s = ok_s and g0 >= thr_s
-                ok_c = ok_c and g0 >= thr_c
-            if ok_s:
-                u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T,
-                                     work, chain, b1, b2, roots)
-                n_fb += fb
-                n_exact += 1
-                if u > best_s:
-                    best_s = u
-                    if cull:
-                        thr_s = max(thr_s, u * (1.0 - CULL_SLACK))
-            if ok_c and ta >= thr_c * D:
-                if cull:
-                    c = _pfl_floor(k, L, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p])
-                    if _line_bound(k, L, w_a, dw, ex, ey, ez, c, T) < thr_c:
-                        continue
-                u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T,
-                                     work, chain, b1, b2, roots)
-                n_fb += fb
-                n_exact += 1
-                if u > best_c:
-                    best_c, ck, cp, cs = u, k, p, s
-                    if cull:
-                        thr_c = max(thr_c, u * (1.0 - CULL_SLACK))
+    # pass 2: exact maxima of the pairs that can reach the threshold (raised as we go). With
+    # culling, a scouting pass over every SCOUT_STRIDE-th point first raises the thresholds
+    # (its values are true maxima of real pairs, so true lower bounds); the full pass then
+    # decides every pair, in row-major order, so ties bind as in the numpy path.
+    if cull:
+        res = _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, True,
+                           thr_c, thr_s, SCOUT_STRIDE, work, chain, b1, b2, roots)
+        thr_c, thr_s = res[0], res[1]
+    res = _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, cull,
+                       thr_c, thr_s, 1, work, chain, b1, b2, roots)
+    best_c, ck, cp, cs, best_s = res[2], res[3], res[4], res[5], res[6]
+    n_fb += res[7]
+    n_exact += res[8]
     return 0, min_d, best_c, ck, cp, cs, best_s, u_pfl, close_u, cl_k, cl_p, cl_s, n_fb, n_exact
