@@ -48,6 +48,7 @@ def check_outcome(name: str, expect: Expect, inputs: Inputs, code: int, out: str
         assert len(lines) == 1 and lines[0].startswith("ssmcheck: error: "), f"{name}: stderr {err!r}"
         text = lines[0]
     else:
+        assert not err.strip(), f"{name}: unexpected stderr {err!r}"  # e.g. a numpy warning
         assert verdict is not None, f"{name}: no verdict written"
         text = " | ".join(u["reason"] for r in verdict["recordings"] for u in r["unverifiable"])
     for frag in fragments(expect, inputs):
