@@ -39,7 +39,7 @@ VIOLATION_TOLERANCE = 1e-9
 #: r is only defined for cycles with the tool within this distance of the human [m].
 R_MAX_DISTANCE = 0.4
 #: Cycles whose robot state is computed in one batch.
-BATCH = 256
+BATCH = 32
 
 EXIT_MEANING = {
     0: "compliant: every cycle verified, none exceeds the bound",
@@ -106,18 +106,59 @@ def audit_recording(
                          base_frame=getattr(model, "base_frame", None))
     with _pool(options.jobs) as pool:
         auditor = _CycleAuditor(cfg, model, rec.info, recording_name(paths), options, pool)
-        rows: list[dict[str, Any]] = []
+        table = _RowStore()
         total = _expected_cycles(rec.info, cfg)
         for cycle, row, state in auditor.run(rec.cycles()):
-            rows.append(row)
             for sink in sinks:
                 sink.add(cycle, row, state)
+            table.add(row)
             if progress:
-                progress(len(rows), total)
-    result = _result(rows, rec.info, cfg, model, auditor)
+                progress(len(table), total)
+    result = _result(table.rows(), rec.info, cfg, model, auditor)
     for sink in sinks:
         sink.close(result)
     return result
+
+
+class _RowStore:
+    """Result rows kept compactly: every ROW_BLOCK rows become a small DataFrame block.
+
+    Keeps the audit's memory close to the size of the final table (a few numbers per cycle),
+    not one Python dict per cycle.
+    """
+
+    ROW_BLOCK = 4096
+
+    def __init__(self) -> None:
+        self.blocks: list[pd.DataFrame] = []
+        self.pending: list[dict[str, Any]] = []
+        self.n = 0
+
+    def __len__(self) -> int:
+        return self.n
+
+    def add(self, row: dict[str, Any]) -> None:
+        row.pop("binding_link_xyz", None)
+        row.pop("binding_point_xyz", None)
+        self.pending.append(row)
+        self.n += 1
+        if len(self.pending) >= self.ROW_BLOCK:
+            self.blocks.append(_frame(self.pending))
+            self.pending = []
+
+    def rows(self) -> pd.DataFrame:
+        if self.pending or not self.blocks:
+            self.blocks.append(_frame(self.pending))
+            self.pending = []
+        return pd.concat(self.blocks, ignore_index=True) if len(self.blocks) > 1 else self.blocks[0]
+
+
+EXTRA_COLUMNS = ("binding_velocity", "binding_point")
+
+
+def _frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
+    columns = list(CYCLE_COLUMNS) + list(EXTRA_COLUMNS)
+    return pd.DataFrame([{k: r.get(k) for k in columns} for r in rows], columns=columns)
 
 
 @contextlib.contextmanager
@@ -282,7 +323,7 @@ class _CycleAuditor:
         if ref.segment >= 0:
             r_a, L = state.r_a[ref.segment], state.r_b[ref.segment] - state.r_a[ref.segment]
             link = r_a + ref.s_star * L
-            point = np.asarray(humans.points[ref.point], dtype=float)
+            point = np.array(humans.points[ref.point], dtype=float)  # a copy: a view would pin the cloud
             row["binding_link_xyz"], row["binding_point_xyz"] = link, point
             distance = float(np.linalg.norm(point - link))
             row["binding_distance"] = distance
@@ -316,8 +357,9 @@ def empty_row(name: str, c: Cycle, first_ns: int) -> dict[str, Any]:
     return row
 
 
-def _result(rows, info: RecordingInfo, cfg: CellConfig, model, auditor: _CycleAuditor) -> RecordingResult:
-    first = info.first_ns if info.first_ns is not None else (rows[0]["stamp_ns"] if rows else 0)
+def _result(rows: pd.DataFrame, info: RecordingInfo, cfg: CellConfig, model,
+            auditor: _CycleAuditor) -> RecordingResult:
+    first = info.first_ns if info.first_ns is not None else (int(rows["stamp_ns"].iloc[0]) if len(rows) else 0)
     df = cycles_frame(rows, first)
     violations = violation_intervals(df)
     unverifiable = unverifiable_intervals(df, info, first)
@@ -334,11 +376,9 @@ def _result(rows, info: RecordingInfo, cfg: CellConfig, model, auditor: _CycleAu
     )
 
 
-def cycles_frame(rows: list[dict[str, Any]], first_ns: int) -> pd.DataFrame:
+def cycles_frame(rows: list[dict[str, Any]] | pd.DataFrame, first_ns: int) -> pd.DataFrame:
     """The per-cycle DataFrame: CYCLE_COLUMNS first, typed, t recomputed from first_ns."""
-    extra = ("binding_velocity", "binding_point")
-    columns = list(CYCLE_COLUMNS) + list(extra)
-    df = pd.DataFrame([{k: r.get(k) for k in columns} for r in rows], columns=columns)
+    df = rows.copy() if isinstance(rows, pd.DataFrame) else _frame(rows)
     if len(df):
         df["t"] = (df["stamp_ns"].astype("int64") - int(first_ns)) / 1e9
     for col in ("stamp_ns", "cycle", "n_points", "n_dropped", "binding_point"):
