@@ -17,7 +17,8 @@ import numpy as np
 from . import _kernel
 from .pfl import maximize_pfl, pfl_at
 from .ratio import maximize_pairs
-from .terms import SegmentTerms, closest_parameter, ratio_at, segment_terms
+from .terms import (RIGIDITY_TOLERANCE, NonRigidSegmentError, SegmentTerms, closest_parameter,
+                    ratio_at, segment_terms)
 from .types import CycleEvaluation, HumanPoints, RobotState
 
 #: Relative round-up of every utilisation (so delta errs to the safe side).
@@ -32,7 +33,7 @@ def delta_from_utilisation(u: float) -> float:
         return 1.0
     if math.isinf(u):
         return 0.0
-    return float(np.nextafter(1.0 / u, 0.0))
+    return math.nextafter(1.0 / u, 0.0)
 
 
 def round_up(u: float) -> float:
@@ -58,16 +59,19 @@ def evaluate_cycle(
     """
     if not stopping_time > 0:
         raise ValueError("stopping_time must be > 0")
-    seg = segment_terms(state, qd)
+    compiled = _kernel.numba_kernel()
+    fast = _compiled_segment_terms(compiled, state, qd) if compiled is not None else None
+    seg = fast[0] if fast is not None else segment_terms(state, qd)
     S, P = seg.L.shape[0], humans.n_points
     if P == 0 or S == 0:
         return _nothing(math.inf)
     pts = np.asarray(humans.points, dtype=float)
     C = np.asarray(humans.C, dtype=float)
     mh = np.asarray(humans.mh_inv, dtype=float)
-    compiled = _kernel.numba_kernel()
-    if compiled is not None:
-        result = _evaluate_compiled(compiled, seg, pts, C, mh, float(stopping_time), float(d_min), cull)
+    if compiled is not None and pts.shape == (P, 3) and C.shape == mh.shape == (P,):
+        M_s = fast[1] if fast is not None else np.ascontiguousarray(seg.M_s)
+        result = _evaluate_compiled(compiled, seg, M_s, pts, C, mh, float(stopping_time),
+                                    float(d_min), cull)
         if result is not None:
             return result
     pairs = PairGeometry.build(seg, pts)
@@ -88,11 +92,32 @@ _EMPTY_VALUES = np.zeros(0)
 _EMPTY_INDEX = np.zeros(0, dtype=np.int64)
 
 
-def _evaluate_compiled(kernel, seg: SegmentTerms, pts, C, mh, T: float, d_min: float, cull: bool):
+def _compiled_segment_terms(kernel, state: RobotState, qd):
+    """(SegmentTerms, M_s) through the compiled kernel, or None when the shapes do not fit (the
+    numpy path then reports the problem). Raises NonRigidSegmentError like segment_terms."""
+    c = np.ascontiguousarray
+    r_a, r_b = c(state.r_a, dtype=float), c(state.r_b, dtype=float)
+    J_a, J_b = c(state.J_a, dtype=float), c(state.J_b, dtype=float)
+    B_inv, qd = c(state.B_inv, dtype=float), c(qd, dtype=float)
+    if (r_a.ndim != 2 or r_a.shape[1:] != (3,) or r_b.shape != r_a.shape or qd.ndim != 1
+            or J_a.shape != (r_a.shape[0], 3, qd.shape[0]) or J_b.shape != J_a.shape
+            or B_inv.shape != (qd.shape[0], qd.shape[0])):
+        return None
+    L, w_a, dw, M_aa, M_ad, M_s, M_dd, bad = kernel.segment_arrays(r_a, r_b, J_a, J_b, B_inv, qd,
+                                                                   RIGIDITY_TOLERANCE)
+    if bad >= 0:
+        raise NonRigidSegmentError(
+            f"segment {int(bad)} is not rigid: (J_b - J_a)^T (r_b - r_a) != 0"
+        )
+    return SegmentTerms(r_a=r_a, L=L, w_a=w_a, dw=dw, M_aa=M_aa, M_ad=M_ad, M_dd=M_dd), M_s
+
+
+def _evaluate_compiled(kernel, seg: SegmentTerms, M_s, pts, C, mh, T: float, d_min: float,
+                       cull: bool):
     """The cycle through the compiled kernel (_kernel_numba.cycle); None: use the numpy path
     (a point exactly on a segment)."""
     c = np.ascontiguousarray
-    args = (c(seg.r_a), c(seg.L), c(seg.w_a), c(seg.dw), c(seg.M_aa), c(seg.M_s), c(seg.M_dd),
+    args = (c(seg.r_a), c(seg.L), c(seg.w_a), c(seg.dw), c(seg.M_aa), M_s, c(seg.M_dd),
             c(pts), c(C), c(mh), T, d_min, bool(cull))
     out = kernel.cycle(*args, _EMPTY_VALUES, _EMPTY_INDEX)
     if out[0] == 2:  # many distinct m_H^-1: group them here
@@ -105,8 +130,13 @@ def _evaluate_compiled(kernel, seg: SegmentTerms, pts, C, mh, T: float, d_min: f
     binding = (int(ck), int(cp), float(cs)) if ck >= 0 else None
     if close_u > u_comb:
         u_comb, kind, binding = float(close_u), "pfl", (int(lk), int(lp), float(ls))
+    def speeds(si, pj, s, kind):
+        return kernel.binding_speeds(args[0], args[1], args[2], args[3], args[4], M_s, args[6], si,
+                                     pts[pj, 0], pts[pj, 1], pts[pj, 2], C[pj], mh[pj], T, s,
+                                     kind == "pfl")
+
     return _assemble(seg, pts, C, mh, T, float(min_d), u_comb, kind, binding, float(u_s),
-                     float(u_p), int(n_fb))
+                     float(u_p), int(n_fb), speeds)
 
 
 class PairGeometry:
@@ -330,7 +360,7 @@ def _on_segment_limits(seg, pairs: PairGeometry, C, mh, ssm):
 
 
 def _assemble(seg, pts, C, mh, T, min_distance, u, kind, binding, u_ssm, u_pfl,
-              fallbacks) -> CycleEvaluation:
+              fallbacks, speeds=None) -> CycleEvaluation:
     u_r, u_ssm_r, u_pfl_r = round_up(u), round_up(u_ssm), round_up(u_pfl)
     if binding is None or not u > 0:
         base = _nothing(min_distance)
@@ -339,7 +369,11 @@ def _assemble(seg, pts, C, mh, T, min_distance, u, kind, binding, u_ssm, u_pfl,
                                delta_from_utilisation(u_ssm_r), u_pfl_r,
                                delta_from_utilisation(u_pfl_r), False, fallbacks)
     si, pj, s = binding
-    v, allowed = binding_speeds(seg, si, pts[pj], C[pj], mh[pj], T, s, kind)
+    if speeds is None:
+        v, allowed = binding_speeds(seg, si, pts[pj], C[pj], mh[pj], T, s, kind)
+    else:
+        v, allowed = speeds(si, pj, s, kind)
+    v, allowed = float(v), float(allowed)
     return CycleEvaluation(
         utilisation=u_r, delta=delta_from_utilisation(u_r), margin=allowed - v,
         segment=si, point=pj, s_star=s, approach_speed=v, allowed_speed=allowed,

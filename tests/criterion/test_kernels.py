@@ -205,3 +205,18 @@ def test_kernel_selection():
         assert _kernel.active_kernel() == "numba"
     finally:
         _kernel.set_kernel(before)
+
+
+def test_non_rigid_segment_rejected_by_both(use_kernel):
+    from ssmcheck.criterion.terms import NonRigidSegmentError
+
+    rng = np.random.default_rng(9)
+    state, _ = random_state(rng, 2)
+    J_b = state.J_b.copy()
+    J_b[1] += rng.normal(size=J_b[1].shape)  # far end no longer moves with the near end's body
+    bent = RobotState(state.r_a, state.r_b, state.J_a, J_b, state.B_inv)
+    h = random_humans(rng, 5, False)
+    for kernel in ("numpy", "numba"):
+        use_kernel(kernel)
+        with pytest.raises(NonRigidSegmentError, match="segment 1"):
+            evaluate_cycle(bent, rng.normal(size=N_JOINTS), h, 0.25, 0.05)
