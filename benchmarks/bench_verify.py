@@ -3,6 +3,9 @@
     .venv/bin/python benchmarks/bench_verify.py [--duration 60] [--cloud-rate 30] [--jobs 1 2] [--rrd]
                                                 [--memory-scaling]
 
+--memory-scaling also measures the same log made 10x longer by benchmarks/stretch_log.py
+(repeated with shifted stamps).
+
 Each log is written once by `ssmcheck simulate --scenario handover --policy mixed` (5,000-6,000
 human points per cloud, the Panda's derived segments) into /tmp/ssmcheck_bench/. Each
 measurement runs in a fresh process: the audit (decode, kinematics, engine, cycles table) is
@@ -100,8 +103,13 @@ def main() -> None:
             if r["jobs"] > 1 and not r["rrd"]:
                 print(f"speed-up with --jobs {r['jobs']}: {one['seconds'] / r['seconds']:.2f}x")
     if args.memory_scaling:
-        long_log, long_cell = ensure_log(args.duration * 10, args.cloud_rate)
-        m = measure(long_log, long_cell, 1, False)
+        long_log = log.with_name(log.stem + "_x10.mcap")
+        if not long_log.exists():
+            sys.path.insert(0, str(REPO / "benchmarks"))
+            from stretch_log import stretch
+
+            stretch(log, long_log, 10)
+        m = measure(long_log, cell, 1, False)
         show(m)
         print(f"peak RSS 10x longer log / log: {m['peak_rss_mb'] / results[0]['peak_rss_mb']:.2f}")
 
