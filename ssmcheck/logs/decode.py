@@ -25,6 +25,7 @@ import numpy as np
 from mcap_ros2.decoder import DecoderFactory
 
 from ..errors import InputError
+from . import fastcdr
 from .source import RawMessage
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
@@ -95,7 +96,7 @@ class Decoders:
     def __init__(self, file_names: list[str]) -> None:
         self.file_names = file_names
         self._factories: dict[int, DecoderFactory] = {}
-        self._cache: dict[tuple[int, int], Callable[[bytes], Any]] = {}
+        self._cache: dict[tuple[int, int], tuple[Callable[[bytes], Any] | None, Callable[[bytes], Any]]] = {}
 
     def file(self, msg: RawMessage) -> str:
         return self.file_names[msg.file_index]
@@ -104,24 +105,36 @@ class Decoders:
         return InputError(cause, file=self.file(msg), where=msg.channel.topic)
 
     def cdr(self, msg: RawMessage) -> Any:
-        """Decode a CDR message with its file's ros2msg schema."""
+        """Decode a CDR message with its file's ros2msg schema.
+
+        Standard JointState / PointCloud2 / Float64 definitions go through fastcdr (same values;
+        arrays as ndarrays, uint8[] as a memoryview); anything else, and payloads with another
+        encapsulation header, through mcap-ros2-support's dynamic decoder.
+        """
         key = (msg.file_index, msg.channel.id)
-        dec = self._cache.get(key)
-        if dec is None:
-            factory = self._factories.setdefault(msg.file_index, DecoderFactory())
-            try:
-                with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
-                    dec = factory.decoder_for(msg.channel.message_encoding, msg.schema)  # prints on bad text
-            except Exception as exc:  # noqa: BLE001 - bad message definition text
-                raise self.fail(msg, f"cannot parse the message definition: {exc}") from None
-            if dec is None:
-                raise self.fail(msg, "no ros2msg schema for this CDR channel")
-            self._cache[key] = dec
+        pair = self._cache.get(key)
+        if pair is None:
+            pair = self._cache[key] = self._make_decoders(msg)
+        fast, slow = pair
+        dec = fast if fast is not None and fastcdr.plain_cdr(msg.data) else slow
         try:
             return dec(msg.data)
         except Exception as exc:  # noqa: BLE001 - truncated / malformed CDR
             raise self.fail(msg, f"cannot decode CDR message at log time {msg.log_time}: "
                             f"{exc.__class__.__name__}: {exc}") from None
+
+    def _make_decoders(self, msg: RawMessage) -> tuple[Callable[[bytes], Any] | None, Callable[[bytes], Any]]:
+        """(fast decoder or None, dynamic decoder) of a channel; the definition is parsed once."""
+        factory = self._factories.setdefault(msg.file_index, DecoderFactory())
+        try:
+            with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
+                slow = factory.decoder_for(msg.channel.message_encoding, msg.schema)  # prints on bad text
+                fast = fastcdr.decoder_for(msg.schema.name, msg.schema.data.decode()) if slow else None
+        except Exception as exc:  # noqa: BLE001 - bad message definition text
+            raise self.fail(msg, f"cannot parse the message definition: {exc}") from None
+        if slow is None:
+            raise self.fail(msg, "no ros2msg schema for this CDR channel")
+        return fast, slow
 
     def json(self, msg: RawMessage) -> dict:
         try:
@@ -170,6 +183,8 @@ class Decoders:
         return JointSample(stamp, tuple(names), position, velocity if len(velocity) else None)
 
     def _numbers(self, msg: RawMessage, key: str, values: Any) -> np.ndarray:
+        if isinstance(values, np.ndarray) and values.dtype == np.float64:  # fastcdr: a buffer view
+            return values.copy()
         if not isinstance(values, (list, tuple, np.ndarray)):
             raise self.fail(msg, f"'{key}' must be a list of numbers")
         try:
