@@ -534,8 +534,10 @@ def _distinct(values, index):
 
 
 @njit(**_OPT)
-def _geometry(r_a, L, w_a, dw, pts, Dm, amax):
-    """Squared distance to the segment D_min and a_max = max(alpha(0), alpha(1)) of every pair."""
+def _geometry(r_a, L, w_a, dw, pts, Dm, amax, C, T, sqrt_m, est):
+    """Squared distance to the segment D_min and a_max = max(alpha(0), alpha(1)) of every pair,
+    and est = a_max / (D_min/T + C sqrt(D_min) sqrt_m[k]): a heuristic only (picks a likely
+    binding pair for the first lower bound), never used as a bound."""
     S = L.shape[0]
     P = pts.shape[0]
     px = np.ascontiguousarray(pts[:, 0])
@@ -551,6 +553,8 @@ def _geometry(r_a, L, w_a, dw, pts, Dm, amax):
         Lwb = Lx * wbx + Ly * wby + Lz * wbz
         Dk = Dm[k]
         ak = amax[k]
+        ek = est[k]
+        smk = sqrt_m[k]
         for p in range(P):
             ex = px[p] - rx
             ey = py[p] - ry
@@ -560,8 +564,11 @@ def _geometry(r_a, L, w_a, dw, pts, Dm, amax):
             cx = ex - s_cl * Lx
             cy = ey - s_cl * Ly
             cz = ez - s_cl * Lz
-            Dk[p] = cx * cx + cy * cy + cz * cz
-            ak[p] = max(ex * wax + ey * way + ez * waz, (ex * wbx + ey * wby + ez * wbz) - Lwb)
+            D = cx * cx + cy * cy + cz * cz
+            a = max(ex * wax + ey * way + ez * waz, (ex * wbx + ey * wby + ez * wbz) - Lwb)
+            Dk[p] = D
+            ak[p] = a
+            ek[p] = a / (D / T + C[p] * math.sqrt(D) * smk)
 
 
 @njit(**_OPT)
@@ -668,13 +675,18 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     # distance, points on a segment, close-range PFL and the picks for the lower bound
     Dm = np.empty((S, P))
     amax = np.empty((S, P))
-    _geometry(r_a, L, w_a, dw, pts, Dm, amax)
+    est = np.empty((S, P))
+    sqrt_m = np.empty(S)
+    for k in range(S):
+        sqrt_m[k] = math.sqrt(max((Maa[k, 0, 0] + Maa[k, 1, 1] + Maa[k, 2, 2]) / 3.0, 0.0))
+    _geometry(r_a, L, w_a, dw, pts, Dm, amax, C, T, sqrt_m, est)
     min_D = np.inf
     dmin2 = d_min * d_min * (1.0 + 1e-12)
     close_u, close_d, cl_k, cl_p, cl_s = -np.inf, np.inf, -1, -1, nan
     pick_ub_a, pick_ub_D, pick_ub_k, pick_ub_p = 0.0, 1.0, -1, -1
     pick_d, pick_d_k, pick_d_p = np.inf, -1, -1
     pick_a, pick_a_k, pick_a_p = -np.inf, -1, -1
+    pick_e, pick_e_k, pick_e_p = -np.inf, -1, -1
     any_cand = False
     for k in range(S):
         for p in range(P):
@@ -699,6 +711,8 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
                     pick_d, pick_d_k, pick_d_p = D, k, p
                 if a > pick_a:
                     pick_a, pick_a_k, pick_a_p = a, k, p
+                if est[k, p] > pick_e:
+                    pick_e, pick_e_k, pick_e_p = est[k, p], k, p
     min_d = math.sqrt(min_D)  # sqrt is monotone and correctly rounded: = min of the distances
     best_c, ck, cp, cs = 0.0, -1, -1, nan
     best_s = 0.0
@@ -710,9 +724,11 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     if cull:
         lower_c = -np.inf
         lower_s = -np.inf
-        for i in range(3):
-            k = pick_ub_k if i == 0 else (pick_d_k if i == 1 else pick_a_k)
-            p = pick_ub_p if i == 0 else (pick_d_p if i == 1 else pick_a_p)
+        for i in range(4):
+            k = pick_ub_k if i == 0 else (pick_d_k if i == 1 else (pick_a_k if i == 2 else pick_e_k))
+            p = pick_ub_p if i == 0 else (pick_d_p if i == 1 else (pick_a_p if i == 2 else pick_e_p))
+            if k < 0:
+                continue
             ex = pts[p, 0] - r_a[k, 0]
             ey = pts[p, 1] - r_a[k, 1]
             ez = pts[p, 2] - r_a[k, 2]
