@@ -426,6 +426,56 @@ def _pfl_floor(k, L, Maa, Ms, Mdd, e0x, e0y, e0z, C, mh):
     return C * math.sqrt(q_min) * (1.0 - 1e-12)
 
 
+@njit(**_OPT)
+def _segment_table(L, Maa, Ms, Mdd):
+    """Per-segment constants of _pfl_floor_t: symmetric-form entries of M_aa, M_s, M_dd,
+    v = (M + M^T) L for each, and L^T M L for each; (S, 30)."""
+    S = L.shape[0]
+    tab = np.empty((S, 30))
+    for k in range(S):
+        for m in range(3):
+            M = Maa if m == 0 else (Ms if m == 1 else Mdd)
+            o = 6 * m
+            tab[k, o + 0] = M[k, 0, 0]
+            tab[k, o + 1] = M[k, 1, 1]
+            tab[k, o + 2] = M[k, 2, 2]
+            tab[k, o + 3] = M[k, 0, 1] + M[k, 1, 0]
+            tab[k, o + 4] = M[k, 0, 2] + M[k, 2, 0]
+            tab[k, o + 5] = M[k, 1, 2] + M[k, 2, 1]
+            for i in range(3):
+                tab[k, 18 + 3 * m + i] = ((M[k, i, 0] + M[k, 0, i]) * L[k, 0] + (M[k, i, 1] + M[k, 1, i]) * L[k, 1]
+                                          + (M[k, i, 2] + M[k, 2, i]) * L[k, 2])
+            tab[k, 27 + m] = _bilinear(M, k, L[k, 0], L[k, 1], L[k, 2], L[k, 0], L[k, 1], L[k, 2])
+    return tab
+
+
+@njit(**_OPT)
+def _sym_form(tab, k, o, x, y, z):
+    return (tab[k, o] * x * x + tab[k, o + 1] * y * y + tab[k, o + 2] * z * z
+            + tab[k, o + 3] * x * y + tab[k, o + 4] * x * z + tab[k, o + 5] * y * z)
+
+
+@njit(**_OPT)
+def _pfl_floor_t(tab, k, L, e0x, e0y, e0z, C, mh):
+    """_pfl_floor from the per-segment table (same coefficients, fewer operations)."""
+    Lx, Ly, Lz = L[k, 0], L[k, 1], L[k, 2]
+    d0 = e0x * e0x + e0y * e0y + e0z * e0z
+    d1 = -2.0 * (e0x * Lx + e0y * Ly + e0z * Lz)
+    d2 = Lx * Lx + Ly * Ly + Lz * Lz
+    c0 = _sym_form(tab, k, 0, e0x, e0y, e0z) + mh * d0
+    c1 = (_sym_form(tab, k, 6, e0x, e0y, e0z)
+          - (tab[k, 18] * e0x + tab[k, 19] * e0y + tab[k, 20] * e0z) + mh * d1)
+    c2 = (tab[k, 27] - (tab[k, 21] * e0x + tab[k, 22] * e0y + tab[k, 23] * e0z)
+          + _sym_form(tab, k, 12, e0x, e0y, e0z) + mh * d2)
+    c3 = tab[k, 28] - (tab[k, 24] * e0x + tab[k, 25] * e0y + tab[k, 26] * e0z)
+    c4 = tab[k, 29]
+    q_min = _quadratic_min(c0, c1, c2) - abs(c3) - abs(c4)
+    q_min -= 1e-9 * (abs(c0) + abs(c1) + abs(c2) + abs(c3) + abs(c4))
+    if q_min < 0.0:
+        q_min = 0.0
+    return C * math.sqrt(q_min) * (1.0 - 1e-12)
+
+
 # ----------------------------------------------------------------------------- pure PFL
 
 
@@ -579,6 +629,7 @@ def _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, cull, t
     seg, point, s, best_s, n_fallback, n_exact)."""
     S = L.shape[0]
     P = pts.shape[0]
+    tab = _segment_table(L, Maa, Ms, Mdd)
     best_c, ck, cp, cs = 0.0, -1, -1, np.nan
     best_s = 0.0
     n_fb = 0
@@ -612,7 +663,7 @@ def _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, cull, t
                         thr_s = max(thr_s, u * (1.0 - CULL_SLACK))
             if ok_c and ta >= thr_c * D:
                 if cull:
-                    c = _pfl_floor(k, L, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p])
+                    c = _pfl_floor_t(tab, k, L, ex, ey, ez, C[p], mh[p])
                     if _line_bound(k, L, w_a, dw, ex, ey, ez, c, T) < thr_c:
                         continue
                 u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T,
