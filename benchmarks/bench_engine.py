@@ -121,8 +121,9 @@ def panda_state(n_segments: int):
 
 
 def time_cycles(state, qd, clouds, budget: float, min_runs: int = 10, max_runs: int = 400):
-    """Median [ms] per evaluate_cycle, after one warm-up call; also the last evaluation."""
+    """Median [ms] per evaluate_cycle, after one warm-up call; also the evaluation of cloud 0."""
     ev = evaluate_cycle(state, qd, clouds[0], T_S, D_MIN)
+    first = ev
     times: list[float] = []
     start = time.perf_counter()
     while len(times) < max_runs and (len(times) < min_runs or time.perf_counter() - start < budget):
@@ -130,7 +131,7 @@ def time_cycles(state, qd, clouds, budget: float, min_runs: int = 10, max_runs: 
         t0 = time.perf_counter()
         ev = evaluate_cycle(state, qd, h, T_S, D_MIN)
         times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times), len(times), ev
+    return 1e3 * statistics.median(times), len(times), first
 
 
 def active_fraction(state, qd, h) -> float:
@@ -145,7 +146,7 @@ def active_fraction(state, qd, h) -> float:
 def table(args) -> None:
     kernels = args.kernels.split(",")
     print(f"# engine benchmark: T_s = {T_S} s, d_min = {D_MIN} m, median ms per cycle")
-    print("| kernel | scene | segments | points | ms/cycle | runs | min distance [m] | active pairs | utilisation |")
+    print("| kernel | scene | segments | points | ms/cycle | runs | min distance [m] | active pairs | utilisation (cloud 0) |")
     print("|---|---|---|---|---|---|---|---|---|")
     states = {S: panda_state(S) for S in args.segments}
     for name in ("typical", "hard"):
