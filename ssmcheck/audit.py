@@ -30,7 +30,7 @@ from .criterion import HumanPoints, evaluate_cycle
 from .criterion.engine import delta_from_utilisation
 from .criterion.terms import NonRigidSegmentError
 from .criterion.types import CycleEvaluation, RobotState
-from .errors import InputError
+from .errors import InputError, SsmcheckError
 from .logs import open_recording
 from .logs.types import Cycle, RecordingInfo
 
@@ -108,13 +108,19 @@ def audit_recording(
         auditor = _CycleAuditor(cfg, model, rec.info, recording_name(paths), options, pool)
         table = _RowStore()
         total = _expected_cycles(rec.info, cfg)
-        for cycle, row, state in auditor.run(rec.cycles()):
-            for sink in sinks:
-                sink.add(cycle, row, state)
-            table.add(row)
-            if progress:
-                progress(len(table), total)
+        error = None
+        try:
+            for cycle, row, state in auditor.run(rec.cycles()):
+                for sink in sinks:
+                    sink.add(cycle, row, state)
+                table.add(row)
+                if progress:
+                    progress(len(table), total)
+        except SsmcheckError as exc:  # bad input mid-log: keep what was verified before it
+            error = exc.one_line()
     result = _result(table.rows(), rec.info, cfg, model, auditor)
+    if error is not None:
+        result.error, result.exit_status = error, 2
     for sink in sinks:
         sink.close(result)
     return result
@@ -215,13 +221,20 @@ class _CycleAuditor:
     def run(self, cycles: Iterator[Cycle]) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
         pending: list[tuple[list, Any]] = []
         batch: list[Cycle] = []
-        for cycle in cycles:
-            batch.append(cycle)
-            if len(batch) >= self.options.batch:
-                pending.append(self._submit(batch))
-                batch = []
-                while len(pending) > self.jobs:
-                    yield from self._finish(*pending.pop(0))
+        try:
+            for cycle in cycles:
+                batch.append(cycle)
+                if len(batch) >= self.options.batch:
+                    pending.append(self._submit(batch))
+                    batch = []
+                    while len(pending) > self.jobs:
+                        yield from self._finish(*pending.pop(0))
+        except SsmcheckError:  # the reader raised: the cycles read before are still audited
+            yield from self._drain(pending, batch)
+            raise
+        yield from self._drain(pending, batch)
+
+    def _drain(self, pending: list, batch: list[Cycle]) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
         if batch:
             pending.append(self._submit(batch))
         while pending:

@@ -37,7 +37,8 @@ def _progress(enabled: bool) -> Iterator[Any]:
 @click.option("--seed", default=0, show_default=True, type=int, help="Random seed (the run is deterministic for it).")
 @click.option("--duration", default=10.0, show_default=True, type=click.FloatRange(0.1, 3600),
               help="Length of the log [s].")
-@click.option("--robot", default="panda", show_default=True, type=click.Choice(["panda", "ur5"]))
+@click.option("--robot", default="panda", show_default=True, type=click.Choice(["panda", "ur5"]),
+              help="Built-in robot of the cell (example-robot-data).")
 @click.option("--fault", default=None, type=click.Choice(["late", "drop", "ignore-region", "sign"]),
               help="Inject a controller fault (the log then violates the criterion).")
 @click.option("--cloud-rate", default=15.0, show_default=True, type=click.FloatRange(10, 30),

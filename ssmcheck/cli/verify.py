@@ -49,7 +49,10 @@ def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int |
         with progress_context(show_progress, log.name) as progress:
             result = audit_recording([log], cfg, model, sinks=sinks, progress=progress,
                                      options=AuditOptions(jobs=jobs))
-        if result.info.damage:
+        if result.error:
+            click.echo(f"ssmcheck: error: {result.error} (the {len(result.cycles)} cycles before it were "
+                       "verified)", err=True)
+        elif result.info.damage:
             click.echo(f"ssmcheck: error: {log}: damaged log: {result.info.damage[0]} "
                        f"({len(result.info.damage)} problem(s); the readable part was verified)", err=True)
         return result

@@ -9,7 +9,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ..config import CellConfig
-from ..errors import InputError
+from ..errors import InputError, SsmcheckError
 from .assembler import CycleAssembler, PendingCloud, Sample
 from .decode import Decoders, JointSample, StaticTransform, check_role
 from .frames import FrameTree
@@ -18,6 +18,9 @@ from .source import Damage, McapFile, RawMessage, merged_messages, open_files, s
 from .types import Cycle, FileInfo, Interval, RecordingInfo
 
 TF_STATIC = "/tf_static"
+#: labels below this go through CloudProcessor's lookup table [entries]
+LABEL_LUT_SIZE = 1 << 16
+UNRESOLVED = -2
 
 
 class JointMapper:
@@ -81,6 +84,7 @@ class CloudProcessor:
         self.cfg, self.tree, self.base, self.topic = cfg, tree, base_frame, topic
         self._frames: dict[str, np.ndarray | None] = {}
         self._labels: dict[int, int] = {}
+        self._lut = np.zeros(0, dtype=np.int64)  # label -> region index, -1 ignored, UNRESOLVED
         self.notes: list[str] = []
 
     def transform(self, frame: str, file: str) -> np.ndarray | None:
@@ -120,25 +124,51 @@ class CloudProcessor:
             self._labels[label] = hit
         return hit
 
+    def regions(self, label: np.ndarray, file: str) -> np.ndarray:
+        """Region index per point (-1: ignored label); InputError for the smallest unmapped one.
+
+        Labels in [0, LABEL_LUT_SIZE) go through a lookup table filled on first sight of each
+        label (one gather per cloud, no sort); others through np.unique.
+        """
+        if len(label) == 0:
+            return np.zeros(0, dtype=np.int64)
+        lo, hi = int(label.min()), int(label.max())
+        if lo < 0 or hi >= LABEL_LUT_SIZE:
+            uniq, inv = np.unique(label, return_inverse=True)
+            return np.array([self.region_of(int(u), file) for u in uniq], dtype=np.int64)[inv.reshape(-1)]
+        if hi >= len(self._lut):
+            grown = np.full(hi + 1, UNRESOLVED, dtype=np.int64)
+            grown[:len(self._lut)] = self._lut
+            self._lut = grown
+        regions = self._lut[label]
+        unresolved = regions == UNRESOLVED
+        if unresolved.any():
+            for u in np.unique(label[unresolved]):
+                self._lut[u] = self.region_of(int(u), file)
+            regions = self._lut[label]
+        return regions
+
     def process(self, cloud: CloudData, log_time: int, file: str) -> PendingCloud:
+        """Finite points with a region (ignored labels dropped), in the base frame [m]."""
         if cloud.label is None:
             raise InputError("point cloud has no 'label' field", file=file, where=self.topic)
         m = self.transform(cloud.frame_id, file)
-        n_raw = len(cloud.xyz)
-        finite = np.isfinite(cloud.xyz).all(axis=1)
-        xyz, label = cloud.xyz[finite], cloud.label[finite]
-        if len(label):
-            uniq, inv = np.unique(label, return_inverse=True)
-            regions = np.array([self.region_of(int(u), file) for u in uniq], dtype=np.int64)[inv]
-        else:
-            regions = np.zeros(0, dtype=np.int64)
+        xyz, label = cloud.xyz, cloud.label
+        n_raw = len(xyz)
+        finite = np.isfinite(xyz).all(axis=1)
+        n_finite = int(np.count_nonzero(finite))
+        if n_finite < n_raw:
+            xyz, label = xyz[finite], label[finite]
+        regions = self.regions(label, file)
         keep = regions >= 0
-        xyz, regions = xyz[keep], regions[keep]
+        if not keep.all():
+            xyz, regions = xyz[keep], regions[keep]
         if m is not None and len(xyz):
-            xyz = xyz @ m[:3, :3].T + m[:3, 3]
-        n_nonfinite = int(n_raw - finite.sum())
+            moved = xyz @ m[:3, :3].T
+            moved += m[:3, 3]
+            xyz = moved
         return PendingCloud(cloud.stamp_ns, 0, log_time, cloud.frame_id, np.ascontiguousarray(xyz),
-                            regions, n_dropped=n_raw - len(xyz), n_nonfinite=n_nonfinite, n_raw=n_raw)
+                            regions, n_dropped=n_raw - len(xyz), n_nonfinite=n_raw - n_finite, n_raw=n_raw)
 
 
 @dataclass
@@ -243,9 +273,16 @@ class _Run:
     def run(self) -> Iterator[Cycle]:
         tree = self._frame_tree()
         self.clouds = CloudProcessor(self.cfg, tree, self.rec.base_frame, self.cfg.topics.human_cloud)
-        for msg in merged_messages(self.rec.files, list(self.roles), self.damage):
-            self._take(msg)
-            yield from self._count(self.asm.ready(msg.log_time))
+        try:
+            for msg in merged_messages(self.rec.files, list(self.roles), self.damage):
+                self._take(msg)
+                yield from self._count(self.asm.ready(msg.log_time))
+        except SsmcheckError:
+            # a bad message mid-log: the clouds read before it are still cycles (nothing lost
+            # from what was readable); then the error stands
+            yield from self._count(self.asm.flush())
+            self._finish(tree)
+            raise
         yield from self._count(self.asm.flush())
         self._finish(tree)
 

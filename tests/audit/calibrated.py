@@ -63,7 +63,7 @@ def reference_utilisation(cfg, model, q=Q0, qd=QD0, points=HUMAN, labels=LABELS)
 
 
 def write_calibrated_log(path: Path, targets: Sequence[float], u0: float, *, cloud_period: float = 0.1,
-                         measured_velocity: bool = False) -> list[int]:
+                         measured_velocity: bool = False, bad_label_from: int | None = None) -> list[int]:
     """Write the log; cycle k's commanded velocity has utilisation targets[k]. Returns stamps [ns]."""
     writer = Writer(str(path))
     js = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_DEF)
@@ -82,7 +82,8 @@ def write_calibrated_log(path: Path, targets: Sequence[float], u0: float, *, clo
         cmd = {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": PANDA, "position": [],
                "velocity": list(QD0 * (target / u0)), "effort": []}
         events.append((ns, 1, js, "/joint_command", cmd))
-        events.append((ns + 1, 2, pc, "/human/points", cloud_msg(ns, "panda_link0", HUMAN, LABELS)))
+        labels = LABELS if bad_label_from is None or k < bad_label_from else np.full_like(LABELS, 99)
+        events.append((ns + 1, 2, pc, "/human/points", cloud_msg(ns, "panda_link0", HUMAN, labels)))
     for ns, _, sch, topic, msg in sorted(events, key=lambda e: (e[0], e[1])):
         writer.write_message(topic, sch, msg, log_time=ns + 2_000_000, publish_time=ns)
     writer.finish()

@@ -113,3 +113,16 @@ def test_subprocess_exit_status_and_no_traceback(logs):
                                str(logs["cell"]), "--quiet"], capture_output=True, text=True, timeout=300)
         assert proc.returncode == status, proc.stderr
         assert "Traceback" not in proc.stderr
+
+
+def test_input_error_mid_log_keeps_the_cycles_before_it(logs, tmp_path):
+    cfg = load_config(logs["cell"])
+    u0 = reference_utilisation(cfg, RobotModel.from_config(cfg))
+    log = tmp_path / "badlabel.mcap"
+    write_calibrated_log(log, [0.4, 1.3, 0.6, 0.3, 0.5, 0.5], u0, bad_label_from=4)
+    out = tmp_path / "v.json"
+    code, stdout, err = run("verify", str(log), "--config", str(logs["cell"]), "--json", str(out))
+    assert code == 2
+    assert "99" in err and "label" in err and err.count("ssmcheck: error:") == 1
+    rec = json.loads(out.read_text())["recordings"][0]
+    assert rec["counts"]["cycles"] == 4 and rec["counts"]["violations"] == 1
