@@ -20,6 +20,7 @@ aligned); strings are a uint32 length that counts the terminating NUL.
 from __future__ import annotations
 
 import struct
+from functools import partial
 from typing import Any, Callable, NamedTuple
 
 import numpy as np
@@ -168,7 +169,31 @@ class _Reader:
         return s
 
     def strings(self, what: str) -> list[str]:
-        return [self.string(what) for _ in range(self.count(what, MIN_STRING))]
+        """string[]: the loop of `string` inlined (this is the JointState hot spot)."""
+        n = self.count(what, MIN_STRING)
+        buf, pos, end, u4 = self.buf, self.pos, self.end, self._u4
+        out = []
+        for _ in range(n):
+            pos += -(pos - 4) % 4
+            if pos + 4 > end:
+                raise CdrError(f"{what} needs 4 bytes at offset {pos}, the payload has {end - pos} left")
+            size = u4(buf, pos)[0]
+            pos += 4
+            if size == 0:
+                out.append("")
+                continue
+            if size > end - pos:
+                raise CdrError(f"{what} needs {size} bytes at offset {pos}, the payload has {end - pos} left")
+            last = pos + size - 1
+            if buf[last] != 0:
+                raise CdrError(f"{what}: string of length {size} at offset {pos} has no NUL terminator")
+            try:
+                out.append(buf[pos:last].decode("utf-8"))
+            except UnicodeDecodeError as exc:
+                raise CdrError(f"{what}: string is not UTF-8 ({exc.reason})") from None
+            pos = last + 1
+        self.pos = pos
+        return out
 
     def float64s(self, what: str) -> np.ndarray:
         """float64[] as a native-order ndarray (read-only view for a little-endian payload)."""
@@ -191,8 +216,12 @@ class _Reader:
         return view
 
     def header(self, signed_sec: bool) -> Header:
-        sec = self.int32("header.stamp.sec") if signed_sec else self.uint32("header.stamp.sec")
-        return Header(Time(sec, self.uint32("header.stamp.nanosec")), self.string("header.frame_id"))
+        """std_msgs/Header (the first field: the stamp sits at offset 4, already aligned)."""
+        self._need(8, "header.stamp")
+        sec = self._i4(self.buf, 4)[0] if signed_sec else self._u4(self.buf, 4)[0]
+        nanosec = self._u4(self.buf, 8)[0]
+        self.pos = 12
+        return Header(Time(sec, nanosec), self.string("header.frame_id"))
 
 
 def _payload(data: Any) -> bytes:
@@ -201,10 +230,34 @@ def _payload(data: Any) -> bytes:
 
 def decode_joint_state(data: bytes, signed_sec: bool = True) -> JointState:
     """sensor_msgs/msg/JointState from a CDR payload."""
-    r = _Reader(_payload(data))
-    header = r.header(signed_sec)
-    return JointState(header, r.strings("name"), r.float64s("position"), r.float64s("velocity"),
-                      r.float64s("effort"))
+    return JointStateDecoder(signed_sec)(data)
+
+
+class JointStateDecoder:
+    """sensor_msgs/msg/JointState decoder of one channel.
+
+    The name list rarely changes: the bytes of the last one (from the end of frame_id, padding
+    included, at the same alignment phase) are kept, and a message repeating them byte for byte
+    reuses its names (same bytes at the same phase parse to the same names and end offset).
+    """
+
+    __slots__ = ("signed_sec", "_phase", "_raw", "_names")
+
+    def __init__(self, signed_sec: bool = True) -> None:
+        self.signed_sec = signed_sec
+        self._phase, self._raw, self._names = -1, b"", []
+
+    def __call__(self, data: bytes) -> JointState:
+        r = _Reader(_payload(data))
+        header = r.header(self.signed_sec)
+        start, phase = r.pos, (r.pos - 4) % 4
+        if phase == self._phase and self._raw and r.buf.startswith(self._raw, start):
+            r.pos, names = start + len(self._raw), list(self._names)
+        else:
+            names = r.strings("name")
+            self._phase, self._raw, self._names = phase, r.buf[start:r.pos], tuple(names)
+        return JointState(header, names, r.float64s("position"), r.float64s("velocity"),
+                          r.float64s("effort"))
 
 
 def decode_point_cloud2(data: bytes, signed_sec: bool = True) -> PointCloud2:
@@ -260,17 +313,15 @@ def _cloud_shape(sec: str) -> tuple:
             ("data", _p("uint8", True)), ("is_dense", _p("bool")))
 
 
-def _shapes() -> dict[str, dict[tuple, Callable[[bytes], Any]]]:
-    out: dict[str, dict[tuple, Callable[[bytes], Any]]] = {
-        "std_msgs/msg/Float64": {(("data", _p("float64")),): decode_float64}}
-    out["sensor_msgs/msg/JointState"] = {}
-    out["sensor_msgs/msg/PointCloud2"] = {}
+def _shapes() -> dict[str, dict[tuple, Callable[[], Callable[[bytes], Any]]]]:
+    """schema name -> {wire structure: factory of a decoder (one per channel)}."""
+    joint: dict[tuple, Callable[[], Callable[[bytes], Any]]] = {}
+    cloud: dict[tuple, Callable[[], Callable[[bytes], Any]]] = {}
     for sec, signed in (("int32", True), ("uint32", False)):  # uint32: the parser's built-in Time
-        out["sensor_msgs/msg/JointState"][_joint_shape(sec)] = (
-            lambda d, s=signed: decode_joint_state(d, s))
-        out["sensor_msgs/msg/PointCloud2"][_cloud_shape(sec)] = (
-            lambda d, s=signed: decode_point_cloud2(d, s))
-    return out
+        joint[_joint_shape(sec)] = partial(JointStateDecoder, signed)
+        cloud[_cloud_shape(sec)] = partial(partial, decode_point_cloud2, signed_sec=signed)
+    return {"sensor_msgs/msg/JointState": joint, "sensor_msgs/msg/PointCloud2": cloud,
+            "std_msgs/msg/Float64": {(("data", _p("float64")),): lambda: decode_float64}}
 
 
 SHAPES = _shapes()
@@ -320,4 +371,5 @@ def decoder_for(schema_name: str, schema_text: str) -> Callable[[bytes], Any] | 
         shape = _shape(defs[schema_name], defs)
     except Exception:  # noqa: BLE001 - any parse problem: the dynamic decoder reports it
         return None
-    return known.get(shape)
+    make = known.get(shape)
+    return make() if make is not None else None
