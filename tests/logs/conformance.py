@@ -14,7 +14,10 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, IndexType, Writer
 
-ROOT = Path("/work/shared/mcap-conformance")
+import os
+
+# shared/ lies beside the repository (in sessions and in CI's fresh clone alike)
+ROOT = Path(os.environ.get("SSMCHECK_SHARED", Path(__file__).resolve().parents[3] / "shared")) / "mcap-conformance"
 LFS_PREFIX = b"version https://git-lfs"
 
 
