@@ -689,12 +689,26 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     """One cycle. mh_vals/mh_idx: distinct m_H^-1 and each point's column (empty: computed here).
 
     Returns (status, min_distance, u_comb, seg, point, s, u_ssm, u_pfl, close_u, close_seg,
-    close_point, close_s, n_fallback, n_exact); status 1: a point lies on a segment (use the numpy path);
+    close_point, close_s, n_fallback, n_exact); status 1: a point lies on a segment, or an input
+    is not finite (use the numpy path);
     status 2: too many distinct m_H^-1 (pass mh_vals/mh_idx).
     """
     S = L.shape[0]
     P = pts.shape[0]
     nan = np.nan
+    for p in range(P):  # non-finite inputs: leave them to the numpy path's semantics
+        if not (np.isfinite(pts[p, 0]) and np.isfinite(pts[p, 1]) and np.isfinite(pts[p, 2])
+                and np.isfinite(C[p]) and np.isfinite(mh[p])):
+            return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
+    for k in range(S):
+        for i in range(3):
+            if not (np.isfinite(r_a[k, i]) and np.isfinite(L[k, i]) and np.isfinite(w_a[k, i])
+                    and np.isfinite(dw[k, i])):
+                return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
+            for j in range(3):
+                if not (np.isfinite(Maa[k, i, j]) and np.isfinite(Ms[k, i, j])
+                        and np.isfinite(Mdd[k, i, j])):
+                    return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
     if mh_vals.shape[0] == 0:
         mh_idx = np.empty(P, dtype=np.int64)
         mh_vals, ok = _distinct(mh, mh_idx)

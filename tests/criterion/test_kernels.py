@@ -220,3 +220,21 @@ def test_non_rigid_segment_rejected_by_both(use_kernel):
         use_kernel(kernel)
         with pytest.raises(NonRigidSegmentError, match="segment 1"):
             evaluate_cycle(bent, rng.normal(size=N_JOINTS), h, 0.25, 0.05)
+
+
+def test_non_finite_inputs_follow_the_numpy_path(use_kernel):
+    """A NaN point (the log layer drops them; the engine must still not differ by kernel)."""
+    rng = np.random.default_rng(10)
+    state, _ = random_state(rng, 2)
+    h = random_humans(rng, 8, False)
+    pts = h.points.copy()
+    pts[2, 1] = np.nan
+    h = HumanPoints(pts, h.C, h.mh_inv, h.region)
+    qd = rng.normal(size=N_JOINTS)
+    with np.errstate(all="ignore"):
+        use_kernel("numpy")
+        a = evaluate_cycle(state, qd, h, 0.25, 0.05)
+        use_kernel("numba")
+        b = evaluate_cycle(state, qd, h, 0.25, 0.05)
+    for name in ("utilisation", "delta", "min_distance", "segment", "point"):
+        assert _close(float(getattr(a, name)), float(getattr(b, name))), name
