@@ -16,12 +16,15 @@ _numba_error: str | None = None
 
 
 def _load_numba():
-    """The compiled kernel module, or None (with the reason kept) if numba is unavailable."""
+    """The compiled kernel module, warmed up, or None (with the reason kept) if numba is
+    unavailable or cannot compile (e.g. no writable cache directory)."""
     global _numba_module, _numba_error
     if _numba_module is None and _numba_error is None:
         try:
             from . import _kernel_numba
-        except Exception as exc:  # numba missing or broken: the numpy path stays exact
+
+            _kernel_numba.warm_up()  # compiles or loads the cache; fails here, not mid-log
+        except Exception as exc:  # numba missing or unusable: the numpy path stays exact
             _numba_error = f"{type(exc).__name__}: {exc}"
         else:
             _numba_module = _kernel_numba

@@ -929,3 +929,24 @@ def _form(M, x0, x1, x2):
     return (x0 * (M[0, 0] * x0 + M[0, 1] * x1 + M[0, 2] * x2)
             + x1 * (M[1, 0] * x0 + M[1, 1] * x1 + M[1, 2] * x2)
             + x2 * (M[2, 0] * x0 + M[2, 1] * x1 + M[2, 2] * x2))
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every entry point on a tiny cycle, so that a numba
+    problem (no usable cache directory, broken LLVM) shows here, before any real cycle."""
+    S, n, P = 1, 2, 2
+    r_a = np.zeros((S, 3))
+    r_b = np.array([[0.1, 0.0, 0.0]])
+    J = np.zeros((S, 3, n))
+    J[0, 1, 0] = 1.0
+    L, w_a, dw, Maa, Mad, Ms, Mdd, bad = segment_arrays(r_a, r_b, J, J.copy(), np.eye(n),
+                                                        np.ones(n), 1e-6)
+    pts = np.array([[0.05, 0.5, 0.0], [0.2, 0.3, 0.1]])
+    C = np.ones(P)
+    mh = np.zeros(P)
+    for cull in (True, False):
+        cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, 0.25, 0.05, cull, np.zeros(0),
+              np.zeros(0, dtype=np.int64))
+    cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, 0.25, 0.05, True, np.zeros(1),
+          np.zeros(P, dtype=np.int64))
+    binding_speeds(r_a, L, w_a, dw, Maa, Ms, Mdd, 0, 0.05, 0.5, 0.0, 1.0, 0.0, 0.25, 0.5, False)

@@ -238,3 +238,22 @@ def test_non_finite_inputs_follow_the_numpy_path(use_kernel):
         b = evaluate_cycle(state, qd, h, 0.25, 0.05)
     for name in ("utilisation", "delta", "min_distance", "segment", "point"):
         assert _close(float(getattr(a, name)), float(getattr(b, name))), name
+
+
+def test_unusable_numba_falls_back_to_numpy(monkeypatch):
+    """If the compiled kernel cannot be built (e.g. no cache directory), numpy runs instead."""
+    from ssmcheck.criterion import _kernel_numba
+
+    def broken() -> None:
+        raise RuntimeError("cannot cache function: no locator available")
+
+    monkeypatch.setattr(_kernel, "_numba_module", None)
+    monkeypatch.setattr(_kernel, "_numba_error", None)
+    monkeypatch.setattr(_kernel, "_requested", "auto")
+    monkeypatch.setattr(_kernel_numba, "warm_up", broken)
+    assert _kernel.active_kernel() == "numpy"
+    assert "no locator" in (_kernel.unavailable_reason() or "")
+    rng = np.random.default_rng(11)
+    state, _ = random_state(rng, 2)
+    ev = evaluate_cycle(state, rng.normal(size=N_JOINTS), random_humans(rng, 5, False), 0.25, 0.05)
+    assert 0.0 <= ev.delta <= 1.0
