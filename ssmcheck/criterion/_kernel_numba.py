@@ -165,6 +165,71 @@ def _pfl_ratio(u, C):
 
 
 @njit(**_OPT)
+def _finite_inputs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh):
+    """True when every input of the cycle is finite."""
+    for p in range(pts.shape[0]):
+        if not (np.isfinite(pts[p, 0]) and np.isfinite(pts[p, 1]) and np.isfinite(pts[p, 2])
+                and np.isfinite(C[p]) and np.isfinite(mh[p])):
+            return False
+    for k in range(L.shape[0]):
+        for i in range(3):
+            if not (np.isfinite(r_a[k, i]) and np.isfinite(L[k, i]) and np.isfinite(w_a[k, i])
+                    and np.isfinite(dw[k, i])):
+                return False
+            for j in range(3):
+                if not (np.isfinite(Maa[k, i, j]) and np.isfinite(Ms[k, i, j])
+                        and np.isfinite(Mdd[k, i, j])):
+                    return False
+    return True
+
+
+@njit(**_OPT)
+def _pfl_table(w_a, dw, Maa, Ms, Mdd, C, mh_vals, mh_idx, work, chain, b1, b2, roots):
+    """Pure PFL per (segment, distinct m_H^-1): (U_max, s_star, PFL-alone utilisation, n_fb)."""
+    S = w_a.shape[0]
+    M = mh_vals.shape[0]
+    U = np.empty((S, M))
+    Us = np.empty((S, M))
+    umax = np.full(M, -np.inf)
+    n_fb = 0
+    for k in range(S):
+        for m in range(M):
+            u, s, fb = _pfl_max(k, w_a, dw, Maa, Ms, Mdd, mh_vals[m], work, chain, b1, b2, roots)
+            U[k, m] = u
+            Us[k, m] = s
+            n_fb += fb
+            umax[m] = max(umax[m], u)
+    u_pfl = -np.inf
+    for p in range(C.shape[0]):
+        u_pfl = max(u_pfl, _pfl_ratio(umax[mh_idx[p]], C[p]))
+    return U, Us, u_pfl, n_fb
+
+
+@njit(**_OPT)
+def _thresholds(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, pk, pp, work, chain, b1, b2, roots):
+    """Cull thresholds (1 - CULL_SLACK) x the exact maxima (combined, SSM-alone) of the picks:
+    true lower bounds of the cycle's maxima; -inf where no pick is positive."""
+    lower_c = -np.inf
+    lower_s = -np.inf
+    for i in range(pk.shape[0]):
+        k, p = pk[i], pp[i]
+        if k < 0:
+            continue
+        ex = pts[p, 0] - r_a[k, 0]
+        ey = pts[p, 1] - r_a[k, 1]
+        ez = pts[p, 2] - r_a[k, 2]
+        u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T,
+                             work, chain, b1, b2, roots)
+        lower_c = max(lower_c, u)
+        u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T,
+                             work, chain, b1, b2, roots)
+        lower_s = max(lower_s, u)
+    thr_c = lower_c * (1.0 - CULL_SLACK) if lower_c > 0 else -np.inf
+    thr_s = lower_s * (1.0 - CULL_SLACK) if lower_s > 0 else -np.inf
+    return thr_c, thr_s
+
+
+@njit(**_OPT)
 def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh_idx):
     """One cycle. mh_vals/mh_idx: distinct m_H^-1 and each point's column (empty: computed here).
 
@@ -176,19 +241,8 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     S = L.shape[0]
     P = pts.shape[0]
     nan = np.nan
-    for p in range(P):  # non-finite inputs: leave them to the numpy path's semantics
-        if not (np.isfinite(pts[p, 0]) and np.isfinite(pts[p, 1]) and np.isfinite(pts[p, 2])
-                and np.isfinite(C[p]) and np.isfinite(mh[p])):
-            return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
-    for k in range(S):
-        for i in range(3):
-            if not (np.isfinite(r_a[k, i]) and np.isfinite(L[k, i]) and np.isfinite(w_a[k, i])
-                    and np.isfinite(dw[k, i])):
-                return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
-            for j in range(3):
-                if not (np.isfinite(Maa[k, i, j]) and np.isfinite(Ms[k, i, j])
-                        and np.isfinite(Mdd[k, i, j])):
-                    return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
+    if not _finite_inputs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh):
+        return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0  # numpy semantics
     if mh_vals.shape[0] == 0:
         mh_idx = np.empty(P, dtype=np.int64)
         mh_vals, ok = _distinct(mh, mh_idx)
@@ -199,23 +253,9 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     b1 = np.zeros(_BUF)
     b2 = np.zeros(_BUF)
     roots = np.zeros(2 * _BUF)
-    n_fb = 0
     n_exact = 0  # pairs maximised exactly (SSM-alone and combined), for benchmarks
-    # pure PFL table per (segment, distinct m_H^-1)
-    M = mh_vals.shape[0]
-    U = np.empty((S, M))
-    Us = np.empty((S, M))
-    umax = np.full(M, -np.inf)
-    for k in range(S):
-        for m in range(M):
-            u, s, fb = _pfl_max(k, w_a, dw, Maa, Ms, Mdd, mh_vals[m], work, chain, b1, b2, roots)
-            U[k, m] = u
-            Us[k, m] = s
-            n_fb += fb
-            umax[m] = max(umax[m], u)
-    u_pfl = -np.inf
-    for p in range(P):
-        u_pfl = max(u_pfl, _pfl_ratio(umax[mh_idx[p]], C[p]))
+    U, Us, u_pfl, n_fb = _pfl_table(w_a, dw, Maa, Ms, Mdd, C, mh_vals, mh_idx, work, chain, b1,
+                                    b2, roots)
     # pass 1: geometry of every pair (branch-free, vectorisable), then a scan for the minimum
     # distance, points on a segment, close-range PFL and the picks for the lower bound
     Dm = np.empty((S, P))
@@ -228,10 +268,10 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     min_D = np.inf
     dmin2 = d_min * d_min * (1.0 + 1e-12)
     close_u, close_d, cl_k, cl_p, cl_s = -np.inf, np.inf, -1, -1, nan
-    pick_ub_a, pick_ub_D, pick_ub_k, pick_ub_p = 0.0, 1.0, -1, -1
-    pick_d, pick_d_k, pick_d_p = np.inf, -1, -1
-    pick_a, pick_a_k, pick_a_p = -np.inf, -1, -1
-    pick_e, pick_e_k, pick_e_p = -np.inf, -1, -1
+    pick_ub_a, pick_ub_D = 0.0, 1.0
+    pick_d, pick_a, pick_e = np.inf, -np.inf, -np.inf
+    pk = np.full(4, -1, dtype=np.int64)  # segment and point of the four likely pairs
+    pp = np.full(4, -1, dtype=np.int64)
     any_cand = False
     for k in range(S):
         for p in range(P):
@@ -251,42 +291,22 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
             if a > 0:
                 any_cand = True
                 if a * pick_ub_D > pick_ub_a * D:  # T a / D larger, without a division
-                    pick_ub_a, pick_ub_D, pick_ub_k, pick_ub_p = a, D, k, p
+                    pick_ub_a, pick_ub_D, pk[0], pp[0] = a, D, k, p
                 if D < pick_d:
-                    pick_d, pick_d_k, pick_d_p = D, k, p
+                    pick_d, pk[1], pp[1] = D, k, p
                 if a > pick_a:
-                    pick_a, pick_a_k, pick_a_p = a, k, p
+                    pick_a, pk[2], pp[2] = a, k, p
                 if est[k, p] > pick_e:
-                    pick_e, pick_e_k, pick_e_p = est[k, p], k, p
+                    pick_e, pk[3], pp[3] = est[k, p], k, p
     min_d = math.sqrt(min_D)  # sqrt is monotone and correctly rounded: = min of the distances
     best_c, ck, cp, cs = 0.0, -1, -1, nan
     best_s = 0.0
     if not any_cand:
         return 0, min_d, best_c, ck, cp, cs, best_s, u_pfl, close_u, cl_k, cl_p, cl_s, n_fb, n_exact
-    # lower bounds of the combined and SSM-alone maxima: exact maxima of the picks
-    thr_c = -np.inf
-    thr_s = -np.inf
+    thr_c, thr_s = -np.inf, -np.inf
     if cull:
-        lower_c = -np.inf
-        lower_s = -np.inf
-        for i in range(4):
-            k = pick_ub_k if i == 0 else (pick_d_k if i == 1 else (pick_a_k if i == 2 else pick_e_k))
-            p = pick_ub_p if i == 0 else (pick_d_p if i == 1 else (pick_a_p if i == 2 else pick_e_p))
-            if k < 0:
-                continue
-            ex = pts[p, 0] - r_a[k, 0]
-            ey = pts[p, 1] - r_a[k, 1]
-            ez = pts[p, 2] - r_a[k, 2]
-            u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T,
-                                 work, chain, b1, b2, roots)
-            lower_c = max(lower_c, u)
-            u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T,
-                                 work, chain, b1, b2, roots)
-            lower_s = max(lower_s, u)
-        if lower_c > 0:
-            thr_c = lower_c * (1.0 - CULL_SLACK)
-        if lower_s > 0:
-            thr_s = lower_s * (1.0 - CULL_SLACK)
+        thr_c, thr_s = _thresholds(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, pk, pp, work,
+                                   chain, b1, b2, roots)
     # pass 2: exact maxima of the pairs that can reach the threshold (raised as we go). With
     # culling, a scouting pass over every SCOUT_STRIDE-th point first raises the thresholds
     # (its values are true maxima of real pairs, so true lower bounds); the full pass then
