@@ -6,6 +6,11 @@ lower bound of the cycle's maximum are culled; the rest are maximised exactly (r
 Close-range pairs (d < d_min) also get pure PFL on the full point speed (pfl.py), the
 stricter counting. SSM alone and PFL alone are computed the same way. The utilisation is
 rounded up (delta down) by SAFETY_ROUNDING relative.
+
+Two kernels compute this (_kernel.py selects; SSMCHECK_KERNEL=auto|numba|numpy): the compiled
+one (_kernel_numba.py, same mathematics fused into loops, docs/performance.md) and the numpy
+path below, which also serves the rare cycles the compiled kernel hands back (a point exactly
+on a segment, non-finite inputs).
 """
 
 from __future__ import annotations
