@@ -11,12 +11,18 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+# After installing, compile the engine's numba kernel once (cached beside the sources), so a
+# user's first verify does not pay the ~15 s compile.
+WARM := $(BIN)/python -c "from ssmcheck.criterion import _kernel; print('engine kernel:', _kernel.active_kernel())"
+
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet -e .
+	$(WARM)
 	touch $@
 
 $(TSTAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet -e '.[test]'
+	$(WARM)
 	touch $@ $(STAMP)
 
 venv install: $(STAMP)

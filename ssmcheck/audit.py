@@ -118,6 +118,9 @@ def audit_recording(
                     progress(len(table), total)
         except SsmcheckError as exc:  # bad input mid-log: keep what was verified before it
             error = exc.one_line()
+    from .criterion import _kernel
+
+    rec.info.notes.append(f"engine kernel: {_kernel.active_kernel()}")
     result = _result(table.rows(), rec.info, cfg, model, auditor)
     if error is not None:
         result.error, result.exit_status = error, 2
