@@ -186,17 +186,20 @@ def _expected_cycles(info: RecordingInfo, cfg: CellConfig) -> int | None:
     return int(st["count"]) if st and st.get("count") else None
 
 
-def evaluate_task(task: tuple) -> tuple[CycleEvaluation | None, CycleEvaluation | None, str | None]:
-    """Engine work of one cycle (picklable, for worker processes): (checked, measured, error)."""
-    state, checked, qd_meas, humans, stopping_time, d_min, cull = task
+def evaluate_task(task: tuple) -> tuple[CycleEvaluation | None, CycleEvaluation | None, str | None, Any]:
+    """Engine work of one cycle (picklable, for worker processes): (checked, measured, error, tool)."""
+    (state, checked, qd_meas, points, region, C_table, mh_table, stopping_time, d_min, cull,
+     tool_position, tool_velocity) = task
+    humans = HumanPoints(points=points, C=C_table[region], mh_inv=mh_table[region], region=region)
+    tool = tool_metric(points, tool_position, tool_velocity)
     try:
         ev = evaluate_cycle(state, checked, humans, stopping_time, d_min, cull=cull)
         ev_meas = None
         if qd_meas is not None:
             ev_meas = evaluate_cycle(state, qd_meas, humans, stopping_time, d_min, cull=cull)
     except (NonRigidSegmentError, FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
-        return None, None, f"engine could not evaluate: {exc}"
-    return ev, ev_meas, None
+        return None, None, f"engine could not evaluate: {exc}", None
+    return ev, ev_meas, None, tool
 
 
 def _evaluate_batch(tasks: list[tuple]) -> list[tuple]:
@@ -271,13 +274,13 @@ class _CycleAuditor:
         for item in prepared:
             c, row, state = item["cycle"], item["row"], item["state"]
             if item["task"] is not None:
-                ev, ev_meas, error = next(results)
+                ev, ev_meas, error, tool = next(results)
                 if error is not None:
                     row.update(status="unverifiable", reason=error)
                 else:
                     self.n_fallback += ev.n_fallback + (ev_meas.n_fallback if ev_meas else 0)
                     self._fill(row, c, ev, ev_meas, item["humans"], state, item["source"])
-                    self._fill_tool(row, c, item["tool"], item["checked"])
+                    self._fill_tool(row, tool)
             yield c, row, state
 
     def _prepare(self, c: Cycle, state: RobotState | None, tool) -> dict[str, Any]:
@@ -296,9 +299,11 @@ class _CycleAuditor:
         qd_meas = None
         if source == "command" and c.qd_meas is not None and np.all(np.isfinite(c.qd_meas)):
             qd_meas = c.qd_meas
+        tool_position, tool_velocity = (tool[0], tool[1] @ checked) if tool is not None else (None, None)
         item.update(humans=humans, source=source, checked=checked,
-                    task=(state, checked, qd_meas, humans, self.cfg.safety.stopping_time,
-                          self.cfg.safety.d_min, self.options.cull))
+                    task=(state, checked, qd_meas, humans.points, humans.region, self.C, self.mh,
+                          self.cfg.safety.stopping_time, self.cfg.safety.d_min, self.options.cull,
+                          tool_position, tool_velocity))
         return item
 
     def _checked_velocity(self, c: Cycle) -> tuple[np.ndarray | None, str]:
@@ -309,7 +314,7 @@ class _CycleAuditor:
         return (v if v is not None and np.all(np.isfinite(v)) else None), "measured"
 
     def _humans(self, c: Cycle) -> HumanPoints:
-        region = np.asarray(c.region, dtype=np.intp)
+        region = np.asarray(c.region, dtype=np.int16 if len(self.region_names) < 32000 else np.intp)
         return HumanPoints(points=np.asarray(c.points, dtype=float), C=self.C[region],
                            mh_inv=self.mh[region], region=region)
 
@@ -346,21 +351,30 @@ class _CycleAuditor:
             ts = self.cfg.safety.stopping_time
             row["pfl_speed"] = ref.allowed_speed if ref.close_range else ref.allowed_speed - distance / ts
 
-    def _fill_tool(self, row, c: Cycle, tool, qd: np.ndarray) -> None:
-        if tool is None or len(c.points) == 0:
+    def _fill_tool(self, row, tool_metric: tuple[float, float] | None) -> None:
+        if tool_metric is None:
             return
-        p_t, J_t = tool
-        diff = np.asarray(c.points, dtype=float) - p_t
-        dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-        i = int(np.argmin(dist))
-        d_tool = float(dist[i])
+        d_tool, speed = tool_metric
         row["tool_distance"] = d_tool
-        if d_tool <= 0:
+        if not d_tool > 0:
             return
-        speed = float((diff[i] / d_tool) @ (J_t @ qd))
         row["tool_speed"] = speed
         if speed > 0 and d_tool <= R_MAX_DISTANCE:
             row["r"] = speed / d_tool
+
+
+def tool_metric(points: np.ndarray, tool_position: np.ndarray, tool_velocity: np.ndarray
+                ) -> tuple[float, float] | None:
+    """(d_tool [m], n . v_tool [m/s]) to the human point nearest the tool (CONTRACT §4, r)."""
+    if tool_position is None or len(points) == 0:
+        return None
+    diff = np.asarray(points, dtype=float) - tool_position
+    dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+    i = int(np.argmin(dist))
+    d_tool = float(dist[i])
+    if not d_tool > 0:
+        return d_tool, math.nan
+    return d_tool, float((diff[i] / d_tool) @ tool_velocity)
 
 
 def empty_row(name: str, c: Cycle, first_ns: int) -> dict[str, Any]:
