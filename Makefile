@@ -41,7 +41,9 @@ test: $(TSTAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(TSTAMP)
-	$(BIN)/python benchmarks/bench_engine.py
+	$(BIN)/pip install --quiet -e '.[test,bench]'
+	$(BIN)/python benchmarks/bench_engine.py --quick
+	$(BIN)/python benchmarks/bench_verify.py --duration 20 --jobs 1 2 --rrd --memory-scaling
 
 clean:
 	rm -rf $(VENV) demo_out .pytest_cache .hypothesis
