@@ -45,6 +45,13 @@ class DepthCamera:
     max_range: float = 4.5
     decimation: int = 1
 
+    def margin(self, depth: np.ndarray) -> np.ndarray:
+        """Per point at `depth` (P,) [m]: 3 sigma of depth noise + the pixel spacing (after
+        decimation) + half the millimetre quantisation [m]: how much nearer a surface can show
+        in another frame than the nearest point sampled in this one."""
+        pixel = 2.0 * np.tan(np.radians(self.fov_x / 2)) / self.width * self.decimation
+        return 3.0 * (self.noise_a + self.noise_b * depth**2) + pixel * depth + 5e-4
+
     @staticmethod
     def looking_at(position, target, **kw) -> "DepthCamera":
         """A camera at `position` whose optical axis points at `target` (base frame, z up)."""

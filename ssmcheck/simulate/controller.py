@@ -1,22 +1,37 @@
 """Online speed-scaling controllers (policies ssm | pfl | mixed) and injectable faults.
 
-On each camera cloud the controller evaluates the engine once and takes the largest delta
-its policy allows (delta_ssm, delta_pfl or the combined delta). The delta takes effect
-after the reaction delay and holds until the next update, so it must stay safe until the
-next cloud is checked. Two margins make that so (the paper's ref. [20] idea):
+On each camera cloud (stamp t_k) the controller chooses the delta it commands from
+t_k + reaction_delay until the next update. That delta is audited (CONTRACT §3) at every
+later cloud stamp t_m whose held command (or measured velocity, one tick behind it) carries
+it: t_m - t_k <= period + reaction_delay + 3 ticks, the *horizon* H. The controller makes the
+delta safe on every such cloud by construction:
 
-- the robot state is *predicted* at the next cloud's stamp (the path is known), and
-- every human point is moved toward the robot by the distance a human can cover in one
-  cloud period (``human_speed`` x period) plus a sensor-noise margin;
-
-and the result is multiplied by ``safety_factor``.
+- **robot**: the path is known and delta <= 1, so the path parameter at an audited stamp lies
+  in [sigma_k, sigma_k + reaction_delay x (the largest delta in effect or queued) + period +
+  3 ticks]; the engine is evaluated at ``n_samples`` configurations spread over that range, and
+  every human point is also moved by how far a robot segment point can travel between two
+  samples (half a spacing, at full speed, +20 %);
+- **human**: every point is moved toward the robot by the distance a body point can cover in
+  H at the speed bound: the scenario's own maximum body-point speed over [t_k, t_k + H] (from
+  the human model, `HumanMotion.speed_profile`), or ``human_speed`` if larger (0 by default;
+  ISO 13855's hand speed ISO13855_HAND_SPEED = 2.0 m/s is the choice for a real cell: still
+  compliant, but much slower, SSM most), plus the camera's depth noise
+  (3 sigma) and pixel spacing at that point's depth. A pair whose dilated distance is below
+  d_min is therefore every pair that *could* be close range on an audited cloud, and the engine
+  checks it with pure PFL as well;
+- the points are dilated toward each segment separately (one engine call per segment), so the
+  distance to every segment shrinks by the full margin, not only to the nearest one;
+- whatever the policy, the delta is at most the combined criterion's delta (the one audited);
+  it is multiplied by ``safety_factor``.
 
 Faults (for the auditor to catch; each is a realistic integration bug):
-- ``late``: delta is applied one cloud period later than intended (a buffered queue);
+- ``late``: delta is applied one cloud period later than intended (a buffered queue) and the
+  controller does not look ahead (one sample: the robot state at the cloud's own stamp);
 - ``drop``: the controller misses clouds in bursts and holds the last delta meanwhile;
 - ``ignore-region``: the controller drops the points of one ISO/TS 15066 body area, the upper
   extremities (upper_arm, lower_arm, hand: a label table that lost their ids);
-- ``sign``: the approach direction is computed with the wrong sign (evaluated on -qd).
+- ``sign``: the approach direction is computed with the wrong sign (evaluated on -qd; the
+  margin pushes points away).
 """
 
 from __future__ import annotations
@@ -29,32 +44,39 @@ from ..criterion import HumanPoints, RobotState, evaluate_cycle
 
 POLICIES = ("ssm", "pfl", "mixed")
 FAULTS = ("late", "drop", "ignore-region", "sign")
+ISO13855_HAND_SPEED = 2.0          # [m/s]
 
 
 @dataclass(frozen=True)
 class ControllerSettings:
     """policy; fault (None or one of FAULTS); stopping_time T_s [s]; d_min [m];
-    reaction_delay [s] from a cloud's stamp to the new delta taking effect; human_speed [m/s];
-    noise_margin [m]; safety_factor in (0, 1]; ignored_labels: label ids dropped by the
-    ``ignore-region`` fault; drop_every / drop_for [s]: the ``drop`` fault's burst pattern."""
+    reaction_delay [s] from a cloud's stamp to the new delta taking effect; tick [s]: the
+    command period; human_speed [m/s]: a floor under the human speed bound (the run uses the
+    scenario's maximum body-point speed over the horizon when larger); n_samples: robot configurations evaluated over
+    the horizon; robot_margin_factor: safety factor on the robot's travel between samples;
+    safety_factor in (0, 1]; ignored_labels: label ids dropped by the ``ignore-region`` fault;
+    drop_every / drop_for [s]: the ``drop`` fault's burst pattern."""
 
     policy: str = "mixed"
     fault: str | None = None
     stopping_time: float = 0.3
     d_min: float = 0.05
     reaction_delay: float = 0.04
-    human_speed: float = 0.8
-    noise_margin: float = 0.01
+    tick: float = 0.005
+    human_speed: float = 0.0
+    n_samples: int = 4
+    robot_margin_factor: float = 1.2
     safety_factor: float = 0.95
     ignored_labels: tuple[int, ...] = (7, 8, 9)
     drop_every: float = 2.0
     drop_for: float = 0.7
 
 
-def approach_dilation(points: np.ndarray, state: RobotState, margin: float) -> np.ndarray:
-    """Move each point toward its nearest robot segment point by `margin` [m] (not past it);
-    a negative margin moves it away."""
-    if len(points) == 0 or margin == 0:
+def approach_dilation(points: np.ndarray, state: RobotState, margin: np.ndarray | float) -> np.ndarray:
+    """Move each point toward its nearest robot segment point by `margin` [m] (scalar or (P,);
+    not past it: it stops 1 mm short); a negative margin moves it away."""
+    margin = np.broadcast_to(np.asarray(margin, dtype=float), (len(points),))
+    if len(points) == 0 or not np.any(margin):
         return points
     L = state.r_b - state.r_a                                              # (S, 3)
     e = points[None, :, :] - state.r_a[:, None, :]                         # (S, P, 3)
@@ -64,10 +86,21 @@ def approach_dilation(points: np.ndarray, state: RobotState, margin: float) -> n
     k = np.argmin(d2, axis=0)
     vec = diff[k, np.arange(len(points))]
     dist = np.sqrt(d2[k, np.arange(len(points))])
-    step = np.minimum(margin, np.maximum(dist - 1e-3, 0.0)) if margin > 0 else np.full(len(dist), margin)
+    step = np.where(margin > 0, np.minimum(margin, np.maximum(dist - 1e-3, 0.0)), margin)
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = np.where(dist[:, None] > 0, vec / dist[:, None], 0.0)
     return points - step[:, None] * unit
+
+
+def segment_state(state: RobotState, j: int) -> RobotState:
+    """The one-segment RobotState of segment j."""
+    sl = slice(j, j + 1)
+    return RobotState(state.r_a[sl], state.r_b[sl], state.J_a[sl], state.J_b[sl], state.B_inv)
+
+
+def segment_point_speed(state: RobotState, qd: np.ndarray) -> float:
+    """Largest segment end-point speed |J qd| [m/s] (a point between them moves no faster)."""
+    return float(max(np.linalg.norm(state.J_a @ qd, axis=1).max(), np.linalg.norm(state.J_b @ qd, axis=1).max()))
 
 
 class Controller:
@@ -85,21 +118,38 @@ class Controller:
             return False
         return (t % self.s.drop_every) >= self.s.drop_every - self.s.drop_for
 
-    def decide(self, state: RobotState, qd_nominal: np.ndarray, humans: HumanPoints,
-               labels: np.ndarray) -> float:
-        """The policy's delta for the predicted state, nominal velocity and (dilated) cloud."""
+    def horizon(self) -> float:
+        """Longest time [s] from a cloud's stamp to a later audited cloud carrying its delta."""
+        return self.period + self.s.reaction_delay + 3 * self.s.tick
+
+    def sigma_range(self, sigma: float) -> tuple[float, float]:
+        """Path parameters [nominal s] the robot can reach by an audited stamp of this delta,
+        from `sigma` at the cloud's stamp: the delta in effect or queued until it applies, then
+        at most full speed."""
+        known = max([self.delta] + [d for _, d in self.pending])
+        return sigma, sigma + known * self.s.reaction_delay + self.period + 3 * self.s.tick
+
+    def decide(self, samples: list[tuple[RobotState, np.ndarray]], humans: HumanPoints,
+               labels: np.ndarray, margin: np.ndarray | float) -> float:
+        """The policy's delta, safe for every (robot state, nominal joint velocity [rad/s]) in
+        `samples` with the human points moved toward each segment by `margin` [m] ((P,) or scalar)."""
         s = self.s
         keep = np.ones(humans.n_points, dtype=bool)
         if s.fault == "ignore-region":
             keep = ~np.isin(labels, s.ignored_labels)
-        margin = s.human_speed * self.period + s.noise_margin
+        margin = np.broadcast_to(np.asarray(margin, dtype=float), (humans.n_points,))[keep]
         if s.fault == "sign":      # n = (r_s - p)/d: the margin pushes points away, approach <-> recede
             margin = -margin
-        pts = approach_dilation(humans.points[keep], state, margin)
-        dil = HumanPoints(pts, humans.C[keep], humans.mh_inv[keep], humans.region[keep])
-        qd = -qd_nominal if s.fault == "sign" else qd_nominal
-        ev = evaluate_cycle(state, qd, dil, s.stopping_time, s.d_min)
-        delta = {"ssm": ev.delta_ssm, "pfl": ev.delta_pfl, "mixed": ev.delta}[s.policy]
+        pts, C, mh, reg = humans.points[keep], humans.C[keep], humans.mh_inv[keep], humans.region[keep]
+        delta = 1.0
+        for state, qd_nominal in samples:
+            qd = -qd_nominal if s.fault == "sign" else qd_nominal
+            for j in range(state.n_segments):
+                seg = segment_state(state, j)
+                dil = HumanPoints(approach_dilation(pts, seg, margin), C, mh, reg)
+                ev = evaluate_cycle(seg, qd, dil, s.stopping_time, s.d_min)
+                policy = {"ssm": ev.delta_ssm, "pfl": ev.delta_pfl, "mixed": ev.delta}[s.policy]
+                delta = min(delta, ev.delta, policy)
         return float(min(1.0, max(0.0, delta * s.safety_factor)))
 
     def schedule(self, stamp: float, delta: float) -> None:

@@ -19,9 +19,8 @@ from ..robot import RobotModel
 from . import msgs
 from .camera import DepthCamera
 from .cell import STOPPING_TIMES, TOPICS, cell_toml, write_cell
-from .controller import FAULTS, POLICIES, Controller, ControllerSettings
-from .human import skeleton
-from .scenarios import FLOOR_Z, SCENARIOS, TABLE, HumanMotion, camera
+from .controller import FAULTS, POLICIES, Controller, ControllerSettings, segment_point_speed
+from .scenarios import SCENARIOS, TABLE, HumanMotion, camera
 from .tasks import held_value, make_task
 
 START_NS = 1_717_171_717_000_000_000       # stamp of the first message [ns]
@@ -136,7 +135,8 @@ class _Simulation:
         self.held = np.array([held_value(n) for n in self.names])
         self.cloud_period = 1.0 / spec.cloud_rate
         self.ctrl = Controller(ControllerSettings(policy=spec.policy, fault=spec.fault, stopping_time=ts,
-                                                  d_min=spec.d_min), self.cloud_period)
+                                                  d_min=spec.d_min, tick=1.0 / spec.state_rate), self.cloud_period)
+        self.speed_t, self.speed = self.motion.speed_profile(spec.duration + 2 * self.ctrl.horizon())
         C, mh = cfg.region_constants()
         lut = np.array([cfg.label_region_index(i) for i in sorted(cfg.labels)])
         self.C, self.mh, self.lut = C, mh, lut
@@ -185,7 +185,7 @@ class _Simulation:
 
     def cloud(self, rec: _Recorder, t: float, sigma: float) -> None:
         """Capture, record and (unless missed) feed one cloud to the controller."""
-        caps = skeleton(self.motion.pose(t), FLOOR_Z)
+        caps = self.motion.capsules(t)
         pts_cam, labels = self.cam.capture(caps, self.rng, TABLE)
         rec.add(TOPICS["human_cloud"], "pc", msgs.point_cloud(_ns(t), "camera", pts_cam.astype(np.float32), labels),
                 _ns(t), _ns(t + CAMERA_LATENCY))
@@ -198,11 +198,39 @@ class _Simulation:
         pts = pts_cam.astype(np.float32).astype(float) @ self.cam_rot.T + self.cam_pos
         region = self.lut[labels.astype(int)] if len(labels) else np.zeros(0, int)
         humans = HumanPoints(pts, self.C[region], self.mh[region], region)
-        lookahead = 0.0 if self.spec.fault == "late" else self.cloud_period
-        sig_pred = sigma + self.ctrl.delta * lookahead if self.spec.fault != "late" else sigma
-        state = self.model.state(self.full(self.task.position(sig_pred)))
-        delta = self.ctrl.decide(state, self.full_velocity(sig_pred), humans, labels)
+        samples = self.robot_samples(sigma)
+        margin = self.human_margin(t, pts_cam) + self.robot_margin(samples)
+        delta = self.ctrl.decide([(st, qd) for _, st, qd in samples], humans, labels, margin)
         self.ctrl.schedule(t, delta)
+
+    def robot_samples(self, sigma: float) -> list[tuple[float, object, np.ndarray]]:
+        """(sigma, RobotState, nominal qd) at the configurations the next delta can be audited at
+        (only the cloud's own with the ``late`` fault, which does not look ahead)."""
+        if self.spec.fault == "late":
+            sigmas = np.array([sigma])
+        else:
+            lo, hi = self.ctrl.sigma_range(sigma)
+            sigmas = np.linspace(lo, hi, self.ctrl.s.n_samples)
+        states = self.model.states(np.array([self.full(self.task.position(x)) for x in sigmas]))
+        return [(float(x), st, self.full_velocity(x)) for x, st in zip(sigmas, states)]
+
+    def robot_margin(self, samples: list[tuple[float, object, np.ndarray]]) -> float:
+        """How far [m] a robot segment point can move between a sample and the nearest one (half
+        the spacing at full speed, times the controller's robot_margin_factor)."""
+        if len(samples) < 2:
+            return 0.0
+        speed = max(segment_point_speed(st, qd) for _, st, qd in samples)
+        half = (samples[1][0] - samples[0][0]) / 2
+        return self.ctrl.s.robot_margin_factor * speed * half
+
+    def human_margin(self, t: float, pts_cam: np.ndarray) -> np.ndarray:
+        """Per point [m]: the human speed bound over the horizon x the horizon, plus the camera's
+        3-sigma depth noise and pixel spacing at the point's depth."""
+        h = self.ctrl.horizon()
+        window = (self.speed_t[:-1] >= t - 0.01) & (self.speed_t[:-1] <= t + h)
+        v_h = max(self.ctrl.s.human_speed, float(self.speed[window].max()) if window.any() else 0.0)
+        z = np.abs(pts_cam[:, 2]) if len(pts_cam) else np.zeros(0)
+        return v_h * h + self.cam.margin(z)
 
     def full_velocity(self, sigma: float) -> np.ndarray:
         qd = np.zeros(len(self.names))

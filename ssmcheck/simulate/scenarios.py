@@ -11,12 +11,12 @@ Times [s], positions [m] in the robot base frame (robot on a 0.8 m table, floor 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .camera import DepthCamera, Table
-from .human import Pose
+from .human import Capsules, Pose, skeleton
 
 SCENARIOS = ("handover", "intrusion")
 FLOOR_Z = -0.8
@@ -66,8 +66,9 @@ def _right_hand(t: float, reaches: list[Reach]) -> tuple[np.ndarray, float]:
             # out 0-0.35, hold 0.35-0.6 (small hand jitter), back 0.6-1
             k = _minjerk(x / 0.35) if x < 0.35 else (1.0 if x < 0.6 else 1.0 - _minjerk((x - 0.6) / 0.4))
             pos = _REST_RIGHT + k * (r.target - _REST_RIGHT)
-            if 0.35 <= x < 0.6:
-                pos = pos + 0.015 * np.array([np.sin(9 * t), np.cos(7 * t), 0.5 * np.sin(11 * t)])
+            if 0.35 <= x < 0.6:   # jitter faded in and out (sin^2 window): the motion stays continuous
+                fade = np.sin(np.pi * (x - 0.35) / 0.25) ** 2
+                pos = pos + 0.015 * fade * np.array([np.sin(9 * t), np.cos(7 * t), 0.5 * np.sin(11 * t)])
             return pos, float(k)
     return _REST_RIGHT.copy(), 0.0
 
@@ -102,20 +103,35 @@ def plan_visits(rng: np.random.Generator, duration: float) -> list[Visit]:
     return visits
 
 
+TURN_TIME, BLEND_TIME = 0.8, 0.5    # turning around [s]; pose blend at arrival / departure [s]
+
+
+def _turn(x: float, start: float, end: float) -> float:
+    """Heading turning smoothly from `start` to `end` [rad] as x goes 0 -> 1."""
+    return start + (end - start) * float(_minjerk(x))
+
+
+def _walk_pose(t: float, rx: float, ry: float, heading: float) -> Pose:
+    return Pose(root=(rx, ry), heading=heading, gait=2 * np.pi * 1.8 * t)
+
+
 def intrusion_pose(t: float, visits: list[Visit], reaches: list[Reach]) -> Pose:
-    """Walking in (facing the robot), working at the station, walking out (back to the robot)."""
+    """Walking in (turning to face the robot), working at the station, walking out (turning away);
+    away: at FAR_X, out of the camera's range. The capsule blends at arrival and
+    departure are in `HumanMotion.capsules` (poses themselves switch there)."""
     for v in visits:
         if v.arrive - WALK_TIME <= t < v.arrive:                 # walking in
             x = float(_minjerk((t - (v.arrive - WALK_TIME)) / WALK_TIME))
             rx = FAR_X + (STATION[0] - FAR_X) * x
-            return Pose(root=(rx, STATION[1] + 0.1 * (1 - x)), heading=np.pi, gait=2 * np.pi * 1.8 * t)
+            heading = _turn((t - (v.arrive - WALK_TIME)) / TURN_TIME, 0.0, np.pi)
+            return _walk_pose(t, rx, STATION[1], heading)
         if v.arrive <= t < v.arrive + v.stay:                    # at the station
             return handover_pose(t, reaches)
         if v.arrive + v.stay <= t < v.arrive + v.stay + WALK_TIME:   # walking out
             x = float(_minjerk((t - v.arrive - v.stay) / WALK_TIME))
             rx = STATION[0] + (FAR_X - STATION[0]) * x
-            return Pose(root=(rx, STATION[1]), heading=0.0, gait=2 * np.pi * 1.8 * t)
-    return Pose(root=(FAR_X + 2.0, 0.0), heading=0.0)            # away: out of range
+            return _walk_pose(t, rx, STATION[1], _turn((t - v.arrive - v.stay) / TURN_TIME, np.pi, 0.0))
+    return _walk_pose(t, FAR_X, STATION[1], 0.0)                 # away: walking on the spot
 
 
 class HumanMotion:
@@ -137,3 +153,30 @@ class HumanMotion:
         if self.scenario == "handover":
             return handover_pose(t, self.reaches)
         return intrusion_pose(t, self.visits, self.reaches)
+
+    def capsules(self, t: float) -> Capsules:
+        """The operator's capsules at time t [s]: `skeleton(pose(t))`, blended over BLEND_TIME
+        after each arrival / departure so that every body point moves continuously."""
+        caps = skeleton(self.pose(t), FLOOR_Z)
+        for v in self.visits:
+            for switch in (v.arrive, v.arrive + v.stay):
+                x = (t - switch) / BLEND_TIME
+                if 0.0 <= x < 1.0:
+                    before = skeleton(intrusion_pose(switch - 1e-9, self.visits, self.reaches), FLOOR_Z)
+                    w = float(_minjerk(x))
+                    return replace(caps, a=(1 - w) * before.a + w * caps.a, b=(1 - w) * before.b + w * caps.b)
+        return caps
+
+    def speed_profile(self, duration: float, dt: float = 0.004) -> tuple[np.ndarray, np.ndarray]:
+        """(times (N,) [s], speed bound (N-1,) [m/s]): an upper bound on the speed of every body
+        surface point over each interval [t_i, t_i+1], from the capsules' end-point speeds plus
+        radius x rotation rate (finite differences, rounded up by 10 %)."""
+        ts = np.arange(0.0, duration + 2 * dt, dt)
+        caps = [self.capsules(float(t)) for t in ts]
+        a, b = np.array([c.a for c in caps]), np.array([c.b for c in caps])
+        r = caps[0].radius
+        va = np.linalg.norm(np.diff(a, axis=0), axis=2) / dt
+        vb = np.linalg.norm(np.diff(b, axis=0), axis=2) / dt
+        length = np.maximum(np.linalg.norm(b - a, axis=2)[:-1], 1e-3)
+        rot = np.linalg.norm(np.diff(b - a, axis=0), axis=2) / dt / length     # [rad/s] upper bound
+        return ts, 1.1 * np.max(np.maximum(va, vb) + r * rot, axis=1)
