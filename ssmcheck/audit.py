@@ -32,6 +32,8 @@ from .criterion.terms import NonRigidSegmentError
 from .criterion.types import CycleEvaluation, RobotState
 from .errors import InputError, SsmcheckError
 from .logs import open_recording
+from .logs.assembler import KEEP_NS
+from .logs.recording import Recording, Window, WindowReport, merge_windows, window_margin_ns
 from .logs.types import Cycle, RecordingInfo
 
 #: A cycle is a violation when its utilisation exceeds 1 by more than this (CONTRACT §4).
@@ -53,11 +55,16 @@ ProgressFn = Callable[[int, int | None], None]
 
 @dataclass(frozen=True)
 class AuditOptions:
-    """Frozen audit options: culling on/off (results identical), batch size."""
+    """Frozen audit options: culling on/off (results identical), batch size, parallelism.
+
+    jobs: worker processes. window_s: log time [s] per window when one log is split over the
+    workers (None: the log's span over 2 * jobs windows of at least MIN_WINDOW_MARGINS margins).
+    """
 
     cull: bool = True
     batch: int = BATCH
     jobs: int = 1
+    window_s: float | None = None
 
 
 def is_violation(utilisation: float) -> bool:
@@ -103,7 +110,12 @@ def audit_recording(
         paths = [Path(paths)]
     paths = [Path(p) for p in paths]
     rec = open_recording(paths, cfg, model.joint_names, model.continuous,
-                         base_frame=getattr(model, "base_frame", None))
+                         base_frame=getattr(model, "base_frame", None), hash_files=False)
+    if options.jobs > 1 and not sinks:  # sinks need every cycle here, in order: one pass
+        result = _audit_windows(paths, rec, cfg, model, options, progress)
+        if result is not None:
+            return result
+    rec.hash_files()
     with _pool(options.jobs) as pool:
         auditor = _CycleAuditor(cfg, model, rec.info, recording_name(paths), options, pool)
         table = _RowStore()
@@ -121,12 +133,107 @@ def audit_recording(
     from .criterion import _kernel
 
     rec.info.notes.append(f"engine kernel: {_kernel.active_kernel()}")
-    result = _result(table.rows(), rec.info, cfg, model, auditor)
+    result = _result(table.rows(), rec.info, cfg, model, auditor.name)
     if error is not None:
         result.error, result.exit_status = error, 2
     for sink in sinks:
         sink.close(result)
     return result
+
+
+# ---------------------------------------------------------------------------- windows
+#
+# One long log over several processes: the log is cut into windows of log time; a worker runs
+# the whole pipeline (read, decode, assemble, kinematics, engine, rows) for the cycles a single
+# pass emits while reading its window's messages, having read a margin before the window. The
+# reader's state at each window edge is digested by both neighbours: equal digests prove each
+# window's cycles are the single pass's (else that window is re-read with a longer margin, and
+# if that fails too the log is audited in one pass). Rows, gaps, counts and notes are merged
+# here in window order, so the outputs are byte-identical to jobs = 1.
+
+#: Default windows are at least this many margins of log time long.
+MIN_WINDOW_MARGINS = 4
+_WORKER: dict[str, tuple[CellConfig, Any]] = {}
+
+
+def plan_windows(rec: Recording, cfg: CellConfig, options: AuditOptions) -> list[Window] | None:
+    """Windows of log time [ns] for one recording, or None when it is read in one pass."""
+    if options.jobs <= 1 or cfg.path is None or not rec.windowable():
+        return None
+    t0, t1 = rec.log_time_span()
+    span = t1 - t0
+    if options.window_s is not None:
+        k = math.ceil(span / max(options.window_s * 1e9, 1.0))
+    else:
+        k = min(2 * options.jobs, span // (MIN_WINDOW_MARGINS * window_margin_ns(cfg)))
+    if k < 2:
+        return None
+    edges = [t0 + span * i // k for i in range(1, k)]
+    return [(None, edges[0]), *zip(edges[:-1], edges[1:]), (edges[-1], None)]
+
+
+def _audit_windows(paths: Sequence[Path], rec: Recording, cfg: CellConfig, model: Any,
+                   options: AuditOptions, progress: ProgressFn | None) -> RecordingResult | None:
+    """The recording audited window by window in worker processes; None: use one pass."""
+    windows = plan_windows(rec, cfg, options)
+    if windows is None:
+        return None
+    ctx = multiprocessing.get_context("spawn")
+    job = (str(paths[0]), str(cfg.path), options)
+    with ProcessPoolExecutor(max_workers=min(options.jobs, len(windows)), mp_context=ctx) as pool:
+        futures = [pool.submit(window_job, *job, w) for w in windows]
+        rec.hash_files()  # while the workers read
+        outs = [f.result() for f in futures]
+        if any(o.get("error") or o["model_sha256"] != model.sha256 for o in outs):
+            return None
+        longer = KEEP_NS + 2 * window_margin_ns(cfg)  # beyond the assembler's longest memory
+        for k in range(1, len(outs)):
+            if outs[k]["report"].start_state != outs[k - 1]["report"].end_state:
+                outs[k] = pool.submit(window_job, *job, windows[k], longer).result()
+                if outs[k].get("error") or outs[k]["report"].start_state != outs[k - 1]["report"].end_state:
+                    return None
+    reports: list[WindowReport] = [o["report"] for o in outs]
+    if any(r.damage for r in reports):
+        return None
+    table = _RowStore()
+    for o in outs:
+        for row in o["rows"]:
+            row["cycle"] = len(table)
+            table.add(row)
+        if progress:
+            progress(len(table), None)
+    info = merge_windows(rec, reports)
+    info.notes.append(f"engine kernel: {outs[0]['kernel']}")
+    return _result(table.rows(), info, cfg, model, recording_name(paths))
+
+
+def window_job(log: str, config_path: str, options: AuditOptions, window: Window,
+               margin_ns: int | None = None) -> dict[str, Any]:
+    """Worker: audit one window of a log (config and model loaded here, once per process)."""
+    from .criterion import _kernel
+
+    try:
+        if config_path not in _WORKER:
+            from .config import load_config
+            from .robot import RobotModel
+
+            cfg = load_config(config_path)
+            _WORKER[config_path] = (cfg, RobotModel.from_config(cfg))
+        cfg, model = _WORKER[config_path]
+        rec = open_recording([Path(log)], cfg, model.joint_names, model.continuous,
+                             base_frame=getattr(model, "base_frame", None), window=window,
+                             margin_ns=margin_ns, hash_files=False)
+        auditor = _CycleAuditor(cfg, model, rec.info, recording_name([Path(log)]),
+                                AuditOptions(cull=options.cull, batch=options.batch), None)
+        rows = []
+        for _, row, _ in auditor.run(rec.cycles()):
+            row.pop("binding_link_xyz", None)
+            row.pop("binding_point_xyz", None)
+            rows.append(row)
+    except SsmcheckError as exc:  # the one-pass audit reports it exactly
+        return {"error": exc.one_line()}
+    return {"rows": rows, "report": rec.window_report, "model_sha256": model.sha256,
+            "kernel": _kernel.active_kernel()}
 
 
 class _RowStore:
@@ -388,7 +495,7 @@ def empty_row(name: str, c: Cycle, first_ns: int) -> dict[str, Any]:
 
 
 def _result(rows: pd.DataFrame, info: RecordingInfo, cfg: CellConfig, model,
-            auditor: _CycleAuditor) -> RecordingResult:
+            name: str) -> RecordingResult:
     first = info.first_ns if info.first_ns is not None else (int(rows["stamp_ns"].iloc[0]) if len(rows) else 0)
     df = cycles_frame(rows, first)
     violations = violation_intervals(df)
@@ -399,7 +506,7 @@ def _result(rows: pd.DataFrame, info: RecordingInfo, cfg: CellConfig, model,
         unverifiable.append(UnverifiableInterval(0.0, 0.0, first, first, 0, "no cycle in the log"))
     status = exit_status(bool(info.damage), n_viol, n_unv + len(unverifiable))
     return RecordingResult(
-        name=auditor.name, info=info, config=cfg, model_sha256=model.sha256,
+        name=name, info=info, config=cfg, model_sha256=model.sha256,
         model_summary=model.summary(), cycles=df, violations=violations,
         unverifiable=unverifiable, assumptions=assumptions(cfg, model, info),
         exit_status=status,

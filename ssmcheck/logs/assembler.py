@@ -11,6 +11,7 @@ are pruned behind the oldest stamp still needed, so memory stays bounded.
 from __future__ import annotations
 
 import bisect
+import hashlib
 import heapq
 import math
 from dataclasses import dataclass, field
@@ -289,15 +290,58 @@ class CycleAssembler:
 
     def edge_gaps(self, first_ns: int | None, last_ns: int | None) -> list[Interval]:
         """Cloud-less stretches at the start and end of the recording (or all of it)."""
-        if first_ns is None or last_ns is None:
-            return []
-        if self.first_cloud is None:
-            return [Interval(first_ns, last_ns, "no cloud in the recording")]
-        out = []
-        if self.first_cloud - first_ns > self.max_cloud_period:
-            out.append(Interval(first_ns, self.first_cloud, "no cloud for "
-                                f"{(self.first_cloud - first_ns) / 1e9:.2f} s at the start of the recording"))
-        if self.last_emitted is not None and last_ns - self.last_emitted > self.max_cloud_period:
-            out.append(Interval(self.last_emitted, last_ns, "no cloud for "
-                                f"{(last_ns - self.last_emitted) / 1e9:.2f} s at the end of the recording"))
-        return out
+        return edge_gaps(first_ns, last_ns, self.first_cloud, self.last_emitted, self.max_cloud_period)
+
+    # ------------------------------------------------------------------ state
+
+    def fingerprint(self) -> str:
+        """A digest of every piece of state that shapes the cycles emitted from now on.
+
+        Two assemblers with equal fingerprints emit the same cycles (up to `index`, which
+        counts from each assembler's start) and record the same gaps from the same further
+        input: the buffered samples, their stamp-order tracking, the pending clouds in pop
+        order, the previous cloud's stamp and the newest cloud stamp. Used to prove that a
+        reader started part-way through a log is in the single-pass state at a window edge.
+        """
+        h = hashlib.blake2b(digest_size=20)
+        for series in (self.states, self.commands, self.scaling):
+            _hash_series(h, series)
+        for c in sorted(self.pending):  # pop order: (stamp, seq); seq itself is relative
+            h.update(repr((c.stamp_ns, c.log_time, c.frame_id, c.n_dropped, c.n_nonfinite, c.n_raw,
+                           c.stamp_problem, c.points.dtype.str, c.points.shape, c.region.dtype.str)).encode())
+            h.update(np.ascontiguousarray(c.points).tobytes())
+            h.update(np.ascontiguousarray(c.region).tobytes())
+        h.update(repr((self.last_emitted, self.max_cloud_stamp)).encode())
+        return h.hexdigest()
+
+
+def _hash_series(h: "hashlib._Hash", series: Series) -> None:
+    h.update(repr((len(series.stamps), series.max_stamp, series.suspect)).encode())
+    h.update(np.asarray(series.stamps, dtype=np.int64).tobytes())
+    for s in series.samples:
+        h.update(repr((s.stamp_ns, s.values.dtype.str, s.values.shape,
+                       None if s.velocity is None else (s.velocity.dtype.str, s.velocity.shape))).encode())
+        h.update(np.ascontiguousarray(s.values).tobytes())
+        if s.velocity is not None:
+            h.update(np.ascontiguousarray(s.velocity).tobytes())
+
+
+def edge_gaps(first_ns: int | None, last_ns: int | None, first_cloud: int | None,
+              last_cloud: int | None, max_cloud_period: int) -> list[Interval]:
+    """Cloud-less stretches [ns] at the start and end of a recording (or all of it).
+
+    first_ns / last_ns: the recording's first and last stamps; first_cloud: the first emitted
+    cloud's stamp (None: no cloud); last_cloud: the last in-order emitted cloud's stamp.
+    """
+    if first_ns is None or last_ns is None:
+        return []
+    if first_cloud is None:
+        return [Interval(first_ns, last_ns, "no cloud in the recording")]
+    out = []
+    if first_cloud - first_ns > max_cloud_period:
+        out.append(Interval(first_ns, first_cloud, "no cloud for "
+                            f"{(first_cloud - first_ns) / 1e9:.2f} s at the start of the recording"))
+    if last_cloud is not None and last_ns - last_cloud > max_cloud_period:
+        out.append(Interval(last_cloud, last_ns, "no cloud for "
+                            f"{(last_ns - last_cloud) / 1e9:.2f} s at the end of the recording"))
+    return out

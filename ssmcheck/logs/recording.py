@@ -2,25 +2,32 @@
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
 from ..config import CellConfig
 from ..errors import InputError, SsmcheckError
-from .assembler import CycleAssembler, PendingCloud, Sample
+from .assembler import REORDER_WINDOW_NS, CycleAssembler, PendingCloud, Sample, edge_gaps
 from .decode import Decoders, JointSample, StaticTransform, check_role
 from .frames import FrameTree
 from .pointcloud import CloudData, decode_cloud
-from .source import Damage, McapFile, RawMessage, merged_messages, open_files, sha256_file
+from .source import (Damage, McapFile, RawMessage, _chunk_may_hold, merged_messages, open_files,
+                     sha256_file)
 from .types import Cycle, FileInfo, Interval, RecordingInfo
 
 TF_STATIC = "/tf_static"
 #: labels below this go through CloudProcessor's lookup table [entries]
 LABEL_LUT_SIZE = 1 << 16
 UNRESOLVED = -2
+#: Extra log time [ns] read before a window, beyond the assembler's own horizons (see window_margin_ns).
+WINDOW_SLACK_NS = 500_000_000
+
+#: A window of log time [lo, hi) [ns]; None: the start / the end of the recording.
+Window = tuple[int | None, int | None]
 
 
 class JointMapper:
@@ -182,11 +189,41 @@ class Recording:
     continuous: list[bool]
     base_frame: str | None = None
     _file_names: list[str] = field(default_factory=list)
+    window: Window | None = None
+    margin_ns: int | None = None
+    window_report: "WindowReport | None" = None
 
     def cycles(self) -> Iterator[Cycle]:
-        """Cycles in stamp order; every one is yielded (unverifiable ones carry a reason)."""
+        """Cycles in stamp order; every one is yielded (unverifiable ones carry a reason).
+
+        With a window (see open_recording) only the cycles a single pass emits while reading
+        the window's messages are yielded, and `window_report` is filled instead of `info`.
+        """
         self._reset_info()
-        yield from _Run(self).run()
+        run = _Run(self)
+        if self.window is None:
+            yield from run.run()
+        else:
+            self.window_report = run.report = WindowReport()
+            yield from run.run_window(*self.window)
+
+    def hash_files(self) -> None:
+        """Record every file's size and SHA-256 in info.files (once; see hash_files= of open_recording)."""
+        if not self.info.files:
+            self.info.files = [FileInfo(f.path, f.size, sha256_file(f.path)) for f in self.files]
+
+    def windowable(self) -> bool:
+        """True when windows can be read: one undamaged MCAP file with chunk indexes and statistics."""
+        if len(self.files) != 1:
+            return False
+        f = self.files[0]
+        stats = f.summary.statistics if f.summary is not None else None
+        return bool(f.indexed and not f.damage and stats is not None and stats.message_count)
+
+    def log_time_span(self) -> tuple[int, int]:
+        """(first, last) log time [ns] of the messages, from the summary's statistics."""
+        stats = self.files[0].summary.statistics  # type: ignore[union-attr]
+        return int(stats.message_start_time), int(stats.message_end_time)
 
     def _reset_info(self) -> None:
         info = self.info
@@ -198,10 +235,18 @@ class Recording:
 
 
 def open_recording(paths: Sequence[Path], cfg: CellConfig, joint_names: Sequence[str],
-                   continuous: Sequence[bool], base_frame: str | None = None) -> Recording:
+                   continuous: Sequence[bool], base_frame: str | None = None, *,
+                   window: Window | None = None, margin_ns: int | None = None,
+                   hash_files: bool = True) -> Recording:
     """Open one LOG argument (an .mcap file or a ROS 2 bag directory) for the audit.
 
     base_frame: the robot model's base frame, used when [robot] base_frame is not configured.
+    window: (lo, hi) log time [ns] (None: open end). `cycles()` then yields only the cycles
+    a single pass emits while reading messages with log time in [lo, hi) (and, with hi None,
+    at the end of the stream), reading from lo - margin_ns (default window_margin_ns(cfg))
+    plus, per topic, its last message before that; `window_report` describes the window
+    (merge several with merge_windows). Needs `windowable()` (else ValueError).
+    hash_files: False skips the SHA-256 of the files (info.files left empty).
     Raises InputError for unreadable input (not MCAP, missing topic, unsupported schema).
     """
     if len(joint_names) != len(continuous):
@@ -212,10 +257,152 @@ def open_recording(paths: Sequence[Path], cfg: CellConfig, joint_names: Sequence
                     cfg.robot.base_frame or base_frame, [str(f.path) for f in files])
     for f in files:
         f.scan_channels()
-        info.files.append(FileInfo(f.path, f.size, sha256_file(f.path)))
+        if hash_files:
+            info.files.append(FileInfo(f.path, f.size, sha256_file(f.path)))
     _check_topics(rec, str(paths[0]))
+    if window is not None:
+        if not rec.windowable():
+            raise ValueError("windows need one undamaged, indexed MCAP file with statistics")
+        rec.window = window
+        rec.margin_ns = window_margin_ns(cfg) if margin_ns is None else int(margin_ns)
     rec._reset_info()
     return rec
+
+
+def window_margin_ns(cfg: CellConfig) -> int:
+    """Log time [ns] read before a window: reorder wait, state / command ages, cloud period, slack."""
+    s = cfg.safety
+    ages = s.max_state_age + s.max_command_age + s.max_cloud_period
+    return REORDER_WINDOW_NS + int(round(ages * 1e9)) + WINDOW_SLACK_NS
+
+
+@dataclass
+class WindowReport:
+    """What one window's pass found (see open_recording(window=...)); merge with merge_windows.
+
+    start_state / end_state: digests of the reader's state (assembler, cloud base frame) just
+    before the first message at or after lo / hi (or at the end of the stream): equal digests
+    of consecutive windows prove the later window's cycles are those of a single pass.
+    Counts, stamps [ns], topic statistics and has_measured_velocity cover only the messages
+    in the window; gaps, out_of_order and dropped only the cycles emitted in it; the notes
+    lists are everything the pass noted (duplicates removed by the merge).
+    """
+
+    start_state: str | None = None
+    end_state: str | None = None
+    n_cycles: int = 0
+    first_cloud: int | None = None
+    last_emitted: int | None = None
+    first_ns: int | None = None
+    last_ns: int | None = None
+    has_measured_velocity: bool = False
+    topics: dict[str, dict] = field(default_factory=dict)
+    gaps: list[Interval] = field(default_factory=list)
+    out_of_order: int = 0
+    dropped: int = 0
+    notes: list[list[str]] = field(default_factory=list)
+    crc_missing: bool = False
+    damage: list[str] = field(default_factory=list)
+
+
+def merge_windows(rec: Recording, reports: Sequence[WindowReport]) -> RecordingInfo:
+    """Fill rec.info from consecutive windows' reports (in window order), as one pass would.
+
+    Only valid when each report's start_state equals the previous report's end_state (the
+    caller checks) and none found damage. Returns rec.info.
+    """
+    info, cfg = rec.info, rec.cfg
+    for r in reports:
+        for name, value in (("first_ns", r.first_ns), ("last_ns", r.last_ns)):
+            old = getattr(info, name)
+            if value is not None:
+                pick = min if name == "first_ns" else max
+                setattr(info, name, value if old is None else pick(old, value))
+        info.has_measured_velocity |= r.has_measured_velocity
+        _merge_topics(info.topics, r.topics)
+    for st in info.topics.values():
+        span = (st["last_ns"] - st["first_ns"]) / 1e9
+        st["rate_hz"] = (st["count"] - 1) / span if span > 0 else None
+    first_cloud = next((r.first_cloud for r in reports if r.first_cloud is not None), None)
+    period = int(round(cfg.safety.max_cloud_period * 1e9))
+    gaps = [g for r in reports for g in r.gaps]
+    gaps += edge_gaps(info.first_ns, info.last_ns, first_cloud, reports[-1].last_emitted, period)
+    info.gaps = sorted(gaps, key=lambda g: (g.start_ns, g.end_ns))
+    notes = [n for i in range(len(reports[0].notes)) for r in reports for n in r.notes[i]]
+    dropped, out_of_order = sum(r.dropped for r in reports), sum(r.out_of_order for r in reports)
+    if dropped:
+        notes.append(f"{dropped} cloud points dropped (non-finite or ignored labels)")
+    if out_of_order:
+        notes.append(f"{out_of_order} clouds arrived with stamps out of order")
+    if any(r.crc_missing for r in reports):
+        notes.append("some chunks carry no CRC: corruption there cannot be detected")
+    info.notes = list(dict.fromkeys(notes))
+    info.damage = list(dict.fromkeys(d for r in reports for d in r.damage))
+    return info
+
+
+def _merge_topics(into: dict[str, dict], part: dict[str, dict]) -> None:
+    for topic, st in part.items():
+        have = into.get(topic)
+        if have is None:
+            into[topic] = {k: v for k, v in st.items() if k != "rate_hz"}
+            continue
+        have["count"] += st["count"]
+        have["first_ns"], have["last_ns"] = min(have["first_ns"], st["first_ns"]), max(have["last_ns"], st["last_ns"])
+
+
+def window_messages(f: McapFile, topics: Iterable[str], damage: list[Damage],
+                    start_ns: int | None) -> Iterator[RawMessage]:
+    """An indexed file's messages of `topics` in log-time order from about start_ns [ns].
+
+    Every chunk ending at or after start_ns is read (so every message from start_ns on comes,
+    in the order of McapFile.messages), plus, per channel, its last message in the last chunk
+    ending before start_ns that holds it (the newest history a single pass would still hold).
+    """
+    if start_ns is None:
+        yield from f.messages(topics, damage)
+        return
+    assert f.summary is not None
+    wanted = set(topics)
+    ids = {c.id for c in f.channels.values() if c.topic in wanted}
+    chunks = [ci for ci in f.summary.chunk_indexes if _chunk_may_hold(ci, ids)]
+    later = sorted((ci for ci in chunks if ci.message_end_time >= start_ns),
+                   key=lambda c: (c.message_start_time, c.chunk_start_offset))
+    heap: list[tuple[int, int, RawMessage]] = []
+    with open(f.path, "rb") as stream:
+        for msg in _seed_messages(f, stream, chunks, ids, start_ns, damage):
+            heap.append((msg.log_time, len(heap), msg))
+        heapq.heapify(heap)
+        seq, i = len(heap), 0
+        while i < len(later) or heap:
+            while i < len(later) and (not heap or later[i].message_start_time <= heap[0][0]):
+                for msg in f._load_chunk(stream, later[i], ids, damage):
+                    heapq.heappush(heap, (msg.log_time, seq, msg))
+                    seq += 1
+                i += 1
+            if heap:
+                yield heapq.heappop(heap)[2]
+
+
+def _seed_messages(f: McapFile, stream, chunks: list, ids: set[int], start_ns: int,
+                   damage: list[Damage]) -> list[RawMessage]:
+    """Per channel, its newest message in the last chunk that ends before start_ns and holds it."""
+    picks: dict[int, tuple[object, set[int]]] = {}
+    for cid in sorted(ids):
+        before = [ci for ci in chunks if ci.message_end_time < start_ns
+                  and (not ci.message_index_offsets or cid in ci.message_index_offsets)]
+        if before:
+            ci = max(before, key=lambda c: (c.message_end_time, c.chunk_start_offset))
+            picks.setdefault(ci.chunk_start_offset, (ci, set()))[1].add(cid)
+    out: list[RawMessage] = []
+    for _, (ci, cids) in sorted(picks.items()):
+        newest: dict[int, RawMessage] = {}
+        for msg in f._load_chunk(stream, ci, ids, damage):
+            cid = msg.channel.id
+            if cid in cids and (cid not in newest or msg.log_time >= newest[cid].log_time):
+                newest[cid] = msg
+        out.extend(newest.values())
+    return sorted(out, key=lambda m: m.log_time)
 
 
 def _roles(cfg: CellConfig) -> dict[str, str]:
@@ -269,6 +456,8 @@ class _Run:
         self.off_min: int | None = None
         self.off_max: int | None = None
         self.dropped = 0
+        self.counting = True  # messages count in info (False: read before a window)
+        self.report: WindowReport | None = None
 
     def run(self) -> Iterator[Cycle]:
         tree = self._frame_tree()
@@ -286,9 +475,58 @@ class _Run:
         yield from self._count(self.asm.flush())
         self._finish(tree)
 
+    def run_window(self, lo: int | None, hi: int | None) -> Iterator[Cycle]:
+        """The cycles emitted while reading messages with log time in [lo, hi) (see Recording)."""
+        rep = self.report
+        assert rep is not None
+        tree = self._frame_tree()
+        self.clouds = CloudProcessor(self.cfg, tree, self.rec.base_frame, self.cfg.topics.human_cloud)
+        start = None if lo is None else lo - (self.rec.margin_ns or 0)
+        self.counting = lo is None
+        marks = (len(self.asm.gaps), self.asm.out_of_order)
+        f = self.rec.files[0]
+        for msg in window_messages(f, list(self.roles), self.damage.setdefault(f.index, []), start):
+            if not self.counting and msg.log_time >= lo:  # type: ignore[operator]
+                rep.start_state, marks, self.counting = self._state(), (len(self.asm.gaps), self.asm.out_of_order), True
+            if hi is not None and msg.log_time >= hi:
+                break
+            self._take(msg)
+            cycles = self.asm.ready(msg.log_time)
+            if self.counting:
+                yield from self._count(cycles)
+            else:
+                for _ in cycles:
+                    pass
+        if not self.counting:  # the stream ended before lo
+            rep.start_state, marks, self.counting = self._state(), (len(self.asm.gaps), self.asm.out_of_order), True
+        if hi is None:
+            yield from self._count(self.asm.flush())
+        else:
+            rep.end_state = self._state()
+        self._finish_window(tree, rep, marks)
+
+    def _state(self) -> str:
+        return f"{self.asm.fingerprint()}:{self.clouds.base!r}"
+
+    def _finish_window(self, tree: FrameTree, rep: WindowReport, marks: tuple[int, int]) -> None:
+        info = self.info
+        rep.first_ns, rep.last_ns, rep.topics = info.first_ns, info.last_ns, info.topics
+        rep.has_measured_velocity = info.has_measured_velocity
+        rep.gaps = list(self.asm.gaps[marks[0]:])
+        rep.out_of_order = self.asm.out_of_order - marks[1]
+        rep.dropped, rep.last_emitted = self.dropped, self.asm.last_emitted
+        rep.notes = [self.states.notes, self.commands.notes, self.clouds.notes, tree.notes]
+        rep.crc_missing = any(f.crc_missing for f in self.rec.files)
+        rep.damage = [f"{f.path}: {d.text}" for f in self.rec.files
+                      for d in list(f.damage) + self.damage.get(f.index, [])]
+
     def _count(self, cycles: Iterator[Cycle]) -> Iterator[Cycle]:
         for c in cycles:
             self.dropped += c.n_dropped
+            if self.report is not None:
+                self.report.n_cycles += 1
+                if self.report.first_cloud is None:
+                    self.report.first_cloud = c.stamp_ns
             yield c
 
     def _frame_tree(self) -> FrameTree:
@@ -318,12 +556,13 @@ class _Run:
             stamp = js.stamp_ns
             if role == "joint":
                 s = self.states.map(js, file)
-                self.info.has_measured_velocity |= s.velocity is not None
+                self.info.has_measured_velocity |= self.counting and s.velocity is not None
                 self.asm.states.add(s)
             else:
                 s = self.commands.map(js, file)
                 self.asm.commands.add(Sample(stamp, s.values, s.velocity))
-        self._stat(msg, stamp)
+        if self.counting:
+            self._stat(msg, stamp)
 
     def _stat(self, msg: RawMessage, stamp: int) -> None:
         info = self.info
