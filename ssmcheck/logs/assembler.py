@@ -304,8 +304,9 @@ class CycleAssembler:
         reader started part-way through a log is in the single-pass state at a window edge.
         """
         h = hashlib.blake2b(digest_size=20)
+        floor = self.forget_floor()
         for series in (self.states, self.commands, self.scaling):
-            _hash_series(h, series)
+            _hash_series(h, series, floor)
         for c in sorted(self.pending):  # pop order: (stamp, seq); seq itself is relative
             h.update(repr((c.stamp_ns, c.log_time, c.frame_id, c.n_dropped, c.n_nonfinite, c.n_raw,
                            c.stamp_problem, c.points.dtype.str, c.points.shape, c.region.dtype.str)).encode())
@@ -314,9 +315,21 @@ class CycleAssembler:
         h.update(repr((self.last_emitted, self.max_cloud_stamp)).encode())
         return h.hexdigest()
 
+    def forget_floor(self) -> int | None:
+        """Stamp [ns] below which the fingerprint ignores stamp-order stretches (None: none ignored).
 
-def _hash_series(h: "hashlib._Hash", series: Series) -> None:
-    h.update(repr((len(series.stamps), series.max_stamp, series.suspect)).encode())
+        A stretch ending before it only matters to a cloud stamped before it or to a sample
+        stamped within a max age of it (see `Series._mark`): the reader of a window checks that
+        none such comes after the window's start (else it does not trust the window).
+        """
+        lows = [x for x in (self.pending[0].stamp_ns if self.pending else None, self.last_emitted)
+                if x is not None]
+        return min(lows) - REORDER_WINDOW_NS if lows else None
+
+
+def _hash_series(h: "hashlib._Hash", series: Series, floor: int | None) -> None:
+    suspect = [x for x in series.suspect if floor is None or x[1] >= floor]
+    h.update(repr((len(series.stamps), series.max_stamp, suspect)).encode())
     h.update(np.asarray(series.stamps, dtype=np.int64).tobytes())
     for s in series.samples:
         h.update(repr((s.stamp_ns, s.values.dtype.str, s.values.shape,

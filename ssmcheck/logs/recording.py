@@ -24,7 +24,7 @@ TF_STATIC = "/tf_static"
 LABEL_LUT_SIZE = 1 << 16
 UNRESOLVED = -2
 #: Extra log time [ns] read before a window, beyond the assembler's own horizons (see window_margin_ns).
-WINDOW_SLACK_NS = 500_000_000
+WINDOW_SLACK_NS = 1_000_000_000
 
 #: A window of log time [lo, hi) [ns]; None: the start / the end of the recording.
 Window = tuple[int | None, int | None]
@@ -457,6 +457,8 @@ class _Run:
         self.off_max: int | None = None
         self.dropped = 0
         self.counting = True  # messages count in info (False: read before a window)
+        self.floor: int | None = None  # see CycleAssembler.forget_floor
+        self.unsafe = False
         self.report: WindowReport | None = None
 
     def run(self) -> Iterator[Cycle]:
@@ -487,7 +489,7 @@ class _Run:
         f = self.rec.files[0]
         for msg in window_messages(f, list(self.roles), self.damage.setdefault(f.index, []), start):
             if not self.counting and msg.log_time >= lo:  # type: ignore[operator]
-                rep.start_state, marks, self.counting = self._state(), (len(self.asm.gaps), self.asm.out_of_order), True
+                marks = self._open_window(rep)
             if hi is not None and msg.log_time >= hi:
                 break
             self._take(msg)
@@ -498,15 +500,27 @@ class _Run:
                 for _ in cycles:
                     pass
         if not self.counting:  # the stream ended before lo
-            rep.start_state, marks, self.counting = self._state(), (len(self.asm.gaps), self.asm.out_of_order), True
+            marks = self._open_window(rep)
         if hi is None:
             yield from self._count(self.asm.flush())
         else:
             rep.end_state = self._state()
+        if self.unsafe:  # something reached behind the start digest's horizon: not provably exact
+            rep.start_state = f"unsafe: {rep.start_state}"
         self._finish_window(tree, rep, marks)
+
+    def _open_window(self, rep: WindowReport) -> tuple[int, int]:
+        """At the window's start: digest the state, arm the horizon checks, start counting."""
+        rep.start_state, self.counting = self._state(), True
+        self.floor = self.asm.forget_floor()
+        return len(self.asm.gaps), self.asm.out_of_order
 
     def _state(self) -> str:
         return f"{self.asm.fingerprint()}:{self.clouds.base!r}"
+
+    def _behind_floor(self, stamp: int, reach: int) -> None:
+        if self.floor is not None and stamp < self.floor + reach:
+            self.unsafe = True
 
     def _finish_window(self, tree: FrameTree, rep: WindowReport, marks: tuple[int, int]) -> None:
         info = self.info
@@ -523,6 +537,7 @@ class _Run:
     def _count(self, cycles: Iterator[Cycle]) -> Iterator[Cycle]:
         for c in cycles:
             self.dropped += c.n_dropped
+            self._behind_floor(c.stamp_ns, 0)
             if self.report is not None:
                 self.report.n_cycles += 1
                 if self.report.first_cloud is None:
@@ -554,6 +569,7 @@ class _Run:
         else:
             js = self.dec.joint(msg, command=role == "command")
             stamp = js.stamp_ns
+            self._behind_floor(stamp, self.asm.max_state_age + self.asm.max_command_age)
             if role == "joint":
                 s = self.states.map(js, file)
                 self.info.has_measured_velocity |= self.counting and s.velocity is not None
