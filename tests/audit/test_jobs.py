@@ -32,3 +32,79 @@ def test_jobs_2_is_byte_identical_to_jobs_1(tmp_path):
     assert v1.pop("command") != v2.pop("command")
     assert v1 == v2
     assert outputs[1][0].count(b"\n") == outputs[2][0].count(b"\n")
+
+
+# ----------------------------------------------------------------------------- windows
+# One log over several workers, window by window (issue 8): results must be those of one pass.
+
+import pytest  # noqa: E402
+
+from ssmcheck.audit import AuditOptions, _audit_windows, audit_recording, plan_windows  # noqa: E402
+from ssmcheck.logs import open_recording  # noqa: E402
+from ssmcheck.report.tables import write_cycles  # noqa: E402
+from ssmcheck.report.verdict import build_verdict, dumps  # noqa: E402
+
+from logs.test_window import write_rich_cell, write_rich_log  # noqa: E402
+
+
+def _outputs(tmp_path, name, result):
+    csv, parquet = tmp_path / f"{name}.csv", tmp_path / f"{name}.parquet"
+    write_cycles(csv, [result])
+    write_cycles(parquet, [result])
+    return dumps(build_verdict([result])), csv.read_bytes(), parquet.read_bytes()
+
+
+@pytest.fixture(scope="module")
+def rich_cell(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("rich_audit")
+    log = write_rich_log(folder / "rich.mcap")
+    cell = write_rich_cell(folder, stopping_time=2.0)  # long enough for some violations
+    cfg = load_config(cell)
+    model = RobotModel.from_config(cfg)
+    return log, cfg, model, audit_recording(log, cfg, model)
+
+
+@pytest.mark.parametrize("jobs,window_s", [(2, 1.3), (3, 2.0), (2, 3.1)])
+def test_windows_give_the_one_pass_outputs(tmp_path, rich_cell, jobs, window_s):
+    log, cfg, model, one = rich_cell
+    statuses = set(one.cycles["status"])
+    assert statuses == {"ok", "violation", "unverifiable"}, statuses
+    opts = AuditOptions(jobs=jobs, window_s=window_s)
+    rec = open_recording([log], cfg, model.joint_names, model.continuous, hash_files=False)
+    assert len(plan_windows(rec, cfg, opts)) >= 4
+    windowed = _audit_windows([log], rec, cfg, model, opts, None)
+    assert windowed is not None  # the window path itself, not the one-pass fallback
+    assert _outputs(tmp_path, "w", windowed) == _outputs(tmp_path, "one", one)
+
+
+def test_sinks_keep_the_one_pass(rich_cell):
+    log, cfg, model, one = rich_cell
+
+    class Sink:
+        def __init__(self):
+            self.stamps = []
+
+        def add(self, cycle, row, state):
+            self.stamps.append(cycle.stamp_ns)
+
+        def close(self, result):
+            pass
+
+    sink = Sink()
+    res = audit_recording(log, cfg, model, sinks=[sink], options=AuditOptions(jobs=2, window_s=1.3))
+    assert sink.stamps == list(one.cycles["stamp_ns"]) and res.cycles.equals(one.cycles)
+
+
+def test_calibrated_long_log_takes_the_window_path(tmp_path):
+    cell = write_cell(tmp_path)
+    cfg = load_config(cell)
+    model = RobotModel.from_config(cfg)
+    u0 = reference_utilisation(cfg, model)
+    log = tmp_path / "long.mcap"
+    write_calibrated_log(log, [0.3, 0.9, 1.2, 0.5, 1.05, 0.7] * 100, u0)
+    rec = open_recording([log], cfg, model.joint_names, model.continuous, hash_files=False)
+    opts = AuditOptions(jobs=2)
+    assert len(plan_windows(rec, cfg, opts)) == 4  # the CLI test above runs the window path
+    windowed = _audit_windows([log], rec, cfg, model, opts, None)
+    assert windowed is not None
+    assert _outputs(tmp_path, "w", windowed) == _outputs(tmp_path, "one", audit_recording(log, cfg, model))
