@@ -15,7 +15,7 @@ delta safe on every such cloud by construction:
   H at the speed bound: the scenario's own maximum body-point speed over [t_k, t_k + H] (from
   the human model, `HumanMotion.speed_profile`), or ``human_speed`` if larger (0 by default;
   ISO 13855's hand speed ISO13855_HAND_SPEED = 2.0 m/s is the choice for a real cell: still
-  compliant, but much slower, SSM most), plus the camera's depth noise
+  compliant, but much slower, SSM most: see docs/simulator.md), plus the camera's depth noise
   (3 sigma) and pixel spacing at that point's depth. A pair whose dilated distance is below
   d_min is therefore every pair that *could* be close range on an audited cloud, and the engine
   checks it with pure PFL as well;
