@@ -180,7 +180,8 @@ def _audit_windows(paths: Sequence[Path], rec: Recording, cfg: CellConfig, model
         return None
     ctx = multiprocessing.get_context("spawn")
     job = (str(paths[0]), str(cfg.path), options)
-    with ProcessPoolExecutor(max_workers=min(options.jobs, len(windows)), mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=min(options.jobs, len(windows)), mp_context=ctx,
+                             initializer=_window_worker_init) as pool:
         futures = [pool.submit(window_job, *job, w) for w in windows]
         rec.hash_files()  # while the workers read
         outs = [f.result() for f in futures]
@@ -205,6 +206,18 @@ def _audit_windows(paths: Sequence[Path], rec: Recording, cfg: CellConfig, model
     info = merge_windows(rec, reports)
     info.notes.append(f"engine kernel: {outs[0]['kernel']}")
     return _result(table.rows(), info, cfg, model, recording_name(paths))
+
+
+def _window_worker_init() -> None:
+    """Window workers skip the interpreter's teardown when the pool ends (about 0.7 s each).
+
+    Safe: a worker's results are written synchronously to the pool's pipe before it exits,
+    and it holds no open output file.
+    """
+    import atexit
+    import os
+
+    atexit.register(os._exit, 0)
 
 
 def window_job(log: str, config_path: str, options: AuditOptions, window: Window,
