@@ -104,19 +104,27 @@ def audit_recording(
     sinks: Sequence[CycleSink] = (),
     progress: ProgressFn | None = None,
     options: AuditOptions = AuditOptions(),
+    pool: Any = None,
 ) -> RecordingResult:
-    """Audit one recording (one .mcap file or one bag directory) against the cell."""
+    """Audit one recording (one .mcap file or one bag directory) against the cell.
+
+    With options.jobs > 1 and no sinks, one undamaged indexed MCAP file is audited window by
+    window in worker processes (byte-identical results; see _audit_windows); otherwise, and
+    always with sinks (they need every cycle here, in order), in one pass with the engine
+    work in a pool. pool: a pool from window_pool() to use for either (started early, its
+    workers load the model while this process prepares); None: one is made here.
+    """
     if isinstance(paths, (str, Path)):
         paths = [Path(paths)]
     paths = [Path(p) for p in paths]
     rec = open_recording(paths, cfg, model.joint_names, model.continuous,
                          base_frame=getattr(model, "base_frame", None), hash_files=False)
     if options.jobs > 1 and not sinks:  # sinks need every cycle here, in order: one pass
-        result = _audit_windows(paths, rec, cfg, model, options, progress)
+        result = _audit_windows(paths, rec, cfg, model, options, progress, pool)
         if result is not None:
             return result
     rec.hash_files()
-    with _pool(options.jobs) as pool:
+    with _pool(options.jobs, pool) as pool:
         auditor = _CycleAuditor(cfg, model, rec.info, recording_name(paths), options, pool)
         table = _RowStore()
         total = _expected_cycles(rec.info, cfg)
@@ -173,15 +181,15 @@ def plan_windows(rec: Recording, cfg: CellConfig, options: AuditOptions) -> list
 
 
 def _audit_windows(paths: Sequence[Path], rec: Recording, cfg: CellConfig, model: Any,
-                   options: AuditOptions, progress: ProgressFn | None) -> RecordingResult | None:
+                   options: AuditOptions, progress: ProgressFn | None,
+                   given: Any = None) -> RecordingResult | None:
     """The recording audited window by window in worker processes; None: use one pass."""
     windows = plan_windows(rec, cfg, options)
     if windows is None:
         return None
-    ctx = multiprocessing.get_context("spawn")
     job = (str(paths[0]), str(cfg.path), options)
-    with ProcessPoolExecutor(max_workers=min(options.jobs, len(windows)), mp_context=ctx,
-                             initializer=_window_worker_init) as pool:
+    with contextlib.ExitStack() as stack:
+        pool = given if given is not None else stack.enter_context(window_pool(cfg.path, options.jobs))
         futures = [pool.submit(window_job, *job, w) for w in windows]
         rec.hash_files()  # while the workers read
         outs = [f.result() for f in futures]
@@ -208,16 +216,34 @@ def _audit_windows(paths: Sequence[Path], rec: Recording, cfg: CellConfig, model
     return _result(table.rows(), info, cfg, model, recording_name(paths))
 
 
-def _window_worker_init() -> None:
-    """Window workers skip the interpreter's teardown when the pool ends (about 0.7 s each).
+def _window_worker_init(config_path: str | None) -> None:
+    """Start of a window worker: load the config, model and kernel; skip teardown at the end.
 
-    Safe: a worker's results are written synchronously to the pool's pipe before it exits,
-    and it holds no open output file.
+    Skipping the interpreter's teardown (about 0.7 s per worker) is safe: a worker's results
+    are written synchronously to the pool's pipe before it exits, and it holds no open file.
     """
     import atexit
     import os
 
     atexit.register(os._exit, 0)
+    try:
+        _worker_model(config_path)
+        from .criterion import _kernel
+
+        _kernel.numba_kernel()
+    except Exception:  # noqa: BLE001 - reported by the caller, which loads the same config
+        pass
+
+
+def _worker_model(config_path: str | None) -> tuple[CellConfig, Any]:
+    """The config and robot model of a worker process, loaded once per path."""
+    if config_path not in _WORKER:
+        from .config import load_config
+        from .robot import RobotModel
+
+        cfg = load_config(config_path)  # type: ignore[arg-type]
+        _WORKER[config_path] = (cfg, RobotModel.from_config(cfg))  # type: ignore[index]
+    return _WORKER[config_path]  # type: ignore[index]
 
 
 def window_job(log: str, config_path: str, options: AuditOptions, window: Window,
@@ -226,13 +252,7 @@ def window_job(log: str, config_path: str, options: AuditOptions, window: Window
     from .criterion import _kernel
 
     try:
-        if config_path not in _WORKER:
-            from .config import load_config
-            from .robot import RobotModel
-
-            cfg = load_config(config_path)
-            _WORKER[config_path] = (cfg, RobotModel.from_config(cfg))
-        cfg, model = _WORKER[config_path]
+        cfg, model = _worker_model(config_path)
         rec = open_recording([Path(log)], cfg, model.joint_names, model.continuous,
                              base_frame=getattr(model, "base_frame", None), window=window,
                              margin_ns=margin_ns, hash_files=False)
@@ -291,13 +311,33 @@ def _frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
 
 
 @contextlib.contextmanager
-def _pool(jobs: int) -> Iterator[Any]:
+def _pool(jobs: int, given: Any = None) -> Iterator[Any]:
     """A process pool for the engine work when jobs > 1 (engine only: numpy, no pinocchio)."""
     if jobs <= 1:
         yield None
         return
+    if given is not None:
+        yield given
+        return
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        yield pool
+
+
+@contextlib.contextmanager
+def window_pool(config_path: Path | str | None, jobs: int) -> Iterator[Any]:
+    """A pool of `jobs` window workers (None for jobs <= 1), started now.
+
+    Each worker loads the configuration, the robot model and the engine kernel as it starts
+    (a bad configuration is left for the caller to report), so that work overlaps with the
+    caller's own preparation. Pass it to audit_recording(pool=...).
+    """
+    if jobs <= 1:
+        yield None
+        return
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_window_worker_init,
+                             initargs=(None if config_path is None else str(config_path),)) as pool:
         yield pool
 
 

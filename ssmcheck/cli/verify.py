@@ -32,8 +32,14 @@ def rrd_path_for(base: Path | None, log: Path, several: bool) -> Path | None:
 
 
 def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int | None,
-              max_points: int | None, show_progress: bool, jobs: int = 1) -> Any:
-    """Audit one LOG (in this process or a worker); input errors become a failed result."""
+              max_points: int | None, show_progress: bool, jobs: int = 1, pool: Any = None) -> Any:
+    """Audit one LOG (in this process or a worker); input errors become a failed result.
+
+    jobs > 1: the log's cycles over that many worker processes (`pool`, from
+    audit.window_pool, when started early) — window by window when it is one indexed MCAP
+    file and there is no --rrd (the Rerun writer needs every cycle here, in order), else
+    only the engine work.
+    """
     from ..audit import AuditOptions, audit_recording, failed_result
     from ..config import load_config
     from ..robot import RobotModel
@@ -48,7 +54,7 @@ def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int |
     try:
         with progress_context(show_progress, log.name) as progress:
             result = audit_recording([log], cfg, model, sinks=sinks, progress=progress,
-                                     options=AuditOptions(jobs=jobs))
+                                     options=AuditOptions(jobs=jobs), pool=pool)
         if result.error:
             click.echo(f"ssmcheck: error: {result.error} (the {len(result.cycles)} cycles before it were "
                        "verified)", err=True)
@@ -70,6 +76,16 @@ def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int |
 def run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, quiet: bool,
                cloud_every: int | None = None, max_points: int | None = None) -> list[Any]:
     """Audit every LOG (in parallel with jobs > 1), in argument order."""
+    if jobs > 1 and len(logs) == 1:
+        from ..audit import window_pool
+
+        with window_pool(config, jobs) as pool:  # workers load the model while this process does
+            return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, pool)
+    return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, None)
+
+
+def _run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, quiet: bool,
+                cloud_every: int | None, max_points: int | None, pool: Any) -> list[Any]:
     from ..config import load_config
     from ..robot import RobotModel
 
@@ -82,7 +98,7 @@ def run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, quie
     if jobs > 1 and several:
         with ProcessPoolExecutor(max_workers=min(jobs, len(logs))) as pool:
             return list(pool.map(audit_one, *zip(*args)))
-    return [audit_one(*a) for a in args]
+    return [audit_one(*a, pool=pool) for a in args]
 
 
 def write_outputs(results: list[Any], json_path: str | None, cycles_path: str | None,
