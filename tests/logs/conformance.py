@@ -17,7 +17,14 @@ from mcap.writer import CompressionType, IndexType, Writer
 import os
 
 # shared/ lies beside the repository (in sessions and in CI's fresh clone alike)
-ROOT = Path(os.environ.get("SSMCHECK_SHARED", Path(__file__).resolve().parents[3] / "shared")) / "mcap-conformance"
+def _shared() -> Path:
+    if os.environ.get("SSMCHECK_SHARED"):
+        return Path(os.environ["SSMCHECK_SHARED"])
+    beside = Path(__file__).resolve().parents[3] / "shared"
+    return beside if beside.is_dir() else Path("/work/shared")
+
+
+ROOT = _shared() / "mcap-conformance"
 LFS_PREFIX = b"version https://git-lfs"
 
 
