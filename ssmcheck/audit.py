@@ -153,7 +153,8 @@ def audit_recording(
 #
 # One long log over several processes: the log is cut into windows of log time; a worker runs
 # the whole pipeline (read, decode, assemble, kinematics, engine, rows) for the cycles a single
-# pass emits while reading its window's messages, having read a margin before the window. The
+# pass emits while reading its window's messages, having read a margin before the window. With
+# jobs = N there are N - 1 worker processes and this process audits the last window(s). The
 # reader's state at each window edge is digested by both neighbours: equal digests prove each
 # window's cycles are the single pass's (else that window is re-read with a longer margin, and
 # if that fails too the log is audited in one pass). Rows, gaps, counts and notes are merged
@@ -161,6 +162,9 @@ def audit_recording(
 
 #: Default windows are at least this many margins of log time long.
 MIN_WINDOW_MARGINS = 4
+#: The last window, audited in this process (model and imports ready, no process start), is
+#: this much longer than the workers' (relative) so that all end together.
+MAIN_WINDOW_BONUS = 0.08
 _WORKER: dict[str, tuple[CellConfig, Any]] = {}
 
 
@@ -172,12 +176,22 @@ def plan_windows(rec: Recording, cfg: CellConfig, options: AuditOptions) -> list
     span = t1 - t0
     if options.window_s is not None:
         k = math.ceil(span / max(options.window_s * 1e9, 1.0))
+        weights = [1.0] * k
     else:
-        k = min(2 * options.jobs, span // (MIN_WINDOW_MARGINS * window_margin_ns(cfg)))
+        k = min(options.jobs, span // (MIN_WINDOW_MARGINS * window_margin_ns(cfg)))
+        weights = [1.0] * (k - 1) + [1.0 + MAIN_WINDOW_BONUS]
     if k < 2:
         return None
-    edges = [t0 + span * i // k for i in range(1, k)]
+    total, edges, acc = sum(weights), [], 0.0
+    for w in weights[:-1]:
+        acc += w
+        edges.append(t0 + int(span * acc / total))
     return [(None, edges[0]), *zip(edges[:-1], edges[1:]), (edges[-1], None)]
+
+
+def _local_share(n_windows: int, jobs: int) -> int:
+    """How many of the last windows this process audits itself (the pool has jobs - 1 workers)."""
+    return max(1, n_windows // jobs)
 
 
 def _audit_windows(paths: Sequence[Path], rec: Recording, cfg: CellConfig, model: Any,
@@ -190,9 +204,11 @@ def _audit_windows(paths: Sequence[Path], rec: Recording, cfg: CellConfig, model
     job = (str(paths[0]), str(cfg.path), options)
     with contextlib.ExitStack() as stack:
         pool = given if given is not None else stack.enter_context(window_pool(cfg.path, options.jobs))
-        futures = [pool.submit(window_job, *job, w) for w in windows]
+        local = _local_share(len(windows), options.jobs)
+        futures = [pool.submit(window_job, *job, w) for w in windows[:-local]]
         rec.hash_files()  # while the workers read
-        outs = [f.result() for f in futures]
+        mine = [audit_window(str(paths[0]), cfg, model, options, w) for w in windows[-local:]]
+        outs = [f.result() for f in futures] + mine
         if any(o.get("error") or o["model_sha256"] != model.sha256 for o in outs):
             return None
         longer = KEEP_NS + 2 * window_margin_ns(cfg)  # beyond the assembler's longest memory
@@ -249,10 +265,19 @@ def _worker_model(config_path: str | None) -> tuple[CellConfig, Any]:
 def window_job(log: str, config_path: str, options: AuditOptions, window: Window,
                margin_ns: int | None = None) -> dict[str, Any]:
     """Worker: audit one window of a log (config and model loaded here, once per process)."""
+    try:
+        cfg, model = _worker_model(config_path)
+    except SsmcheckError as exc:
+        return {"error": exc.one_line()}
+    return audit_window(log, cfg, model, options, window, margin_ns)
+
+
+def audit_window(log: str, cfg: CellConfig, model: Any, options: AuditOptions, window: Window,
+                 margin_ns: int | None = None) -> dict[str, Any]:
+    """One window of a log audited here: its rows, its WindowReport, the model hash, the kernel."""
     from .criterion import _kernel
 
     try:
-        cfg, model = _worker_model(config_path)
         rec = open_recording([Path(log)], cfg, model.joint_names, model.continuous,
                              base_frame=getattr(model, "base_frame", None), window=window,
                              margin_ns=margin_ns, hash_files=False)
@@ -326,9 +351,8 @@ def _pool(jobs: int, given: Any = None) -> Iterator[Any]:
 
 @contextlib.contextmanager
 def window_pool(config_path: Path | str | None, jobs: int) -> Iterator[Any]:
-    """A pool of `jobs` window workers (None for jobs <= 1), started now.
-
-    Each worker loads the configuration, the robot model and the engine kernel as it starts
+    """A pool of jobs - 1 window workers (None for jobs <= 1), started now; this process is
+    the last worker (see _audit_windows). Each worker loads the configuration, the robot model and the engine kernel as it starts
     (a bad configuration is left for the caller to report), so that work overlaps with the
     caller's own preparation. Pass it to audit_recording(pool=...).
     """
@@ -336,7 +360,7 @@ def window_pool(config_path: Path | str | None, jobs: int) -> Iterator[Any]:
         yield None
         return
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_window_worker_init,
+    with ProcessPoolExecutor(max_workers=jobs - 1, mp_context=ctx, initializer=_window_worker_init,
                              initargs=(None if config_path is None else str(config_path),)) as pool:
         yield pool
 

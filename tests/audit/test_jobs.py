@@ -104,7 +104,7 @@ def test_calibrated_long_log_takes_the_window_path(tmp_path):
     write_calibrated_log(log, [0.3, 0.9, 1.2, 0.5, 1.05, 0.7] * 100, u0)
     rec = open_recording([log], cfg, model.joint_names, model.continuous, hash_files=False)
     opts = AuditOptions(jobs=2)
-    assert len(plan_windows(rec, cfg, opts)) == 4  # the CLI test above runs the window path
+    assert len(plan_windows(rec, cfg, opts)) == 2  # the CLI test above runs the window path
     windowed = _audit_windows([log], rec, cfg, model, opts, None)
     assert windowed is not None
     assert _outputs(tmp_path, "w", windowed) == _outputs(tmp_path, "one", audit_recording(log, cfg, model))
