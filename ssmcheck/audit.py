@@ -124,7 +124,8 @@ def audit_recording(
         if result is not None:
             return result
     rec.hash_files()
-    with _pool(options.jobs, pool) as pool:
+    jobs = options.jobs if (sinks or not _short(rec)) else 1  # a short log: workers cost more than they save
+    with _pool(jobs, pool) as pool:
         auditor = _CycleAuditor(cfg, model, rec.info, recording_name(paths), options, pool)
         table = _RowStore()
         total = _expected_cycles(rec.info, cfg)
@@ -187,6 +188,21 @@ def plan_windows(rec: Recording, cfg: CellConfig, options: AuditOptions) -> list
         acc += w
         edges.append(t0 + int(span * acc / total))
     return [(None, edges[0]), *zip(edges[:-1], edges[1:]), (edges[-1], None)]
+
+
+#: A single-pass log shorter than this [s] of log time is audited without an engine pool.
+SHORT_LOG_S = 60.0
+
+
+def _short(rec: Recording) -> bool:
+    """True for a windowable (summarised) log shorter than SHORT_LOG_S."""
+    try:
+        if not rec.windowable():
+            return False
+        t0, t1 = rec.log_time_span()
+    except Exception:  # no summary to tell: not known to be short
+        return False
+    return (t1 - t0) < SHORT_LOG_S * 1e9
 
 
 def _local_share(n_windows: int, jobs: int) -> int:
