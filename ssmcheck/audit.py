@@ -526,14 +526,16 @@ class _CycleAuditor:
         ref = ev_meas if binding_meas else ev
         row.update(
             status="violation" if violation else "ok",
-            delta=ev.delta, utilisation=u, margin=ev.margin, min_distance=ev.min_distance,
+            delta=ev.delta, utilisation=u, margin=ref.margin, min_distance=ev.min_distance,
             segment=self.model.segment_labels[ref.segment] if ref.segment >= 0 else "",
             body_region=self.region_names[int(humans.region[ref.point])] if ref.point >= 0 else "",
             delta_ssm=ev.delta_ssm, delta_pfl=ev.delta_pfl, utilisation_ssm=ev.utilisation_ssm,
             utilisation_pfl=ev.utilisation_pfl, utilisation_measured=u_meas,
             delta_measured=ev_meas.delta if ev_meas else math.nan,
-            approach_speed=ev.approach_speed, allowed_speed=ev.allowed_speed, s_star=ev.s_star,
-            close_range=ev.close_range, checked_velocity=source, binding_velocity=(
+            # the binding pair's evidence (segment, region, margin, speeds) is that of the
+            # velocity that binds: the measured one when it comes closer to the bound
+            approach_speed=ref.approach_speed, allowed_speed=ref.allowed_speed, s_star=ref.s_star,
+            close_range=ref.close_range, checked_velocity=source, binding_velocity=(
                 "measured" if binding_meas else source),
             binding_point=ref.point,
         )
