@@ -30,7 +30,7 @@ from .criterion import HumanPoints, evaluate_cycle
 from .criterion.engine import delta_from_utilisation
 from .criterion.terms import NonRigidSegmentError
 from .criterion.types import CycleEvaluation, RobotState
-from .errors import InputError, SsmcheckError
+from .errors import SsmcheckError
 from .logs import open_recording
 from .logs.assembler import KEEP_NS
 from .logs.recording import Recording, Window, WindowReport, merge_windows, window_margin_ns

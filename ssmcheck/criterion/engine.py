@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from . import _kernel
-from .pfl import maximize_pfl, pfl_at
+from .pfl import maximize_pfl
 from .ratio import maximize_pairs
 from .terms import (RIGIDITY_TOLERANCE, NonRigidSegmentError, SegmentTerms, closest_parameter,
                     ratio_at, segment_terms)
