@@ -48,6 +48,7 @@ DEPENDENCIES = {
     "rerun-sdk": ("rerun-sdk",),
     "pandas": ("pandas",),
     "scipy": ("scipy",),
+    "numba": ("numba",),
     "matplotlib": ("matplotlib",),
 }
 
