@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import heapq
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Iterator, Sequence
@@ -368,20 +367,9 @@ def window_messages(f: McapFile, topics: Iterable[str], damage: list[Damage],
     chunks = [ci for ci in f.summary.chunk_indexes if _chunk_may_hold(ci, ids)]
     later = sorted((ci for ci in chunks if ci.message_end_time >= start_ns),
                    key=lambda c: (c.message_start_time, c.chunk_start_offset))
-    heap: list[tuple[int, int, RawMessage]] = []
     with open(f.path, "rb") as stream:
-        for msg in _seed_messages(f, stream, chunks, ids, start_ns, damage):
-            heap.append((msg.log_time, len(heap), msg))
-        heapq.heapify(heap)
-        seq, i = len(heap), 0
-        while i < len(later) or heap:
-            while i < len(later) and (not heap or later[i].message_start_time <= heap[0][0]):
-                for msg in f._load_chunk(stream, later[i], ids, damage):
-                    heapq.heappush(heap, (msg.log_time, seq, msg))
-                    seq += 1
-                i += 1
-            if heap:
-                yield heapq.heappop(heap)[2]
+        seed = _seed_messages(f, stream, chunks, ids, start_ns, damage)
+        yield from f.merge_chunks(stream, later, ids, damage, seed)
 
 
 def _seed_messages(f: McapFile, stream, chunks: list, ids: set[int], start_ns: int,

@@ -221,18 +221,27 @@ class McapFile:
         ids = {c.id for c in self.channels.values() if wanted is None or c.topic in wanted}
         chunks = sorted((ci for ci in self.summary.chunk_indexes if _chunk_may_hold(ci, ids)),
                         key=lambda c: (c.message_start_time, c.chunk_start_offset))
-        heap: list[tuple[int, int, RawMessage]] = []
-        seq = 0
         with open(self.path, "rb") as stream:
-            i = 0
-            while i < len(chunks) or heap:
-                while i < len(chunks) and (not heap or chunks[i].message_start_time <= heap[0][0]):
-                    for msg in self._load_chunk(stream, chunks[i], ids, damage):
-                        heapq.heappush(heap, (msg.log_time, seq, msg))
-                        seq += 1
-                    i += 1
-                if heap:
-                    yield heapq.heappop(heap)[2]
+            yield from self.merge_chunks(stream, chunks, ids, damage)
+
+    def merge_chunks(self, stream: io.BufferedReader, chunks: list[ChunkIndex], ids: set[int],
+                     damage: list[Damage], seed: Iterable[RawMessage] = ()) -> Iterator[RawMessage]:
+        """The messages of `chunks` (sorted by start time) and `seed`, merged in log-time order.
+
+        A chunk is loaded only when the merge reaches its start time, so memory holds about one
+        chunk's messages at a time; ties keep file order (seed first).
+        """
+        heap: list[tuple[int, int, RawMessage]] = [(m.log_time, k, m) for k, m in enumerate(seed)]
+        heapq.heapify(heap)
+        seq, i = len(heap), 0
+        while i < len(chunks) or heap:
+            while i < len(chunks) and (not heap or chunks[i].message_start_time <= heap[0][0]):
+                for msg in self._load_chunk(stream, chunks[i], ids, damage):
+                    heapq.heappush(heap, (msg.log_time, seq, msg))
+                    seq += 1
+                i += 1
+            if heap:
+                yield heapq.heappop(heap)[2]
 
     def _load_chunk(self, stream: io.BufferedReader, ci: ChunkIndex, ids: set[int],
                     damage: list[Damage]) -> list[RawMessage]:
