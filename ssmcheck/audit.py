@@ -13,7 +13,7 @@ import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 import pandas as pd
@@ -43,12 +43,6 @@ R_MAX_DISTANCE = 0.4
 #: Cycles whose robot state is computed in one batch.
 BATCH = 32
 
-EXIT_MEANING = {
-    0: "compliant: every cycle verified, none exceeds the bound",
-    1: "violation: at least one cycle exceeds the bound",
-    2: "input error or damaged input: the log cannot be fully read or trusted",
-    3: "not verifiable: no violation, but some cycles or intervals could not be verified",
-}
 
 ProgressFn = Callable[[int, int | None], None]
 
@@ -81,13 +75,6 @@ def exit_status(damaged: bool, violations: int, unverifiable: int) -> int:
     if unverifiable:
         return 3
     return 0
-
-
-def combine_exit_statuses(statuses: Iterable[int]) -> int:
-    """Most severe over several recordings: 2, then 1, then 3, then 0."""
-    order = {2: 0, 1: 1, 3: 2, 0: 3}
-    statuses = list(statuses)
-    return min(statuses, key=lambda s: order.get(s, -1)) if statuses else 0
 
 
 def recording_name(paths: Sequence[Path]) -> str:

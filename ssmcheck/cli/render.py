@@ -8,12 +8,7 @@ from typing import Any, Iterator
 
 import click
 
-VERDICT_WORDS = {
-    0: "COMPLIANT",
-    1: "VIOLATIONS FOUND",
-    2: "INPUT ERROR / DAMAGED LOG",
-    3: "NOT FULLY VERIFIABLE",
-}
+from ..report.verdict import VERDICT_TEXT
 
 
 @contextlib.contextmanager
@@ -51,7 +46,8 @@ def _fmt(x: Any, digits: int = 3) -> str:
 
 def print_summary(results: list[Any], verdict: dict[str, Any]) -> None:
     """Cycles, ok, violations, unverifiable, worst utilisation (time, segment, region), verdict."""
-    for result in results:
+    for result, rec in zip(results, verdict["recordings"]):
+        status = int(rec["exit_status"])  # the verdict's: evidence can only make it stricter
         c = result.counts()
         click.echo(f"{result.name}: {c['cycles']} cycles, {c['ok']} ok ({c['no_human']} without a human), "
                    f"{c['violations']} violations, {c['unverifiable']} unverifiable, "
@@ -73,7 +69,7 @@ def print_summary(results: list[Any], verdict: dict[str, Any]) -> None:
                        f"on {v.segment} / {v.body_region}")
         if len(result.violations) > 5:
             click.echo(f"  ... {len(result.violations) - 5} more violation intervals")
-        click.echo(f"  verdict: {VERDICT_WORDS.get(result.exit_status, '?')} (exit {result.exit_status})")
+        click.echo(f"  verdict: {VERDICT_TEXT.get(status, '?')} (exit {status})")
     if len(results) > 1:
         status = int(verdict["exit_status"])
-        click.echo(f"overall: {VERDICT_WORDS.get(status, '?')} (exit {status})")
+        click.echo(f"overall: {VERDICT_TEXT.get(status, '?')} (exit {status})")
