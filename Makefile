@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TSTAMP := $(VENV)/.installed-test
 
-.PHONY: demo test venv install install-test bench clean
+.PHONY: demo test lint venv install install-test bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +39,12 @@ demo: $(STAMP)
 
 test: $(TSTAMP)
 	$(BIN)/python -m pytest -q
+
+# Static checks (CI runs them before the tests): ruff lint + format check, mypy on the package.
+lint: $(TSTAMP)
+	$(BIN)/ruff check ssmcheck tests benchmarks
+	$(BIN)/ruff format --check ssmcheck tests benchmarks
+	$(BIN)/mypy ssmcheck
 
 bench: $(TSTAMP)
 	$(BIN)/pip install --quiet -e '.[test,bench]'

@@ -35,33 +35,49 @@ from ssmcheck.criterion.regions import ISO_TS_15066_TABLE, region_constant  # no
 
 SEGMENTS = {
     9: [(f"panda_link{i}", f"panda_link{i + 1}") for i in range(8)] + [("panda_link8", "panda_hand_tcp")],
-    6: [("panda_link0", "panda_link1"), ("panda_link2", "panda_link3"), ("panda_link3", "panda_link4"),
-        ("panda_link4", "panda_link5"), ("panda_link6", "panda_link7"), ("panda_link7", "panda_hand_tcp")],
+    6: [
+        ("panda_link0", "panda_link1"),
+        ("panda_link2", "panda_link3"),
+        ("panda_link3", "panda_link4"),
+        ("panda_link4", "panda_link5"),
+        ("panda_link6", "panda_link7"),
+        ("panda_link7", "panda_hand_tcp"),
+    ],
     3: [("panda_link2", "panda_link3"), ("panda_link4", "panda_link5"), ("panda_link7", "panda_hand_tcp")],
 }
 Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])  # [rad] arm forward, tool at x ~ 0.48 m
-QD = {"typical": np.array([0.3, 0.6, 0.2, 0.8, 0.3, -0.5, 0.5]),  # [rad/s]
-      "hard": np.array([0.1, 0.7, 0.0, 1.0, 0.0, -0.6, 0.3])}
+QD = {
+    "typical": np.array([0.3, 0.6, 0.2, 0.8, 0.3, -0.5, 0.5]),  # [rad/s]
+    "hard": np.array([0.1, 0.7, 0.0, 1.0, 0.0, -0.6, 0.3]),
+}
 T_S, D_MIN = 0.25, 0.05  # [s], [m]
 
 
 def body_capsules(x: float, reach: bool) -> list[tuple[np.ndarray, np.ndarray, float, str]]:
     """Capsules (a, b, radius [m], region) of an operator standing at x [m] facing -x."""
+
     def P(px, py, pz):
         return np.array([x + px, py, pz])
-    caps = [(P(0, 0, 1.62), P(0, 0, 1.68), 0.10, "skull_forehead"),
-            (P(0, 0, 1.45), P(0, 0, 1.55), 0.06, "neck"),
-            (P(0, 0, 1.05), P(0, 0, 1.35), 0.16, "chest"),
-            (P(0, 0, 0.85), P(0, 0, 1.00), 0.15, "pelvis")]
+
+    caps = [
+        (P(0, 0, 1.62), P(0, 0, 1.68), 0.10, "skull_forehead"),
+        (P(0, 0, 1.45), P(0, 0, 1.55), 0.06, "neck"),
+        (P(0, 0, 1.05), P(0, 0, 1.35), 0.16, "chest"),
+        (P(0, 0, 0.85), P(0, 0, 1.00), 0.15, "pelvis"),
+    ]
     for side in (-1.0, 1.0):
         sh = P(0, 0.21 * side, 1.40)
         if reach and side < 0:  # right arm reaching to the tool
             el, wr, ha = P(-0.20, -0.18, 1.15), P(-0.42, -0.08, 0.78), P(-0.52, -0.04, 0.68)
         else:
             el, wr, ha = P(0, 0.24 * side, 1.12), P(0, 0.25 * side, 0.86), P(0, 0.25 * side, 0.78)
-        caps += [(sh, el, 0.05, "upper_arm"), (el, wr, 0.04, "lower_arm"), (wr, ha, 0.04, "hand"),
-                 (P(0, 0.10 * side, 0.85), P(0, 0.10 * side, 0.47), 0.08, "thigh"),
-                 (P(0, 0.10 * side, 0.45), P(0, 0.10 * side, 0.06), 0.06, "lower_leg")]
+        caps += [
+            (sh, el, 0.05, "upper_arm"),
+            (el, wr, 0.04, "lower_arm"),
+            (wr, ha, 0.04, "hand"),
+            (P(0, 0.10 * side, 0.85), P(0, 0.10 * side, 0.47), 0.08, "thigh"),
+            (P(0, 0.10 * side, 0.45), P(0, 0.10 * side, 0.06), 0.06, "lower_leg"),
+        ]
     return caps
 
 
@@ -146,7 +162,9 @@ def active_fraction(state, qd, h) -> float:
 def table(args) -> None:
     kernels = args.kernels.split(",")
     print(f"# engine benchmark: T_s = {T_S} s, d_min = {D_MIN} m, median ms per cycle")
-    print("| kernel | scene | segments | points | ms/cycle | runs | min distance [m] | active pairs | utilisation (cloud 0) |")
+    print(
+        "| kernel | scene | segments | points | ms/cycle | runs | min distance [m] | active pairs | utilisation (cloud 0) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     states = {S: panda_state(S) for S in args.segments}
     for name in ("typical", "hard"):
@@ -161,8 +179,11 @@ def table(args) -> None:
                     _kernel.set_kernel(kernel)
                     budget = args.budget if kernel == "numba" else min(args.budget, 2.0)
                     ms, runs, ev = time_cycles(state, qd, clouds, budget, min_runs=5 if P >= 20000 else 10)
-                    print(f"| {_kernel.active_kernel()} | {name} | {S} | {P} | {ms:.3f} | {runs} | "
-                          f"{ev.min_distance:.3f} | {frac:.0%} | {ev.utilisation:.4f} |", flush=True)
+                    print(
+                        f"| {_kernel.active_kernel()} | {name} | {S} | {P} | {ms:.3f} | {runs} | "
+                        f"{ev.min_distance:.3f} | {frac:.0%} | {ev.utilisation:.4f} |",
+                        flush=True,
+                    )
 
 
 JIT_PROBE = """
@@ -188,13 +209,22 @@ def jit_cost() -> None:
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         for label in ("cold (compile, fills the cache)", "warm (loads the cache)", "warm again"):
-            out = subprocess.run([sys.executable, "-c", JIT_PROBE], env=env, cwd=ROOT, check=True,
-                                 capture_output=True, text=True).stdout.split()
-            print(f"{label}: kernel {out[0]}, import {out[1]} s, first cycle {out[2]} s, "
-                  f"second cycle {out[3]} ms")
+            out = subprocess.run(
+                [sys.executable, "-c", JIT_PROBE],
+                env=env,
+                cwd=ROOT,
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout.split()
+            print(
+                f"{label}: kernel {out[0]}, import {out[1]} s, first cycle {out[2]} s, "
+                f"second cycle {out[3]} ms"
+            )
     env = dict(os.environ, SSMCHECK_KERNEL="numpy")
-    out = subprocess.run([sys.executable, "-c", JIT_PROBE], env=env, cwd=ROOT, check=True,
-                         capture_output=True, text=True).stdout.split()
+    out = subprocess.run(
+        [sys.executable, "-c", JIT_PROBE], env=env, cwd=ROOT, check=True, capture_output=True, text=True
+    ).stdout.split()
     print(f"numpy kernel: import {out[1]} s, first cycle {out[2]} s, second cycle {out[3]} ms")
 
 

@@ -25,9 +25,9 @@ POINTS = 50_000
 
 
 def write(out: Path, size_gb: float) -> None:
+    from logwriter import JOINT_STATE_DEF, PANDA, POINT_CLOUD2_DEF, T0, cloud_msg, stamp, traj, traj_d
     from mcap.writer import CompressionType
     from mcap_ros2.writer import Writer
-    from logwriter import JOINT_STATE_DEF, PANDA, POINT_CLOUD2_DEF, T0, cloud_msg, stamp, traj, traj_d
 
     point_bytes = 3 * 4 + 2 + 3
     seconds = size_gb * 1e9 / (10 * POINTS * point_bytes)
@@ -39,12 +39,19 @@ def write(out: Path, size_gb: float) -> None:
     pc = w.register_msgdef("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)
     for k in range(int(seconds * 100) + 1):
         t, ns = k / 100, T0 + k * 10_000_000
-        msg = {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": PANDA,
-               "position": list(traj(t, 7)), "velocity": list(traj_d(t, 7)), "effort": []}
+        msg = {
+            "header": {"stamp": stamp(ns), "frame_id": ""},
+            "name": PANDA,
+            "position": list(traj(t, 7)),
+            "velocity": list(traj_d(t, 7)),
+            "effort": [],
+        }
         w.write_message("/joint_states", js, msg, log_time=ns)
         w.write_message("/joint_command", js, {**msg, "position": []}, log_time=ns)
         if k % 10 == 0:
-            w.write_message("/human/points", pc, cloud_msg(ns, "panda_link0", xyz, label), log_time=ns + 20_000_000)
+            w.write_message(
+                "/human/points", pc, cloud_msg(ns, "panda_link0", xyz, label), log_time=ns + 20_000_000
+            )
     w.finish()
 
 
@@ -63,8 +70,10 @@ def read(path: Path) -> None:
     dt = time.perf_counter() - t
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     size = path.stat().st_size / 1e6
-    print(f"read {size:.0f} MB: {n} cycles ({bad} unverifiable), {pts} points in {dt:.1f} s "
-          f"({size / dt:.0f} MB/s); peak RSS {rss:.0f} MB; damage {rec.info.damage}")
+    print(
+        f"read {size:.0f} MB: {n} cycles ({bad} unverifiable), {pts} points in {dt:.1f} s "
+        f"({size / dt:.0f} MB/s); peak RSS {rss:.0f} MB; damage {rec.info.damage}"
+    )
 
 
 def main() -> None:
@@ -80,8 +89,12 @@ def main() -> None:
     t = time.perf_counter()
     write(a.out, a.size_gb)
     print(f"wrote {a.out} ({a.out.stat().st_size / 1e6:.0f} MB) in {time.perf_counter() - t:.1f} s")
-    subprocess.run([sys.executable, __file__, "--read-only", "--out", str(a.out)], check=True,
-                   cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)})
+    subprocess.run(
+        [sys.executable, __file__, "--read-only", "--out", str(a.out)],
+        check=True,
+        cwd=REPO,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
     if not a.keep:
         a.out.unlink()
 

@@ -52,9 +52,25 @@ def ensure_log(duration: float, rate: float) -> tuple[Path, Path]:
     log = OUT / f"handover_{duration:g}s_{rate:g}hz.mcap"
     if not log.exists():
         t = time.perf_counter()
-        subprocess.run([str(REPO / ".venv/bin/ssmcheck"), "simulate", "-o", str(log), "--scenario", "handover",
-                        "--policy", "mixed", "--seed", "1", "--duration", str(duration),
-                        "--cloud-rate", str(rate)], check=True)
+        subprocess.run(
+            [
+                str(REPO / ".venv/bin/ssmcheck"),
+                "simulate",
+                "-o",
+                str(log),
+                "--scenario",
+                "handover",
+                "--policy",
+                "mixed",
+                "--seed",
+                "1",
+                "--duration",
+                str(duration),
+                "--cloud-rate",
+                str(rate),
+            ],
+            check=True,
+        )
         print(f"simulated {log.name} in {time.perf_counter() - t:.1f} s", flush=True)
     return log, log.with_suffix(".toml")
 
@@ -62,8 +78,12 @@ def ensure_log(duration: float, rate: float) -> tuple[Path, Path]:
 def measure(log: Path, cell: Path, jobs: int, rrd: bool) -> dict:
     rrd_path = str(OUT / "bench.rrd") if rrd else "-"
     t = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", CHILD, str(log), str(cell), str(jobs), rrd_path],
-                         check=True, capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD, str(log), str(cell), str(jobs), rrd_path],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     wall = time.perf_counter() - t
     m = json.loads(out.strip().splitlines()[-1])
     m.update(wall=wall, jobs=jobs, rrd=rrd, log=log.name)
@@ -73,10 +93,13 @@ def measure(log: Path, cell: Path, jobs: int, rrd: bool) -> dict:
 
 
 def show(m: dict) -> None:
-    print(f"{m['log']:<28} jobs={m['jobs']} rrd={'yes' if m['rrd'] else 'no ':<3} cycles={m['cycles']:>6} "
-          f"points/cloud={m['points']:.0f}  audit {m['seconds']:.2f} s = {m['cycles_per_s']:.0f} cycles/s "
-          f"({m['realtime_factor']:.1f}x real time)  whole command {m['wall']:.2f} s  "
-          f"peak RSS {m['peak_rss_mb']:.0f} MB", flush=True)
+    print(
+        f"{m['log']:<28} jobs={m['jobs']} rrd={'yes' if m['rrd'] else 'no ':<3} cycles={m['cycles']:>6} "
+        f"points/cloud={m['points']:.0f}  audit {m['seconds']:.2f} s = {m['cycles_per_s']:.0f} cycles/s "
+        f"({m['realtime_factor']:.1f}x real time)  whole command {m['wall']:.2f} s  "
+        f"peak RSS {m['peak_rss_mb']:.0f} MB",
+        flush=True,
+    )
 
 
 def main() -> None:

@@ -44,16 +44,18 @@ def stretch(src: Path, dst: Path, repeat: int) -> None:
             if s.id not in schema_ids:
                 schema_ids[s.id] = w.register_schema(s.name, s.encoding, s.data)
             if c.id not in channel_ids:
-                channel_ids[c.id] = w.register_channel(c.topic, c.message_encoding, schema_ids[s.id],
-                                                       dict(c.metadata))
+                channel_ids[c.id] = w.register_channel(
+                    c.topic, c.message_encoding, schema_ids[s.id], dict(c.metadata)
+                )
         for k in range(repeat):
             shift = k * (span + period)
             for s, c, m in messages:
                 if c.topic == "/tf_static" and k > 0:
                     continue
                 data = shift_stamp(m.data, shift) if s.name in HEADER_SCHEMAS else m.data
-                w.add_message(channel_ids[c.id], m.log_time + shift, data, m.publish_time + shift,
-                              sequence=m.sequence)
+                w.add_message(
+                    channel_ids[c.id], m.log_time + shift, data, m.publish_time + shift, sequence=m.sequence
+                )
         w.finish()
 
 

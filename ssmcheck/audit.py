@@ -10,10 +10,11 @@ from __future__ import annotations
 import contextlib
 import math
 import multiprocessing
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -104,8 +105,14 @@ def audit_recording(
     if isinstance(paths, (str, Path)):
         paths = [Path(paths)]
     paths = [Path(p) for p in paths]
-    rec = open_recording(paths, cfg, model.joint_names, model.continuous,
-                         base_frame=getattr(model, "base_frame", None), hash_files=False)
+    rec = open_recording(
+        paths,
+        cfg,
+        model.joint_names,
+        model.continuous,
+        base_frame=getattr(model, "base_frame", None),
+        hash_files=False,
+    )
     if options.jobs > 1 and not sinks:  # sinks need every cycle here, in order: one pass
         result = _audit_windows(paths, rec, cfg, model, options, progress, pool)
         if result is not None:
@@ -197,9 +204,15 @@ def _local_share(n_windows: int, jobs: int) -> int:
     return max(1, n_windows // jobs)
 
 
-def _audit_windows(paths: Sequence[Path], rec: Recording, cfg: CellConfig, model: Any,
-                   options: AuditOptions, progress: ProgressFn | None,
-                   given: Any = None) -> RecordingResult | None:
+def _audit_windows(
+    paths: Sequence[Path],
+    rec: Recording,
+    cfg: CellConfig,
+    model: Any,
+    options: AuditOptions,
+    progress: ProgressFn | None,
+    given: Any = None,
+) -> RecordingResult | None:
     """The recording audited window by window in worker processes; None: use one pass."""
     windows = plan_windows(rec, cfg, options)
     if windows is None:
@@ -265,8 +278,9 @@ def _worker_model(config_path: str | None) -> tuple[CellConfig, Any]:
     return _WORKER[config_path]  # type: ignore[index]
 
 
-def window_job(log: str, config_path: str, options: AuditOptions, window: Window,
-               margin_ns: int | None = None) -> dict[str, Any]:
+def window_job(
+    log: str, config_path: str, options: AuditOptions, window: Window, margin_ns: int | None = None
+) -> dict[str, Any]:
     """Worker: audit one window of a log (config and model loaded here, once per process)."""
     try:
         cfg, model = _worker_model(config_path)
@@ -275,17 +289,31 @@ def window_job(log: str, config_path: str, options: AuditOptions, window: Window
     return audit_window(log, cfg, model, options, window, margin_ns)
 
 
-def audit_window(log: str, cfg: CellConfig, model: Any, options: AuditOptions, window: Window,
-                 margin_ns: int | None = None) -> dict[str, Any]:
+def audit_window(
+    log: str, cfg: CellConfig, model: Any, options: AuditOptions, window: Window, margin_ns: int | None = None
+) -> dict[str, Any]:
     """One window of a log audited here: its rows, its WindowReport, the model hash, the kernel."""
     from .criterion import _kernel
 
     try:
-        rec = open_recording([Path(log)], cfg, model.joint_names, model.continuous,
-                             base_frame=getattr(model, "base_frame", None), window=window,
-                             margin_ns=margin_ns, hash_files=False)
-        auditor = _CycleAuditor(cfg, model, rec.info, recording_name([Path(log)]),
-                                AuditOptions(cull=options.cull, batch=options.batch), None)
+        rec = open_recording(
+            [Path(log)],
+            cfg,
+            model.joint_names,
+            model.continuous,
+            base_frame=getattr(model, "base_frame", None),
+            window=window,
+            margin_ns=margin_ns,
+            hash_files=False,
+        )
+        auditor = _CycleAuditor(
+            cfg,
+            model,
+            rec.info,
+            recording_name([Path(log)]),
+            AuditOptions(cull=options.cull, batch=options.batch),
+            None,
+        )
         rows = []
         for _, row, _ in auditor.run(rec.cycles()):
             row.pop("binding_link_xyz", None)
@@ -293,8 +321,12 @@ def audit_window(log: str, cfg: CellConfig, model: Any, options: AuditOptions, w
             rows.append(row)
     except SsmcheckError as exc:  # the one-pass audit reports it exactly
         return {"error": exc.one_line()}
-    return {"rows": rows, "report": rec.window_report, "model_sha256": model.sha256,
-            "kernel": _kernel.active_kernel()}
+    return {
+        "rows": rows,
+        "report": rec.window_report,
+        "model_sha256": model.sha256,
+        "kernel": _kernel.active_kernel(),
+    }
 
 
 class _RowStore:
@@ -363,8 +395,12 @@ def window_pool(config_path: Path | str | None, jobs: int) -> Iterator[Any]:
         yield None
         return
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs - 1, mp_context=ctx, initializer=_window_worker_init,
-                             initargs=(None if config_path is None else str(config_path),)) as pool:
+    with ProcessPoolExecutor(
+        max_workers=jobs - 1,
+        mp_context=ctx,
+        initializer=_window_worker_init,
+        initargs=(None if config_path is None else str(config_path),),
+    ) as pool:
         yield pool
 
 
@@ -375,8 +411,20 @@ def _expected_cycles(info: RecordingInfo, cfg: CellConfig) -> int | None:
 
 def evaluate_task(task: tuple) -> tuple[CycleEvaluation | None, CycleEvaluation | None, str | None, Any]:
     """Engine work of one cycle (picklable, for worker processes): (checked, measured, error, tool)."""
-    (state, checked, qd_meas, points, region, C_table, mh_table, stopping_time, d_min, cull,
-     tool_position, tool_velocity) = task
+    (
+        state,
+        checked,
+        qd_meas,
+        points,
+        region,
+        C_table,
+        mh_table,
+        stopping_time,
+        d_min,
+        cull,
+        tool_position,
+        tool_velocity,
+    ) = task
     humans = HumanPoints(points=points, C=C_table[region], mh_inv=mh_table[region], region=region)
     tool = tool_metric(points, tool_position, tool_velocity)
     try:
@@ -401,8 +449,15 @@ class _CycleAuditor:
     output is identical to jobs = 1.
     """
 
-    def __init__(self, cfg: CellConfig, model: Any, info: RecordingInfo, name: str,
-                 options: AuditOptions, pool: Any = None) -> None:
+    def __init__(
+        self,
+        cfg: CellConfig,
+        model: Any,
+        info: RecordingInfo,
+        name: str,
+        options: AuditOptions,
+        pool: Any = None,
+    ) -> None:
         self.cfg, self.model, self.info, self.name, self.options = cfg, model, info, name, options
         self.C, self.mh = cfg.region_constants()
         self.region_names = cfg.region_names()
@@ -427,7 +482,9 @@ class _CycleAuditor:
             raise
         yield from self._drain(pending, batch)
 
-    def _drain(self, pending: list, batch: list[Cycle]) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
+    def _drain(
+        self, pending: list, batch: list[Cycle]
+    ) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
         if batch:
             pending.append(self._submit(batch))
         while pending:
@@ -456,7 +513,9 @@ class _CycleAuditor:
             return prepared, self.pool.submit(_evaluate_batch, tasks)
         return prepared, _evaluate_batch(tasks)
 
-    def _finish(self, prepared: list, results: Any) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
+    def _finish(
+        self, prepared: list, results: Any
+    ) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
         results = iter(results.result() if hasattr(results, "result") else results)
         for item in prepared:
             c, row, state = item["cycle"], item["row"], item["state"]
@@ -487,10 +546,25 @@ class _CycleAuditor:
         if source == "command" and c.qd_meas is not None and np.all(np.isfinite(c.qd_meas)):
             qd_meas = c.qd_meas
         tool_position, tool_velocity = (tool[0], tool[1] @ checked) if tool is not None else (None, None)
-        item.update(humans=humans, source=source, checked=checked,
-                    task=(state, checked, qd_meas, humans.points, humans.region, self.C, self.mh,
-                          self.cfg.safety.stopping_time, self.cfg.safety.d_min, self.options.cull,
-                          tool_position, tool_velocity))
+        item.update(
+            humans=humans,
+            source=source,
+            checked=checked,
+            task=(
+                state,
+                checked,
+                qd_meas,
+                humans.points,
+                humans.region,
+                self.C,
+                self.mh,
+                self.cfg.safety.stopping_time,
+                self.cfg.safety.d_min,
+                self.options.cull,
+                tool_position,
+                tool_velocity,
+            ),
+        )
         return item
 
     def _checked_velocity(self, c: Cycle) -> tuple[np.ndarray | None, str]:
@@ -502,8 +576,9 @@ class _CycleAuditor:
 
     def _humans(self, c: Cycle) -> HumanPoints:
         region = np.asarray(c.region, dtype=np.int16 if len(self.region_names) < 32000 else np.intp)
-        return HumanPoints(points=np.asarray(c.points, dtype=float), C=self.C[region],
-                           mh_inv=self.mh[region], region=region)
+        return HumanPoints(
+            points=np.asarray(c.points, dtype=float), C=self.C[region], mh_inv=self.mh[region], region=region
+        )
 
     def _fill(self, row, c, ev: CycleEvaluation, ev_meas, humans, state, source) -> None:
         u = ev.utilisation
@@ -513,17 +588,26 @@ class _CycleAuditor:
         ref = ev_meas if binding_meas else ev
         row.update(
             status="violation" if violation else "ok",
-            delta=ev.delta, utilisation=u, margin=ref.margin, min_distance=ev.min_distance,
+            delta=ev.delta,
+            utilisation=u,
+            margin=ref.margin,
+            min_distance=ev.min_distance,
             segment=self.model.segment_labels[ref.segment] if ref.segment >= 0 else "",
             body_region=self.region_names[int(humans.region[ref.point])] if ref.point >= 0 else "",
-            delta_ssm=ev.delta_ssm, delta_pfl=ev.delta_pfl, utilisation_ssm=ev.utilisation_ssm,
-            utilisation_pfl=ev.utilisation_pfl, utilisation_measured=u_meas,
+            delta_ssm=ev.delta_ssm,
+            delta_pfl=ev.delta_pfl,
+            utilisation_ssm=ev.utilisation_ssm,
+            utilisation_pfl=ev.utilisation_pfl,
+            utilisation_measured=u_meas,
             delta_measured=ev_meas.delta if ev_meas else math.nan,
             # the binding pair's evidence (segment, region, margin, speeds) is that of the
             # velocity that binds: the measured one when it comes closer to the bound
-            approach_speed=ref.approach_speed, allowed_speed=ref.allowed_speed, s_star=ref.s_star,
-            close_range=ref.close_range, checked_velocity=source, binding_velocity=(
-                "measured" if binding_meas else source),
+            approach_speed=ref.approach_speed,
+            allowed_speed=ref.allowed_speed,
+            s_star=ref.s_star,
+            close_range=ref.close_range,
+            checked_velocity=source,
+            binding_velocity=("measured" if binding_meas else source),
             binding_point=ref.point,
         )
         if c.delta_applied is not None and math.isfinite(c.delta_applied):
@@ -552,8 +636,9 @@ class _CycleAuditor:
             row["r"] = speed / d_tool
 
 
-def tool_metric(points: np.ndarray, tool_position: np.ndarray, tool_velocity: np.ndarray
-                ) -> tuple[float, float] | None:
+def tool_metric(
+    points: np.ndarray, tool_position: np.ndarray, tool_velocity: np.ndarray
+) -> tuple[float, float] | None:
     """(d_tool [m], n . v_tool [m/s]) to the human point nearest the tool (CONTRACT §4, r)."""
     if tool_position is None or len(points) == 0:
         return None
@@ -569,16 +654,31 @@ def tool_metric(points: np.ndarray, tool_position: np.ndarray, tool_velocity: np
 def empty_row(name: str, c: Cycle, first_ns: int) -> dict[str, Any]:
     """A row with every column, NaN / empty where not (yet) known."""
     row: dict[str, Any] = {col: math.nan for col in CYCLE_COLUMNS}
-    row.update(log=name, cycle=c.index, stamp_ns=int(c.stamp_ns), t=(c.stamp_ns - first_ns) / 1e9,
-               status="", segment="", body_region="", reason="", checked_velocity="",
-               n_points=int(len(c.points)), n_dropped=int(c.n_dropped), close_range=False,
-               binding_velocity="", binding_point=-1, binding_link_xyz=None, binding_point_xyz=None)
+    row.update(
+        log=name,
+        cycle=c.index,
+        stamp_ns=int(c.stamp_ns),
+        t=(c.stamp_ns - first_ns) / 1e9,
+        status="",
+        segment="",
+        body_region="",
+        reason="",
+        checked_velocity="",
+        n_points=int(len(c.points)),
+        n_dropped=int(c.n_dropped),
+        close_range=False,
+        binding_velocity="",
+        binding_point=-1,
+        binding_link_xyz=None,
+        binding_point_xyz=None,
+    )
     return row
 
 
-def _result(rows: pd.DataFrame, info: RecordingInfo, cfg: CellConfig, model,
-            name: str) -> RecordingResult:
-    first = info.first_ns if info.first_ns is not None else (int(rows["stamp_ns"].iloc[0]) if len(rows) else 0)
+def _result(rows: pd.DataFrame, info: RecordingInfo, cfg: CellConfig, model, name: str) -> RecordingResult:
+    first = (
+        info.first_ns if info.first_ns is not None else (int(rows["stamp_ns"].iloc[0]) if len(rows) else 0)
+    )
     df = cycles_frame(rows, first)
     violations = violation_intervals(df)
     unverifiable = unverifiable_intervals(df, info, first)
@@ -588,9 +688,15 @@ def _result(rows: pd.DataFrame, info: RecordingInfo, cfg: CellConfig, model,
         unverifiable.append(UnverifiableInterval(0.0, 0.0, first, first, 0, "no cycle in the log"))
     status = exit_status(bool(info.damage), n_viol, n_unv + len(unverifiable))
     return RecordingResult(
-        name=name, info=info, config=cfg, model_sha256=model.sha256,
-        model_summary=model.summary(), cycles=df, violations=violations,
-        unverifiable=unverifiable, assumptions=assumptions(cfg, model, info),
+        name=name,
+        info=info,
+        config=cfg,
+        model_sha256=model.sha256,
+        model_summary=model.summary(),
+        cycles=df,
+        violations=violations,
+        unverifiable=unverifiable,
+        assumptions=assumptions(cfg, model, info),
         exit_status=status,
     )
 
@@ -612,31 +718,56 @@ def violation_intervals(df: pd.DataFrame) -> list[ViolationInterval]:
     """Consecutive violating cycles as intervals, with peak utilisation and its binding."""
     out: list[ViolationInterval] = []
     for block in _runs(df, df["status"] == "violation"):
-        util = np.maximum(block["utilisation"].to_numpy(float),
-                          np.nan_to_num(block["utilisation_measured"].to_numpy(float), nan=-np.inf))
+        util = np.maximum(
+            block["utilisation"].to_numpy(float),
+            np.nan_to_num(block["utilisation_measured"].to_numpy(float), nan=-np.inf),
+        )
         i = int(np.argmax(util))
         peak = block.iloc[i]
-        out.append(ViolationInterval(
-            start_t=float(block["t"].iloc[0]), end_t=float(block["t"].iloc[-1]),
-            start_ns=int(block["stamp_ns"].iloc[0]), end_ns=int(block["stamp_ns"].iloc[-1]),
-            n_cycles=len(block), peak_utilisation=float(util[i]), peak_t=float(peak["t"]),
-            segment=str(peak["segment"]), body_region=str(peak["body_region"])))
+        out.append(
+            ViolationInterval(
+                start_t=float(block["t"].iloc[0]),
+                end_t=float(block["t"].iloc[-1]),
+                start_ns=int(block["stamp_ns"].iloc[0]),
+                end_ns=int(block["stamp_ns"].iloc[-1]),
+                n_cycles=len(block),
+                peak_utilisation=float(util[i]),
+                peak_t=float(peak["t"]),
+                segment=str(peak["segment"]),
+                body_region=str(peak["body_region"]),
+            )
+        )
     return out
 
 
-def unverifiable_intervals(df: pd.DataFrame, info: RecordingInfo, first_ns: int) -> list[UnverifiableInterval]:
+def unverifiable_intervals(
+    df: pd.DataFrame, info: RecordingInfo, first_ns: int
+) -> list[UnverifiableInterval]:
     """Runs of unverifiable cycles (split by reason) and the reader's gaps, in time order."""
     out: list[UnverifiableInterval] = []
     mask = df["status"] == "unverifiable"
     for block in _runs(df, mask, by=df["reason"]):
-        out.append(UnverifiableInterval(
-            start_t=float(block["t"].iloc[0]), end_t=float(block["t"].iloc[-1]),
-            start_ns=int(block["stamp_ns"].iloc[0]), end_ns=int(block["stamp_ns"].iloc[-1]),
-            n_cycles=len(block), reason=str(block["reason"].iloc[0])))
+        out.append(
+            UnverifiableInterval(
+                start_t=float(block["t"].iloc[0]),
+                end_t=float(block["t"].iloc[-1]),
+                start_ns=int(block["stamp_ns"].iloc[0]),
+                end_ns=int(block["stamp_ns"].iloc[-1]),
+                n_cycles=len(block),
+                reason=str(block["reason"].iloc[0]),
+            )
+        )
     for gap in info.gaps:
-        out.append(UnverifiableInterval(
-            start_t=(gap.start_ns - first_ns) / 1e9, end_t=(gap.end_ns - first_ns) / 1e9,
-            start_ns=int(gap.start_ns), end_ns=int(gap.end_ns), n_cycles=0, reason=gap.reason))
+        out.append(
+            UnverifiableInterval(
+                start_t=(gap.start_ns - first_ns) / 1e9,
+                end_t=(gap.end_ns - first_ns) / 1e9,
+                start_ns=int(gap.start_ns),
+                end_ns=int(gap.end_ns),
+                n_cycles=0,
+                reason=gap.reason,
+            )
+        )
     return sorted(out, key=lambda u: (u.start_ns, u.end_ns, u.reason))
 
 
@@ -664,15 +795,26 @@ def assumptions(cfg: CellConfig, model: Any, info: RecordingInfo) -> list[str]:
         out.append("no command topic: the measured joint velocity was checked instead of the commanded one")
     elif info.has_measured_velocity:
         out.append("both the commanded and the measured joint velocity were checked")
-    out.append(f"contact model: {s.contact}"
-               + (" (F_max doubled and m_H^-1 added, except skull_forehead and face)" if s.contact == "transient" else
-                  " (m_H^-1 = 0)"))
+    out.append(
+        f"contact model: {s.contact}"
+        + (
+            " (F_max doubled and m_H^-1 added, except skull_forehead and face)"
+            if s.contact == "transient"
+            else " (m_H^-1 = 0)"
+        )
+    )
     if s.force_scale != 1.0:
         out.append(f"force_scale = {s.force_scale:g}: every F_max multiplied by it")
-    out.append(f"stopping time T_s = {s.stopping_time:g} s includes every latency (sensing, processing, reaction)")
-    out.append(f"pairs closer than d_min = {s.d_min:g} m are also checked by pure PFL on the full point speed")
-    out.append("human points are taken as static during T_s; link thickness is not modelled; "
-               "ISO/TS 15066 force limits only (no pressure limits)")
+    out.append(
+        f"stopping time T_s = {s.stopping_time:g} s includes every latency (sensing, processing, reaction)"
+    )
+    out.append(
+        f"pairs closer than d_min = {s.d_min:g} m are also checked by pure PFL on the full point speed"
+    )
+    out.append(
+        "human points are taken as static during T_s; link thickness is not modelled; "
+        "ISO/TS 15066 force limits only (no pressure limits)"
+    )
     if any(v == "strictest" for v in cfg.labels.values()):
         out.append(f"label(s) mapped to 'strictest' use region {cfg.strictest_region()}")
     return list(dict.fromkeys(out))
@@ -680,8 +822,8 @@ def assumptions(cfg: CellConfig, model: Any, info: RecordingInfo) -> list[str]:
 
 def failed_result(paths: Sequence[Path], cfg: CellConfig, model: Any, error: str) -> RecordingResult:
     """A result for a recording that could not be read at all: no cycles, exit status 2."""
-    from .logs.types import FileInfo
     from .logs.source import sha256_file  # type: ignore[attr-defined]
+    from .logs.types import FileInfo
 
     info = RecordingInfo(name=recording_name(paths))
     for p in paths:
@@ -694,7 +836,13 @@ def failed_result(paths: Sequence[Path], cfg: CellConfig, model: Any, error: str
                 pass
     df = cycles_frame([], 0)
     return RecordingResult(
-        name=info.name, info=info, config=cfg, model_sha256=getattr(model, "sha256", ""),
-        model_summary=model.summary() if model is not None else {}, cycles=df,
-        assumptions=[], exit_status=2, error=error,
+        name=info.name,
+        info=info,
+        config=cfg,
+        model_sha256=getattr(model, "sha256", ""),
+        model_summary=model.summary() if model is not None else {},
+        cycles=df,
+        assumptions=[],
+        exit_status=2,
+        error=error,
     )

@@ -10,9 +10,10 @@ import hashlib
 import json
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -160,8 +161,13 @@ class CellConfig:
                 "tool_frame": self.robot.tool_frame,
                 "armature": list(self.robot.armature) if self.robot.armature else None,
                 "payload": (
-                    {"frame": self.robot.payload.frame, "mass": self.robot.payload.mass,
-                     "com": list(self.robot.payload.com)} if self.robot.payload else None
+                    {
+                        "frame": self.robot.payload.frame,
+                        "mass": self.robot.payload.mass,
+                        "com": list(self.robot.payload.com),
+                    }
+                    if self.robot.payload
+                    else None
                 ),
             },
             "topics": {
@@ -182,15 +188,23 @@ class CellConfig:
             "labels": {str(k): v for k, v in sorted(self.labels.items())},
             "ignore_labels": sorted(self.ignore_labels),
             "body_regions": {
-                n: {"max_force": r.max_force, "spring_constant": r.spring_constant,
-                    "effective_mass": r.effective_mass, "transient_allowed": r.transient_allowed}
+                n: {
+                    "max_force": r.max_force,
+                    "spring_constant": r.spring_constant,
+                    "effective_mass": r.effective_mass,
+                    "transient_allowed": r.transient_allowed,
+                }
                 for n, r in self.regions.items()
             },
             "cloud_transform": (
-                {"parent": self.cloud_transform.parent, "child": self.cloud_transform.child,
-                 "translation": list(self.cloud_transform.translation),
-                 "rotation_xyzw": list(self.cloud_transform.rotation_xyzw)}
-                if self.cloud_transform else None
+                {
+                    "parent": self.cloud_transform.parent,
+                    "child": self.cloud_transform.child,
+                    "translation": list(self.cloud_transform.translation),
+                    "rotation_xyzw": list(self.cloud_transform.rotation_xyzw),
+                }
+                if self.cloud_transform
+                else None
             ),
         }
 
@@ -207,11 +221,13 @@ def transform_matrix(translation: tuple[float, ...], rotation_xyzw: tuple[float,
     if not norm > 0 or not math.isfinite(norm):
         raise ValueError("quaternion has zero or non-finite norm")
     x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    rot = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    rot = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
     out = np.eye(4)
     out[:3, :3] = rot
     out[:3, 3] = [float(v) for v in translation]
@@ -219,6 +235,7 @@ def transform_matrix(translation: tuple[float, ...], rotation_xyzw: tuple[float,
 
 
 # --------------------------------------------------------------------------- parsing helpers
+
 
 class _Reader:
     """Typed access to one TOML table, raising ConfigError with file and key."""
@@ -257,7 +274,7 @@ class _Reader:
             raise self.fail(key, f"expected a non-empty string, got {value!r}")
         return value
 
-    def sub(self, key: str) -> "_Reader":
+    def sub(self, key: str) -> _Reader:
         value = self.table.get(key, {})
         if not isinstance(value, Mapping):
             raise self.fail(key, "expected a table")
@@ -282,7 +299,9 @@ def load_config(path: str | Path) -> CellConfig:
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read configuration: {exc.__class__.__name__}: {exc}", file=str(path)) from None
+        raise ConfigError(
+            f"cannot read configuration: {exc.__class__.__name__}: {exc}", file=str(path)
+        ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -302,13 +321,33 @@ def parse_config(data: Mapping[str, Any], path: Path | None = None) -> CellConfi
     regions = _parse_regions(root.sub("body_regions"))
     labels, ignore = _parse_labels(root.sub("labels"), regions)
     cloud = _parse_cloud(root.sub("cloud"))
-    return CellConfig(path=path, robot=robot, topics=topics, safety=safety, labels=labels,
-                      ignore_labels=ignore, regions=regions, cloud_transform=cloud, raw=dict(data))
+    return CellConfig(
+        path=path,
+        robot=robot,
+        topics=topics,
+        safety=safety,
+        labels=labels,
+        ignore_labels=ignore,
+        regions=regions,
+        cloud_transform=cloud,
+        raw=dict(data),
+    )
 
 
 def _parse_robot(r: _Reader, base: Path) -> RobotConfig:
-    r.check_keys({"urdf", "builtin", "base_frame", "segments", "joint_map", "fixed_joints",
-                  "tool_frame", "armature", "payload"})
+    r.check_keys(
+        {
+            "urdf",
+            "builtin",
+            "base_frame",
+            "segments",
+            "joint_map",
+            "fixed_joints",
+            "tool_frame",
+            "armature",
+            "payload",
+        }
+    )
     urdf, builtin = r.string("urdf"), r.string("builtin")
     if (urdf is None) == (builtin is None):
         raise r.fail("urdf", "give exactly one of [robot] urdf or [robot] builtin")
@@ -318,8 +357,12 @@ def _parse_robot(r: _Reader, base: Path) -> RobotConfig:
     segments = None
     if "segments" in r.table:
         raw = r.table["segments"]
-        if not isinstance(raw, list) or not raw or not all(
-            isinstance(s, list) and len(s) == 2 and all(isinstance(f, str) and f for f in s) for s in raw
+        if (
+            not isinstance(raw, list)
+            or not raw
+            or not all(
+                isinstance(s, list) and len(s) == 2 and all(isinstance(f, str) and f for f in s) for s in raw
+            )
         ):
             raise r.fail("segments", "expected a non-empty list of [frame_a, frame_b] string pairs")
         segments = tuple((a, b) for a, b in raw)
@@ -338,9 +381,17 @@ def _parse_robot(r: _Reader, base: Path) -> RobotConfig:
             raise p.fail("mass", "must be > 0 [kg]")
         com = p.vector("com", 3) or (0.0, 0.0, 0.0)
         payload = Payload(frame=p.string("frame", required=True), mass=mass, com=com)  # type: ignore[arg-type]
-    return RobotConfig(urdf=urdf_path, builtin=builtin, base_frame=r.string("base_frame"),
-                       segments=segments, joint_map=joint_map, fixed_joints=fixed_joints,
-                       tool_frame=r.string("tool_frame"), armature=armature, payload=payload)
+    return RobotConfig(
+        urdf=urdf_path,
+        builtin=builtin,
+        base_frame=r.string("base_frame"),
+        segments=segments,
+        joint_map=joint_map,
+        fixed_joints=fixed_joints,
+        tool_frame=r.string("tool_frame"),
+        armature=armature,
+        payload=payload,
+    )
 
 
 def _string_map(r: _Reader, key: str) -> dict[str, str]:
@@ -355,14 +406,26 @@ def _string_map(r: _Reader, key: str) -> dict[str, str]:
 
 def _parse_topics(r: _Reader) -> Topics:
     r.check_keys({"joint_states", "joint_command", "human_cloud", "scaling"})
-    return Topics(joint_states=r.string("joint_states", required=True),  # type: ignore[arg-type]
-                  human_cloud=r.string("human_cloud", required=True),  # type: ignore[arg-type]
-                  joint_command=r.string("joint_command"), scaling=r.string("scaling"))
+    return Topics(
+        joint_states=r.string("joint_states", required=True),  # type: ignore[arg-type]
+        human_cloud=r.string("human_cloud", required=True),  # type: ignore[arg-type]
+        joint_command=r.string("joint_command"),
+        scaling=r.string("scaling"),
+    )
 
 
 def _parse_safety(r: _Reader) -> SafetyConfig:
-    r.check_keys({"stopping_time", "d_min", "contact", "force_scale", "max_state_age",
-                  "max_command_age", "max_cloud_period"})
+    r.check_keys(
+        {
+            "stopping_time",
+            "d_min",
+            "contact",
+            "force_scale",
+            "max_state_age",
+            "max_command_age",
+            "max_cloud_period",
+        }
+    )
     ts = r.number("stopping_time", required=True)
     assert ts is not None
     if ts <= 0:
@@ -375,8 +438,12 @@ def _parse_safety(r: _Reader) -> SafetyConfig:
     if not 0 < scale <= 1:
         raise r.fail("force_scale", f"must lie in (0, 1], got {scale}")
     values = {}
-    for key, default in (("d_min", 0.05), ("max_state_age", 0.02), ("max_command_age", 0.1),
-                         ("max_cloud_period", 0.5)):
+    for key, default in (
+        ("d_min", 0.05),
+        ("max_state_age", 0.02),
+        ("max_command_age", 0.1),
+        ("max_cloud_period", 0.5),
+    ):
         v = r.number(key, default)
         assert v is not None
         if v < 0 or (key != "d_min" and v == 0):
@@ -394,8 +461,11 @@ def _parse_regions(r: _Reader) -> dict[str, BodyRegion]:
         if base is None:
             missing = [k for k in ("max_force", "spring_constant", "effective_mass") if k not in sub.table]
             if missing:
-                raise sub.fail(missing[0], f"unknown body region {name!r}: a new region needs "
-                               "max_force, spring_constant and effective_mass")
+                raise sub.fail(
+                    missing[0],
+                    f"unknown body region {name!r}: a new region needs "
+                    "max_force, spring_constant and effective_mass",
+                )
             base = BodyRegion(name, 0.0, 1.0, 1.0)
         values = {}
         for key in ("max_force", "spring_constant", "effective_mass"):
@@ -413,7 +483,9 @@ def _parse_labels(r: _Reader, regions: Mapping[str, BodyRegion]) -> tuple[dict[i
     ignore: set[int] = set()
     for key, value in r.table.items():
         if key == "ignore":
-            if not isinstance(value, list) or not all(isinstance(v, int) and not isinstance(v, bool) for v in value):
+            if not isinstance(value, list) or not all(
+                isinstance(v, int) and not isinstance(v, bool) for v in value
+            ):
                 raise r.fail(key, "expected a list of integer label ids")
             ignore.update(value)
             continue
@@ -442,5 +514,9 @@ def _parse_cloud(r: _Reader) -> FixedTransform | None:
     rotation = t.vector("rotation_xyzw", 4) or (0.0, 0.0, 0.0, 1.0)
     if math.sqrt(sum(v * v for v in rotation)) < 1e-9:
         raise t.fail("rotation_xyzw", "quaternion has zero norm")
-    return FixedTransform(parent=t.string("parent", required=True), child=t.string("child", required=True),  # type: ignore[arg-type]
-                          translation=translation, rotation_xyzw=rotation)  # type: ignore[arg-type]
+    return FixedTransform(
+        parent=t.string("parent", required=True),
+        child=t.string("child", required=True),  # type: ignore[arg-type]
+        translation=translation,
+        rotation_xyzw=rotation,
+    )  # type: ignore[arg-type]

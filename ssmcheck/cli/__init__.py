@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import functools
 import sys
-from typing import Any, Callable, TypeVar
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import click
 
@@ -37,8 +38,9 @@ def guarded(func: F) -> F:
             click.echo("ssmcheck: error: out of memory", err=True)
             sys.exit(2)
         except Exception as exc:  # the last line of defence: still one line, still exit 2
-            click.echo(f"ssmcheck: internal error: {exc.__class__.__name__}: "
-                       f"{' '.join(str(exc).split())}", err=True)
+            click.echo(
+                f"ssmcheck: internal error: {exc.__class__.__name__}: {' '.join(str(exc).split())}", err=True
+            )
             sys.exit(2)
 
     return wrapper  # type: ignore[return-value]

@@ -15,15 +15,30 @@ from . import guarded, main
 @click.argument("log_ssm", type=click.Path(path_type=Path))
 @click.argument("log_pfl", type=click.Path(path_type=Path))
 @click.argument("log_mixed", type=click.Path(path_type=Path))
-@click.option("--config", "config_path", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Cell configuration (the same cell for the three runs).")
-@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path),
-              help="Also write the tables and tests as JSON.")
-@click.option("--period", default=0.12, show_default=True, type=click.FloatRange(0.001, 10),
-              help="Sampling period [s] (the paper: 120 ms).")
+@click.option(
+    "--config",
+    "config_path",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Cell configuration (the same cell for the three runs).",
+)
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Also write the tables and tests as JSON.",
+)
+@click.option(
+    "--period",
+    default=0.12,
+    show_default=True,
+    type=click.FloatRange(0.001, 10),
+    help="Sampling period [s] (the paper: 120 ms).",
+)
 @guarded
-def compare_command(log_ssm: Path, log_pfl: Path, log_mixed: Path, config_path: Path,
-                    json_path: Path | None, period: float) -> None:
+def compare_command(
+    log_ssm: Path, log_pfl: Path, log_mixed: Path, config_path: Path, json_path: Path | None, period: float
+) -> None:
     """Compare three runs of one cell: SSM-only, PFL-only and Mixed (combined) online scaling.
 
     Prints Table I of Lucci et al. (RA-L 2020): mean, std, quartiles and max of
@@ -49,7 +64,11 @@ def compare_command(log_ssm: Path, log_pfl: Path, log_mixed: Path, config_path: 
     result = compare({"SSM": log_ssm, "PFL": log_pfl, "Mixed": log_mixed}, cfg, model, period)
     click.echo(format_comparison(result))
     if json_path is not None:
-        data = {"period_s": period, "r": result.table_r.to_dict(orient="index"),
-                "approach_speed": result.table_speed.to_dict(orient="index"),
-                "tests": result.tests.to_dict(orient="records"), "cycles": result.n_cycles}
+        data = {
+            "period_s": period,
+            "r": result.table_r.to_dict(orient="index"),
+            "approach_speed": result.table_speed.to_dict(orient="index"),
+            "tests": result.tests.to_dict(orient="records"),
+            "cycles": result.n_cycles,
+        }
         json_path.write_text(json.dumps(data, indent=2, default=float), encoding="utf-8")

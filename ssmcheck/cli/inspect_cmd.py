@@ -28,34 +28,54 @@ def _render(report: Any) -> None:
     con = Console(highlight=False)
     con.print(f"[bold]{escape(report.log)}[/bold]")
     for f in report.files:
-        con.print(f"  file {escape(f['path'])}  {f['size']} bytes  sha256 {f['sha256'][:16]}…  "
-                  f"{'indexed' if f['indexed'] else 'not indexed'}")
+        con.print(
+            f"  file {escape(f['path'])}  {f['size']} bytes  sha256 {f['sha256'][:16]}…  "
+            f"{'indexed' if f['indexed'] else 'not indexed'}"
+        )
     lt = report.log_time
     if lt:
         con.print(f"  log time {lt['start_ns']} .. {lt['end_ns']} ns ({lt['duration_s']:.3f} s)")
     t0 = lt.get("start_ns") if lt else None
-    table = Table("topic", "schema", "encoding", "count", "rate [Hz]", "period mean/std/max [s]", "errors",
-                  title="topics")
+    table = Table(
+        "topic",
+        "schema",
+        "encoding",
+        "count",
+        "rate [Hz]",
+        "period mean/std/max [s]",
+        "errors",
+        title="topics",
+    )
     for t in report.topics:
         period = "/".join(_f(t[k], ".4f") for k in ("period_mean_s", "period_std_s", "period_max_s"))
-        table.add_row(escape(t["topic"]), escape(t["schema"] or "(schemaless)"),
-                      escape(f"{t['message_encoding']}/{t['schema_encoding']}"), str(t["count"]),
-                      _f(t["rate_hz"], ".2f"), period, str(t["decode_errors"] or ""))
+        table.add_row(
+            escape(t["topic"]),
+            escape(t["schema"] or "(schemaless)"),
+            escape(f"{t['message_encoding']}/{t['schema_encoding']}"),
+            str(t["count"]),
+            _f(t["rate_hz"], ".2f"),
+            period,
+            str(t["decode_errors"] or ""),
+        )
     con.print(table)
     for topic, lists in report.joint_names.items():
         for names in lists:
             con.print(f"  joints on {escape(topic)}: {escape(', '.join(names))}")
     for topic, frames in report.cloud_frames.items():
         pts = report.cloud_points.get(topic, {})
-        con.print(f"  cloud {escape(topic)}: frames {escape(', '.join(frames))}; points {pts.get('points', 0)}, "
-                  f"non-finite {pts.get('non_finite', 0)}, empty clouds {pts.get('empty_clouds', 0)}")
+        con.print(
+            f"  cloud {escape(topic)}: frames {escape(', '.join(frames))}; points {pts.get('points', 0)}, "
+            f"non-finite {pts.get('non_finite', 0)}, empty clouds {pts.get('empty_clouds', 0)}"
+        )
     for topic, hist in report.labels.items():
         con.print(f"  labels on {escape(topic)}: " + ", ".join(f"{k}: {v}" for k, v in hist.items()))
     for e in report.static_frames:
         con.print(f"  static frame {escape(e['parent'])} -> {escape(e['child'])}")
     for g in report.gaps:
-        con.print(f"  [yellow]{g['kind']}[/yellow] on {escape(g['topic'])}: {g['duration_s']:.3f} s at "
-                  f"t = {_t(g['start_ns'], t0)} s")
+        con.print(
+            f"  [yellow]{g['kind']}[/yellow] on {escape(g['topic'])}: {g['duration_s']:.3f} s at "
+            f"t = {_t(g['start_ns'], t0)} s"
+        )
     if report.config:
         _render_config(con, report.config, escape)
     for n in report.notes:
@@ -82,19 +102,27 @@ def _render_config(con: Any, cfg: dict, escape: Any) -> None:
             con.print(f"  robot note: {escape(str(note))}")
     cyc = cfg.get("cycles")
     if cyc and "cycles" in cyc:
-        con.print(f"  cycles {cyc['cycles']}, unverifiable {cyc['unverifiable']} "
-                  f"(velocity checked: {cyc['velocity_source']})")
+        con.print(
+            f"  cycles {cyc['cycles']}, unverifiable {cyc['unverifiable']} "
+            f"(velocity checked: {cyc['velocity_source']})"
+        )
         for r, n in cyc["reasons"].items():
             con.print(f"    {n} x {escape(r)}")
         for g in cyc["gaps"]:
-            con.print(f"  [yellow]unverifiable interval[/yellow] {(g['end_ns'] - g['start_ns']) / 1e9:.3f} s: "
-                      f"{escape(g['reason'])}")
+            con.print(
+                f"  [yellow]unverifiable interval[/yellow] {(g['end_ns'] - g['start_ns']) / 1e9:.3f} s: "
+                f"{escape(g['reason'])}"
+            )
 
 
 @main.command("inspect")
 @click.argument("log", type=click.Path(exists=True, path_type=Path))
-@click.option("--config", "config_path", type=click.Path(exists=True, dir_okay=False, path_type=Path),
-              help="Cell configuration (TOML): adds topics, labels, segments, cycles and gaps.")
+@click.option(
+    "--config",
+    "config_path",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="Cell configuration (TOML): adds topics, labels, segments, cycles and gaps.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
 @guarded
 def inspect_command(log: Path, config_path: Path | None, as_json: bool) -> None:

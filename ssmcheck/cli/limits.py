@@ -13,21 +13,43 @@ from . import guarded, main
 
 
 @main.command("limits")
-@click.option("--region", default="upper_arm", show_default=True,
-              type=click.Choice(sorted(ISO_TS_15066_TABLE)), help="ISO/TS 15066 body region.")
-@click.option("--mass", "mass", default=14.0, show_default=True, type=float,
-              help="Robot reflected mass m_R [kg].")
+@click.option(
+    "--region",
+    default="upper_arm",
+    show_default=True,
+    type=click.Choice(sorted(ISO_TS_15066_TABLE)),
+    help="ISO/TS 15066 body region.",
+)
+@click.option(
+    "--mass", "mass", default=14.0, show_default=True, type=float, help="Robot reflected mass m_R [kg]."
+)
 @click.option("--stopping-time", default=0.5, show_default=True, type=float, help="T_s [s].")
-@click.option("--contact", default="quasi-static", show_default=True, type=click.Choice(CONTACT_MODES),
-              help="Contact model: transient doubles F_max and adds m_H^-1.")
-@click.option("--force-scale", default=1.0, show_default=True, type=float, help="Multiplies F_max, in (0, 1].")
+@click.option(
+    "--contact",
+    default="quasi-static",
+    show_default=True,
+    type=click.Choice(CONTACT_MODES),
+    help="Contact model: transient doubles F_max and adds m_H^-1.",
+)
+@click.option(
+    "--force-scale", default=1.0, show_default=True, type=float, help="Multiplies F_max, in (0, 1]."
+)
 @click.option("--max-distance", default=0.5, show_default=True, type=float, help="Table range [m].")
 @click.option("--step", default=0.05, show_default=True, type=float, help="Table step [m].")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="Write the curves as PNG/SVG.")
 @click.option("--json", "as_json", is_flag=True, help="Print the table as JSON.")
 @guarded
-def limits(region: str, mass: float, stopping_time: float, contact: str, force_scale: float,
-           max_distance: float, step: float, plot_path: str | None, as_json: bool) -> None:
+def limits(
+    region: str,
+    mass: float,
+    stopping_time: float,
+    contact: str,
+    force_scale: float,
+    max_distance: float,
+    step: float,
+    plot_path: str | None,
+    as_json: bool,
+) -> None:
     """Print the allowed approach speed against distance for one body region.
 
     \b
@@ -47,23 +69,39 @@ def limits(region: str, mass: float, stopping_time: float, contact: str, force_s
     body = ISO_TS_15066_TABLE[region]
     n = int(round(max_distance / step)) + 1
     distances = [round(i * step, 10) for i in range(n)]
-    curves = limit_curves(body, mass, stopping_time, contact=contact, force_scale=force_scale,
-                          distances=distances)
+    curves = limit_curves(
+        body, mass, stopping_time, contact=contact, force_scale=force_scale, distances=distances
+    )
     if plot_path:
         plot_curves(curves, plot_path)
     if as_json:
-        click.echo(json.dumps({
-            "region": region, "reflected_mass": mass, "stopping_time": stopping_time,
-            "contact": contact, "force_scale": force_scale,
-            "C": region_constant(body, contact, force_scale), "pfl_speed": curves.pfl_speed,
-            "rows": [{"distance": float(d), "ssm": float(s), "pfl": float(p), "combined": float(c)}
-                     for d, s, p, c in zip(curves.distance, curves.ssm, curves.pfl, curves.combined)],
-        }, indent=2))
+        click.echo(
+            json.dumps(
+                {
+                    "region": region,
+                    "reflected_mass": mass,
+                    "stopping_time": stopping_time,
+                    "contact": contact,
+                    "force_scale": force_scale,
+                    "C": region_constant(body, contact, force_scale),
+                    "pfl_speed": curves.pfl_speed,
+                    "rows": [
+                        {"distance": float(d), "ssm": float(s), "pfl": float(p), "combined": float(c)}
+                        for d, s, p, c in zip(curves.distance, curves.ssm, curves.pfl, curves.combined)
+                    ],
+                },
+                indent=2,
+            )
+        )
         return
-    click.echo(f"{region}: F_max = {body.max_force:g} N, k = {body.spring_constant:g} N/mm, "
-               f"m_H = {body.effective_mass:g} kg; m_R = {mass:g} kg, T_s = {stopping_time:g} s, {contact}")
-    click.echo(f"PFL limit {curves.pfl_speed:.4f} m/s; PFL allows more than SSM below "
-               f"d = {curves.crossover_distance:.4f} m")
+    click.echo(
+        f"{region}: F_max = {body.max_force:g} N, k = {body.spring_constant:g} N/mm, "
+        f"m_H = {body.effective_mass:g} kg; m_R = {mass:g} kg, T_s = {stopping_time:g} s, {contact}"
+    )
+    click.echo(
+        f"PFL limit {curves.pfl_speed:.4f} m/s; PFL allows more than SSM below "
+        f"d = {curves.crossover_distance:.4f} m"
+    )
     click.echo(f"{'d [m]':>8} {'SSM [m/s]':>10} {'PFL [m/s]':>10} {'combined [m/s]':>15}")
     for d, s, p, c in zip(curves.distance, curves.ssm, curves.pfl, curves.combined):
         click.echo(f"{d:8.3f} {s:10.4f} {p:10.4f} {c:15.4f}")

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import contextlib
 import math
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 import click
 
@@ -20,9 +21,15 @@ def progress_context(enabled: bool, label: str) -> Iterator[Any]:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TextColumn("cycles"), TimeRemainingColumn(),
-                  console=Console(stderr=True), transient=True) as bar:
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("cycles"),
+        TimeRemainingColumn(),
+        console=Console(stderr=True),
+        transient=True,
+    ) as bar:
         task = bar.add_task(label, total=None)
 
         def update(done: int, total: int | None) -> None:
@@ -49,9 +56,11 @@ def print_summary(results: list[Any], verdict: dict[str, Any]) -> None:
     for result, rec in zip(results, verdict["recordings"]):
         status = int(rec["exit_status"])  # the verdict's: evidence can only make it stricter
         c = result.counts()
-        click.echo(f"{result.name}: {c['cycles']} cycles, {c['ok']} ok ({c['no_human']} without a human), "
-                   f"{c['violations']} violations, {c['unverifiable']} unverifiable, "
-                   f"{len(result.unverifiable)} unverifiable intervals")
+        click.echo(
+            f"{result.name}: {c['cycles']} cycles, {c['ok']} ok ({c['no_human']} without a human), "
+            f"{c['violations']} violations, {c['unverifiable']} unverifiable, "
+            f"{len(result.unverifiable)} unverifiable intervals"
+        )
         if result.error:
             click.echo(f"  error: {result.error}")
         for d in result.info.damage:
@@ -61,12 +70,16 @@ def print_summary(results: list[Any], verdict: dict[str, Any]) -> None:
         if len(checked):
             i = checked["utilisation"].astype(float).fillna(-1).idxmax()
             w = checked.loc[i]
-            click.echo(f"  worst utilisation {_fmt(w['utilisation'])} (delta {_fmt(w['delta'], 4)}) at "
-                       f"t = {_fmt(w['t'], 2)} s, segment {w['segment'] or '-'}, "
-                       f"body region {w['body_region'] or '-'}")
+            click.echo(
+                f"  worst utilisation {_fmt(w['utilisation'])} (delta {_fmt(w['delta'], 4)}) at "
+                f"t = {_fmt(w['t'], 2)} s, segment {w['segment'] or '-'}, "
+                f"body region {w['body_region'] or '-'}"
+            )
         for v in result.violations[:5]:
-            click.echo(f"  violation {_fmt(v.start_t, 2)}-{_fmt(v.end_t, 2)} s: peak {_fmt(v.peak_utilisation)} "
-                       f"on {v.segment} / {v.body_region}")
+            click.echo(
+                f"  violation {_fmt(v.start_t, 2)}-{_fmt(v.end_t, 2)} s: peak {_fmt(v.peak_utilisation)} "
+                f"on {v.segment} / {v.body_region}"
+            )
         if len(result.violations) > 5:
             click.echo(f"  ... {len(result.violations) - 5} more violation intervals")
         click.echo(f"  verdict: {VERDICT_TEXT.get(status, '?')} (exit {status})")

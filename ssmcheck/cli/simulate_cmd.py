@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import contextlib
 import sys
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import click
 
@@ -21,34 +22,87 @@ def _progress(enabled: bool) -> Iterator[Any]:
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    with Progress(TextColumn("[bold]simulating"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
-                  TimeRemainingColumn(), console=Console(stderr=True), transient=True) as bar:
+    with Progress(
+        TextColumn("[bold]simulating"),
+        BarColumn(),
+        TextColumn("{task.percentage:>3.0f}%"),
+        TimeRemainingColumn(),
+        console=Console(stderr=True),
+        transient=True,
+    ) as bar:
         task = bar.add_task("simulate", total=1.0)
         yield lambda f: bar.update(task, completed=f)
 
 
 @main.command("simulate")
-@click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Output log OUT.mcap; the cell configuration is written to OUT.toml beside it.")
-@click.option("--scenario", required=True, type=click.Choice(["handover", "intrusion"]),
-              help="handover: the paper's shared-workspace setting; intrusion: the operator walks in and out.")
-@click.option("--policy", default="mixed", show_default=True, type=click.Choice(["ssm", "pfl", "mixed"]),
-              help="Online speed-scaling criterion of the simulated controller.")
-@click.option("--seed", default=0, show_default=True, type=int, help="Random seed (the run is deterministic for it).")
-@click.option("--duration", default=10.0, show_default=True, type=click.FloatRange(0.1, 3600),
-              help="Length of the log [s].")
-@click.option("--robot", default="panda", show_default=True, type=click.Choice(["panda", "ur5"]),
-              help="Built-in robot of the cell (example-robot-data).")
-@click.option("--fault", default=None, type=click.Choice(["late", "drop", "ignore-region", "sign"]),
-              help="Inject a controller fault (the log then violates the criterion).")
-@click.option("--cloud-rate", default=15.0, show_default=True, type=click.FloatRange(10, 30),
-              help="Camera rate [Hz].")
-@click.option("--decimation", default=1, show_default=True, type=click.IntRange(1, 8),
-              help="Keep every n-th camera pixel per direction (1 = full 512x424 density, ~5,600 points).")
+@click.option(
+    "-o",
+    "--output",
+    "output",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Output log OUT.mcap; the cell configuration is written to OUT.toml beside it.",
+)
+@click.option(
+    "--scenario",
+    required=True,
+    type=click.Choice(["handover", "intrusion"]),
+    help="handover: the paper's shared-workspace setting; intrusion: the operator walks in and out.",
+)
+@click.option(
+    "--policy",
+    default="mixed",
+    show_default=True,
+    type=click.Choice(["ssm", "pfl", "mixed"]),
+    help="Online speed-scaling criterion of the simulated controller.",
+)
+@click.option(
+    "--seed", default=0, show_default=True, type=int, help="Random seed (the run is deterministic for it)."
+)
+@click.option(
+    "--duration",
+    default=10.0,
+    show_default=True,
+    type=click.FloatRange(0.1, 3600),
+    help="Length of the log [s].",
+)
+@click.option(
+    "--robot",
+    default="panda",
+    show_default=True,
+    type=click.Choice(["panda", "ur5"]),
+    help="Built-in robot of the cell (example-robot-data).",
+)
+@click.option(
+    "--fault",
+    default=None,
+    type=click.Choice(["late", "drop", "ignore-region", "sign"]),
+    help="Inject a controller fault (the log then violates the criterion).",
+)
+@click.option(
+    "--cloud-rate", default=15.0, show_default=True, type=click.FloatRange(10, 30), help="Camera rate [Hz]."
+)
+@click.option(
+    "--decimation",
+    default=1,
+    show_default=True,
+    type=click.IntRange(1, 8),
+    help="Keep every n-th camera pixel per direction (1 = full 512x424 density, ~5,600 points).",
+)
 @click.option("--quiet", is_flag=True, help="No progress bar and no summary.")
 @guarded
-def simulate_command(output: Path, scenario: str, policy: str, seed: int, duration: float, robot: str,
-                     fault: str | None, cloud_rate: float, decimation: int, quiet: bool) -> None:
+def simulate_command(
+    output: Path,
+    scenario: str,
+    policy: str,
+    seed: int,
+    duration: float,
+    robot: str,
+    fault: str | None,
+    cloud_rate: float,
+    decimation: int,
+    quiet: bool,
+) -> None:
     """Simulate a robot cell and write OUT.mcap as `ros2 bag record` would, plus OUT.toml.
 
     The log holds /joint_states (200 Hz), /joint_command (the commanded velocity after online
@@ -65,12 +119,22 @@ def simulate_command(output: Path, scenario: str, policy: str, seed: int, durati
     """
     from ..simulate import SimSpec, simulate
 
-    spec = SimSpec(scenario=scenario, policy=policy, seed=seed, duration=duration, robot=robot, fault=fault,
-                   cloud_rate=cloud_rate, decimation=decimation)
+    spec = SimSpec(
+        scenario=scenario,
+        policy=policy,
+        seed=seed,
+        duration=duration,
+        robot=robot,
+        fault=fault,
+        cloud_rate=cloud_rate,
+        decimation=decimation,
+    )
     if output.suffix != ".mcap":
         output = output.with_name(output.name + ".mcap")
     with _progress(not quiet and sys.stderr.isatty()) as bar:
         summary = simulate(spec, output, progress=bar)
     if not quiet:
-        click.echo(f"wrote {summary.mcap} ({summary.n_clouds} clouds, {summary.points_per_cloud:.0f} points "
-                   f"per non-empty cloud, {summary.n_states} joint states) and {summary.toml}")
+        click.echo(
+            f"wrote {summary.mcap} ({summary.n_clouds} clouds, {summary.points_per_cloud:.0f} points "
+            f"per non-empty cloud, {summary.n_states} joint states) and {summary.toml}"
+        )

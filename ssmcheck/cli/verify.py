@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import click
 
@@ -31,8 +32,16 @@ def rrd_path_for(base: Path | None, log: Path, several: bool) -> Path | None:
     return base.with_name(f"{base.stem}-{log.stem}{base.suffix or '.rrd'}")
 
 
-def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int | None,
-              max_points: int | None, show_progress: bool, jobs: int = 1, pool: Any = None) -> Any:
+def audit_one(
+    log: Path,
+    config_path: Path,
+    rrd: Path | None,
+    cloud_every: int | None,
+    max_points: int | None,
+    show_progress: bool,
+    jobs: int = 1,
+    pool: Any = None,
+) -> Any:
     """Audit one LOG (in this process or a worker); input errors become a failed result.
 
     jobs > 1: the log's cycles over that many worker processes (`pool`, from
@@ -53,14 +62,20 @@ def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int |
         sinks.append(RerunSink(rrd, cfg, model, cloud_every=cloud_every, max_points=max_points))
     try:
         with progress_context(show_progress, log.name) as progress:
-            result = audit_recording([log], cfg, model, sinks=sinks, progress=progress,
-                                     options=AuditOptions(jobs=jobs), pool=pool)
+            result = audit_recording(
+                [log], cfg, model, sinks=sinks, progress=progress, options=AuditOptions(jobs=jobs), pool=pool
+            )
         if result.error:
-            click.echo(f"ssmcheck: error: {result.error} (the {len(result.cycles)} cycles before it were "
-                       "verified)", err=True)
+            click.echo(
+                f"ssmcheck: error: {result.error} (the {len(result.cycles)} cycles before it were verified)",
+                err=True,
+            )
         elif result.info.damage:
-            click.echo(f"ssmcheck: error: {log}: damaged log: {result.info.damage[0]} "
-                       f"({len(result.info.damage)} problem(s); the readable part was verified)", err=True)
+            click.echo(
+                f"ssmcheck: error: {log}: damaged log: {result.info.damage[0]} "
+                f"({len(result.info.damage)} problem(s); the readable part was verified)",
+                err=True,
+            )
         return result
     except SsmcheckError as exc:
         for sink in sinks:
@@ -73,8 +88,15 @@ def audit_one(log: Path, config_path: Path, rrd: Path | None, cloud_every: int |
         raise
 
 
-def run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, quiet: bool,
-               cloud_every: int | None = None, max_points: int | None = None) -> list[Any]:
+def run_audits(
+    logs: list[Path],
+    config: Path,
+    rrd: Path | None,
+    jobs: int,
+    quiet: bool,
+    cloud_every: int | None = None,
+    max_points: int | None = None,
+) -> list[Any]:
     """Audit every LOG (in parallel with jobs > 1), in argument order."""
     if jobs > 1 and len(logs) == 1:
         from ..audit import window_pool
@@ -84,8 +106,16 @@ def run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, quie
     return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, None)
 
 
-def _run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, quiet: bool,
-                cloud_every: int | None, max_points: int | None, pool: Any) -> list[Any]:
+def _run_audits(
+    logs: list[Path],
+    config: Path,
+    rrd: Path | None,
+    jobs: int,
+    quiet: bool,
+    cloud_every: int | None,
+    max_points: int | None,
+    pool: Any,
+) -> list[Any]:
     from ..config import load_config
     from ..robot import RobotModel
 
@@ -93,16 +123,31 @@ def _run_audits(logs: list[Path], config: Path, rrd: Path | None, jobs: int, qui
     several = len(logs) > 1
     show = not quiet and sys.stdout.isatty()
     inner_jobs = jobs if not several else 1  # one log: parallel over its cycles; several: over logs
-    args = [(log, config, rrd_path_for(rrd, log, several), cloud_every, max_points,
-             show and (jobs <= 1 or not several), inner_jobs) for log in logs]
+    args = [
+        (
+            log,
+            config,
+            rrd_path_for(rrd, log, several),
+            cloud_every,
+            max_points,
+            show and (jobs <= 1 or not several),
+            inner_jobs,
+        )
+        for log in logs
+    ]
     if jobs > 1 and several:
         with ProcessPoolExecutor(max_workers=min(jobs, len(logs))) as pool:
             return list(pool.map(audit_one, *zip(*args)))
     return [audit_one(*a, pool=pool) for a in args]
 
 
-def write_outputs(results: list[Any], json_path: str | None, cycles_path: str | None,
-                  report_dir: str | None, argv: list[str]) -> dict[str, Any]:
+def write_outputs(
+    results: list[Any],
+    json_path: str | None,
+    cycles_path: str | None,
+    report_dir: str | None,
+    argv: list[str],
+) -> dict[str, Any]:
     """Build the verdict; write the JSON, the cycles table and the report where asked."""
     from ..report.verdict import build_verdict, write_verdict
 
@@ -132,30 +177,63 @@ def command_line(name: str, logs: Sequence[str], options: dict[str, Any]) -> lis
 
 
 LOG_ARG = click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=str))
-CONFIG_OPT = click.option("--config", "config", required=True,
-                          type=click.Path(exists=True, dir_okay=False, path_type=Path),
-                          help="The cell configuration (TOML).")
+CONFIG_OPT = click.option(
+    "--config",
+    "config",
+    required=True,
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="The cell configuration (TOML).",
+)
 
 
 @main.command("verify")
 @LOG_ARG
 @CONFIG_OPT
 @click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the verdict JSON.")
-@click.option("--cycles", "cycles_path", type=click.Path(dir_okay=False),
-              help="Write the per-cycle table (.csv or .parquet).")
+@click.option(
+    "--cycles",
+    "cycles_path",
+    type=click.Path(dir_okay=False),
+    help="Write the per-cycle table (.csv or .parquet).",
+)
 @click.option("--report", "report_dir", type=click.Path(file_okay=False), help="Write the HTML report here.")
-@click.option("--rrd", "rrd", type=click.Path(dir_okay=False, path_type=Path), help="Write a Rerun recording.")
-@click.option("--cloud-every", type=click.IntRange(min=1), default=None,
-              help="With --rrd: keep every N-th cloud away from violations.")
-@click.option("--max-points", type=click.IntRange(min=1), default=None,
-              help="With --rrd: at most N points per cloud away from violations.")
-@click.option("--jobs", "-j", type=click.IntRange(min=1), default=1, show_default=True,
-              help="Parallel worker processes: over the cycles of one log, or over several logs.")
+@click.option(
+    "--rrd", "rrd", type=click.Path(dir_okay=False, path_type=Path), help="Write a Rerun recording."
+)
+@click.option(
+    "--cloud-every",
+    type=click.IntRange(min=1),
+    default=None,
+    help="With --rrd: keep every N-th cloud away from violations.",
+)
+@click.option(
+    "--max-points",
+    type=click.IntRange(min=1),
+    default=None,
+    help="With --rrd: at most N points per cloud away from violations.",
+)
+@click.option(
+    "--jobs",
+    "-j",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="Parallel worker processes: over the cycles of one log, or over several logs.",
+)
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
 @guarded
-def verify(logs: tuple[str, ...], config: Path, json_path: str | None, cycles_path: str | None,
-           report_dir: str | None, rrd: Path | None, cloud_every: int | None, max_points: int | None,
-           jobs: int, quiet: bool) -> None:
+def verify(
+    logs: tuple[str, ...],
+    config: Path,
+    json_path: str | None,
+    cycles_path: str | None,
+    report_dir: str | None,
+    rrd: Path | None,
+    cloud_every: int | None,
+    max_points: int | None,
+    jobs: int,
+    quiet: bool,
+) -> None:
     """Check every cycle of each LOG against the combined SSM+PFL bound.
 
     LOG is an .mcap file or a ROS 2 bag directory; several LOGs are independent recordings.
@@ -173,9 +251,21 @@ def verify(logs: tuple[str, ...], config: Path, json_path: str | None, cycles_pa
     """
     paths = _log_paths(logs)
     results = run_audits(paths, config, rrd, jobs, quiet, cloud_every, max_points)
-    argv = command_line("verify", logs, {"config": config, "json": json_path, "cycles": cycles_path,
-                                         "report": report_dir, "rrd": rrd, "cloud_every": cloud_every,
-                                         "max_points": max_points, "jobs": jobs, "quiet": quiet})
+    argv = command_line(
+        "verify",
+        logs,
+        {
+            "config": config,
+            "json": json_path,
+            "cycles": cycles_path,
+            "report": report_dir,
+            "rrd": rrd,
+            "cloud_every": cloud_every,
+            "max_points": max_points,
+            "jobs": jobs,
+            "quiet": quiet,
+        },
+    )
     verdict = write_outputs(results, json_path, cycles_path, report_dir, argv)
     if not quiet:
         print_summary(results, verdict)
@@ -185,8 +275,14 @@ def verify(logs: tuple[str, ...], config: Path, json_path: str | None, cycles_pa
 @main.command("report")
 @click.argument("log", type=click.Path(path_type=str))
 @CONFIG_OPT
-@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
-              help="Directory for index.html and its figures.")
+@click.option(
+    "-o",
+    "--output",
+    "out_dir",
+    required=True,
+    type=click.Path(file_okay=False),
+    help="Directory for index.html and its figures.",
+)
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
 @guarded
 def report(log: str, config: Path, out_dir: str, quiet: bool) -> None:

@@ -23,11 +23,18 @@ def _human_size(n: int) -> str:
 def spawn_viewer(path: Path) -> str | None:
     """Open the Rerun viewer of the installed rerun-sdk on `path`, detached; None if started,
     else why it could not be started."""
-    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
         return "no display (DISPLAY / WAYLAND_DISPLAY unset)"
     try:
-        subprocess.Popen([sys.executable, "-m", "rerun", str(path)], stdin=subprocess.DEVNULL,
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        subprocess.Popen(
+            [sys.executable, "-m", "rerun", str(path)],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
     except OSError as exc:
         return f"{exc.__class__.__name__}: {exc}"
     return None
@@ -35,19 +42,38 @@ def spawn_viewer(path: Path) -> str | None:
 
 @main.command("view")
 @click.argument("log", type=click.Path(exists=True, path_type=Path))
-@click.option("--config", "config_path", required=True, type=click.Path(exists=True, dir_okay=False, path_type=Path),
-              help="Cell configuration (TOML).")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="Rerun recording to write (.rrd).")
+@click.option(
+    "--config",
+    "config_path",
+    required=True,
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    help="Cell configuration (TOML).",
+)
+@click.option(
+    "-o",
+    "--output",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Rerun recording to write (.rrd).",
+)
 @click.option("--spawn", is_flag=True, help="Open the Rerun viewer on the recording when done.")
-@click.option("--cloud-every", type=click.IntRange(min=1), default=None,
-              help="Away from violations keep the human cloud of every N-th cycle only "
-                   "[default: every cycle for the first 3000 cycles, then every 10th].")
-@click.option("--max-points", type=click.IntRange(min=1), default=None,
-              help="Away from violations keep at most N points per cloud (evenly strided) [default: all].")
+@click.option(
+    "--cloud-every",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Away from violations keep the human cloud of every N-th cycle only "
+    "[default: every cycle for the first 3000 cycles, then every 10th].",
+)
+@click.option(
+    "--max-points",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Away from violations keep at most N points per cloud (evenly strided) [default: all].",
+)
 @guarded
-def view(log: Path, config_path: Path, output: Path, spawn: bool, cloud_every: int | None,
-         max_points: int | None) -> None:
+def view(
+    log: Path, config_path: Path, output: Path, spawn: bool, cloud_every: int | None, max_points: int | None
+) -> None:
     """Audit LOG and write a Rerun recording of it for review in the Rerun viewer.
 
     The recording holds the robot (URDF meshes) and its checked segments, the labelled human
@@ -70,8 +96,9 @@ def view(log: Path, config_path: Path, output: Path, spawn: bool, cloud_every: i
 
     cfg = load_config(config_path)
     model = RobotModel.from_config(cfg)
-    sink = RerunSink(output, cfg, model, cloud_every=cloud_every, max_points=max_points,
-                     recording_name=log.name)
+    sink = RerunSink(
+        output, cfg, model, cloud_every=cloud_every, max_points=max_points, recording_name=log.name
+    )
     try:
         result = audit_recording([log], cfg, model, sinks=[sink])
     except BaseException:
@@ -79,15 +106,18 @@ def view(log: Path, config_path: Path, output: Path, spawn: bool, cloud_every: i
         raise
     sink.close(result)  # idempotent: the audit may already have closed it
     counts = result.counts()
-    click.echo(f"wrote {output} ({_human_size(sink.size_bytes or 0)}): {counts['cycles']} cycles, "
-               f"{sink.n_clouds} clouds, {counts['violations']} violating cycles in "
-               f"{len(result.violations)} intervals, {counts['unverifiable']} unverifiable; "
-               f"exit status {result.exit_status}")
+    click.echo(
+        f"wrote {output} ({_human_size(sink.size_bytes or 0)}): {counts['cycles']} cycles, "
+        f"{sink.n_clouds} clouds, {counts['violations']} violating cycles in "
+        f"{len(result.violations)} intervals, {counts['unverifiable']} unverifiable; "
+        f"exit status {result.exit_status}"
+    )
     for note in sink.notes:
         click.echo(f"note: {note}", err=True)
     if spawn:
         why = spawn_viewer(output)
         if why:
-            click.echo(f"ssmcheck: could not start the Rerun viewer ({why}); open it with: rerun {output}",
-                       err=True)
+            click.echo(
+                f"ssmcheck: could not start the Rerun viewer ({why}); open it with: rerun {output}", err=True
+            )
     sys.exit(result.exit_status)

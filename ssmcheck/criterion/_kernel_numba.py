@@ -17,6 +17,7 @@ Same definitions, same candidates, same guards as the numpy path:
 - a point exactly on a segment (d = 0) is rare: the kernel reports it and the engine uses the
   numpy path for that cycle.
 """
+
 from __future__ import annotations
 
 import math
@@ -24,8 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._kernel_pair import (_OPT, _line_bound, _pair_max, _pfl_floor_t, _pfl_max,
-                           _segment_table)
+from ._kernel_pair import _OPT, _line_bound, _pair_max, _pfl_floor_t, _pfl_max, _segment_table
 
 CULL_SLACK = 1e-6
 SCOUT_STRIDE = 16
@@ -102,8 +102,30 @@ def _geometry(r_a, L, w_a, dw, pts, Dm, amax, C, T, sqrt_m, est):
 
 
 @njit(**_OPT)
-def _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, cull, thr_c, thr_s,
-                 stride, work, chain, b1, b2, roots):
+def _solve_pairs(
+    r_a,
+    L,
+    w_a,
+    dw,
+    Maa,
+    Ms,
+    Mdd,
+    pts,
+    C,
+    mh,
+    T,
+    Dm,
+    amax,
+    cull,
+    thr_c,
+    thr_s,
+    stride,
+    work,
+    chain,
+    b1,
+    b2,
+    roots,
+):
     """Pass 2 over the points p = 0, stride, 2 stride, ... of every segment: bounds, then the
     exact maximum of the pairs that can reach the thresholds. Returns (thr_c, thr_s, best_c,
     seg, point, s, best_s, n_fallback, n_exact)."""
@@ -133,8 +155,9 @@ def _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, cull, t
                 ok_s = ok_s and g0 >= thr_s
                 ok_c = ok_c and g0 >= thr_c
             if ok_s:
-                u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T,
-                                     work, chain, b1, b2, roots)
+                u, s, fb = _pair_max(
+                    k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T, work, chain, b1, b2, roots
+                )
                 n_fb += fb
                 n_exact += 1
                 if u > best_s:
@@ -146,8 +169,9 @@ def _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, cull, t
                     c = _pfl_floor_t(tab, k, L, ex, ey, ez, C[p], mh[p])
                     if _line_bound(k, L, w_a, dw, ex, ey, ez, c, T) < thr_c:
                         continue
-                u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T,
-                                     work, chain, b1, b2, roots)
+                u, s, fb = _pair_max(
+                    k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T, work, chain, b1, b2, roots
+                )
                 n_fb += fb
                 n_exact += 1
                 if u > best_c:
@@ -168,17 +192,25 @@ def _pfl_ratio(u, C):
 def _finite_inputs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh):
     """True when every input of the cycle is finite."""
     for p in range(pts.shape[0]):
-        if not (np.isfinite(pts[p, 0]) and np.isfinite(pts[p, 1]) and np.isfinite(pts[p, 2])
-                and np.isfinite(C[p]) and np.isfinite(mh[p])):
+        if not (
+            np.isfinite(pts[p, 0])
+            and np.isfinite(pts[p, 1])
+            and np.isfinite(pts[p, 2])
+            and np.isfinite(C[p])
+            and np.isfinite(mh[p])
+        ):
             return False
     for k in range(L.shape[0]):
         for i in range(3):
-            if not (np.isfinite(r_a[k, i]) and np.isfinite(L[k, i]) and np.isfinite(w_a[k, i])
-                    and np.isfinite(dw[k, i])):
+            if not (
+                np.isfinite(r_a[k, i])
+                and np.isfinite(L[k, i])
+                and np.isfinite(w_a[k, i])
+                and np.isfinite(dw[k, i])
+            ):
                 return False
             for j in range(3):
-                if not (np.isfinite(Maa[k, i, j]) and np.isfinite(Ms[k, i, j])
-                        and np.isfinite(Mdd[k, i, j])):
+                if not (np.isfinite(Maa[k, i, j]) and np.isfinite(Ms[k, i, j]) and np.isfinite(Mdd[k, i, j])):
                     return False
     return True
 
@@ -218,11 +250,11 @@ def _thresholds(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, pk, pp, work, chai
         ex = pts[p, 0] - r_a[k, 0]
         ey = pts[p, 1] - r_a[k, 1]
         ez = pts[p, 2] - r_a[k, 2]
-        u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T,
-                             work, chain, b1, b2, roots)
+        u, s, fb = _pair_max(
+            k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T, work, chain, b1, b2, roots
+        )
         lower_c = max(lower_c, u)
-        u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T,
-                             work, chain, b1, b2, roots)
+        u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T, work, chain, b1, b2, roots)
         lower_s = max(lower_s, u)
     thr_c = lower_c * (1.0 - CULL_SLACK) if lower_c > 0 else -np.inf
     thr_s = lower_s * (1.0 - CULL_SLACK) if lower_s > 0 else -np.inf
@@ -254,8 +286,7 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     b2 = np.zeros(_BUF)
     roots = np.zeros(2 * _BUF)
     n_exact = 0  # pairs maximised exactly (SSM-alone and combined), for benchmarks
-    U, Us, u_pfl, n_fb = _pfl_table(w_a, dw, Maa, Ms, Mdd, C, mh_vals, mh_idx, work, chain, b1,
-                                    b2, roots)
+    U, Us, u_pfl, n_fb = _pfl_table(w_a, dw, Maa, Ms, Mdd, C, mh_vals, mh_idx, work, chain, b1, b2, roots)
     # pass 1: geometry of every pair (branch-free, vectorisable), then a scan for the minimum
     # distance, points on a segment, close-range PFL and the picks for the lower bound
     Dm = np.empty((S, P))
@@ -305,18 +336,63 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
         return 0, min_d, best_c, ck, cp, cs, best_s, u_pfl, close_u, cl_k, cl_p, cl_s, n_fb, n_exact
     thr_c, thr_s = -np.inf, -np.inf
     if cull:
-        thr_c, thr_s = _thresholds(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, pk, pp, work,
-                                   chain, b1, b2, roots)
+        thr_c, thr_s = _thresholds(
+            r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, pk, pp, work, chain, b1, b2, roots
+        )
     # pass 2: exact maxima of the pairs that can reach the threshold (raised as we go). With
     # culling, a scouting pass over every SCOUT_STRIDE-th point first raises the thresholds
     # (its values are true maxima of real pairs, so true lower bounds); the full pass then
     # decides every pair, in row-major order, so ties bind as in the numpy path.
     if cull:
-        res = _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, True,
-                           thr_c, thr_s, SCOUT_STRIDE, work, chain, b1, b2, roots)
+        res = _solve_pairs(
+            r_a,
+            L,
+            w_a,
+            dw,
+            Maa,
+            Ms,
+            Mdd,
+            pts,
+            C,
+            mh,
+            T,
+            Dm,
+            amax,
+            True,
+            thr_c,
+            thr_s,
+            SCOUT_STRIDE,
+            work,
+            chain,
+            b1,
+            b2,
+            roots,
+        )
         thr_c, thr_s = res[0], res[1]
-    res = _solve_pairs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, Dm, amax, cull,
-                       thr_c, thr_s, 1, work, chain, b1, b2, roots)
+    res = _solve_pairs(
+        r_a,
+        L,
+        w_a,
+        dw,
+        Maa,
+        Ms,
+        Mdd,
+        pts,
+        C,
+        mh,
+        T,
+        Dm,
+        amax,
+        cull,
+        thr_c,
+        thr_s,
+        1,
+        work,
+        chain,
+        b1,
+        b2,
+        roots,
+    )
     best_c, ck, cp, cs, best_s = res[2], res[3], res[4], res[5], res[6]
     n_fb += res[7]
     n_exact += res[8]
@@ -426,9 +502,11 @@ def binding_speeds(r_a, L, w_a, dw, Maa, Ms, Mdd, k, px, py, pz, C, mh, T, s, pf
 
 @njit(**_OPT)
 def _form(M, x0, x1, x2):
-    return (x0 * (M[0, 0] * x0 + M[0, 1] * x1 + M[0, 2] * x2)
-            + x1 * (M[1, 0] * x0 + M[1, 1] * x1 + M[1, 2] * x2)
-            + x2 * (M[2, 0] * x0 + M[2, 1] * x1 + M[2, 2] * x2))
+    return (
+        x0 * (M[0, 0] * x0 + M[0, 1] * x1 + M[0, 2] * x2)
+        + x1 * (M[1, 0] * x0 + M[1, 1] * x1 + M[1, 2] * x2)
+        + x2 * (M[2, 0] * x0 + M[2, 1] * x1 + M[2, 2] * x2)
+    )
 
 
 def warm_up() -> None:
@@ -439,14 +517,29 @@ def warm_up() -> None:
     r_b = np.array([[0.1, 0.0, 0.0]])
     J = np.zeros((S, 3, n))
     J[0, 1, 0] = 1.0
-    L, w_a, dw, Maa, Mad, Ms, Mdd, bad = segment_arrays(r_a, r_b, J, J.copy(), np.eye(n),
-                                                        np.ones(n), 1e-6)
+    L, w_a, dw, Maa, Mad, Ms, Mdd, bad = segment_arrays(r_a, r_b, J, J.copy(), np.eye(n), np.ones(n), 1e-6)
     pts = np.array([[0.05, 0.5, 0.0], [0.2, 0.3, 0.1]])
     C = np.ones(P)
     mh = np.zeros(P)
     for cull in (True, False):
-        cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, 0.25, 0.05, cull, np.zeros(0),
-              np.zeros(0, dtype=np.int64))
-    cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, 0.25, 0.05, True, np.zeros(1),
-          np.zeros(P, dtype=np.int64))
+        cycle(
+            r_a,
+            L,
+            w_a,
+            dw,
+            Maa,
+            Ms,
+            Mdd,
+            pts,
+            C,
+            mh,
+            0.25,
+            0.05,
+            cull,
+            np.zeros(0),
+            np.zeros(0, dtype=np.int64),
+        )
+    cycle(
+        r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, 0.25, 0.05, True, np.zeros(1), np.zeros(P, dtype=np.int64)
+    )
     binding_speeds(r_a, L, w_a, dw, Maa, Ms, Mdd, 0, 0.05, 0.5, 0.0, 1.0, 0.0, 0.25, 0.5, False)

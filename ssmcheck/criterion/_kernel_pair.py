@@ -30,8 +30,9 @@ def _ratio(k, L, w_a, dw, Maa, Ms, Mdd, e0x, e0y, e0z, C, mh, T, s):
     ex = e0x - s * L[k, 0]
     ey = e0y - s * L[k, 1]
     ez = e0z - s * L[k, 2]
-    alpha = (ex * (w_a[k, 0] + s * dw[k, 0]) + ey * (w_a[k, 1] + s * dw[k, 1])
-             + ez * (w_a[k, 2] + s * dw[k, 2]))
+    alpha = (
+        ex * (w_a[k, 0] + s * dw[k, 0]) + ey * (w_a[k, 1] + s * dw[k, 1]) + ez * (w_a[k, 2] + s * dw[k, 2])
+    )
     D = ex * ex + ey * ey + ez * ez
     qa = 0.0
     qs = 0.0
@@ -64,9 +65,11 @@ def _ratio_ninf(k, L, w_a, dw, Maa, Ms, Mdd, e0x, e0y, e0z, C, mh, T, s):
 @njit(**_OPT)
 def _bilinear(M, k, x0, x1, x2, y0, y1, y2):
     """x^T M[k] y for 3-vectors."""
-    return (x0 * (M[k, 0, 0] * y0 + M[k, 0, 1] * y1 + M[k, 0, 2] * y2)
-            + x1 * (M[k, 1, 0] * y0 + M[k, 1, 1] * y1 + M[k, 1, 2] * y2)
-            + x2 * (M[k, 2, 0] * y0 + M[k, 2, 1] * y1 + M[k, 2, 2] * y2))
+    return (
+        x0 * (M[k, 0, 0] * y0 + M[k, 0, 1] * y1 + M[k, 0, 2] * y2)
+        + x1 * (M[k, 1, 0] * y0 + M[k, 1, 1] * y1 + M[k, 1, 2] * y2)
+        + x2 * (M[k, 2, 0] * y0 + M[k, 2, 1] * y1 + M[k, 2, 2] * y2)
+    )
 
 
 @njit(**_OPT)
@@ -81,20 +84,22 @@ def _stationary_poly(k, L, w_a, dw, Maa, Ms, Mdd, e0x, e0y, e0z, C, mh, T, F):
     wcy = w_a[k, 1] + s_c * dw[k, 1]
     wcz = w_a[k, 2] + s_c * dw[k, 2]
     # M_c = Maa + s_c (Ms + s_c Mdd), M_p = Ms + 2 s_c Mdd, as bilinear forms
-    ece = (_bilinear(Maa, k, ecx, ecy, ecz, ecx, ecy, ecz)
-           + s_c * (_bilinear(Ms, k, ecx, ecy, ecz, ecx, ecy, ecz)
-                    + s_c * _bilinear(Mdd, k, ecx, ecy, ecz, ecx, ecy, ecz)))
-    epe = (_bilinear(Ms, k, ecx, ecy, ecz, ecx, ecy, ecz)
-           + 2.0 * s_c * _bilinear(Mdd, k, ecx, ecy, ecz, ecx, ecy, ecz))
-    lce = (_bilinear(Maa, k, Lx, Ly, Lz, ecx, ecy, ecz)
-           + s_c * (_bilinear(Ms, k, Lx, Ly, Lz, ecx, ecy, ecz)
-                    + s_c * _bilinear(Mdd, k, Lx, Ly, Lz, ecx, ecy, ecz)))
+    ece = _bilinear(Maa, k, ecx, ecy, ecz, ecx, ecy, ecz) + s_c * (
+        _bilinear(Ms, k, ecx, ecy, ecz, ecx, ecy, ecz) + s_c * _bilinear(Mdd, k, ecx, ecy, ecz, ecx, ecy, ecz)
+    )
+    epe = _bilinear(Ms, k, ecx, ecy, ecz, ecx, ecy, ecz) + 2.0 * s_c * _bilinear(
+        Mdd, k, ecx, ecy, ecz, ecx, ecy, ecz
+    )
+    lce = _bilinear(Maa, k, Lx, Ly, Lz, ecx, ecy, ecz) + s_c * (
+        _bilinear(Ms, k, Lx, Ly, Lz, ecx, ecy, ecz) + s_c * _bilinear(Mdd, k, Lx, Ly, Lz, ecx, ecy, ecz)
+    )
     ede = _bilinear(Mdd, k, ecx, ecy, ecz, ecx, ecy, ecz)
-    lpe = (_bilinear(Ms, k, Lx, Ly, Lz, ecx, ecy, ecz)
-           + 2.0 * s_c * _bilinear(Mdd, k, Lx, Ly, Lz, ecx, ecy, ecz))
-    lcl = (_bilinear(Maa, k, Lx, Ly, Lz, Lx, Ly, Lz)
-           + s_c * (_bilinear(Ms, k, Lx, Ly, Lz, Lx, Ly, Lz)
-                    + s_c * _bilinear(Mdd, k, Lx, Ly, Lz, Lx, Ly, Lz)))
+    lpe = _bilinear(Ms, k, Lx, Ly, Lz, ecx, ecy, ecz) + 2.0 * s_c * _bilinear(
+        Mdd, k, Lx, Ly, Lz, ecx, ecy, ecz
+    )
+    lcl = _bilinear(Maa, k, Lx, Ly, Lz, Lx, Ly, Lz) + s_c * (
+        _bilinear(Ms, k, Lx, Ly, Lz, Lx, Ly, Lz) + s_c * _bilinear(Mdd, k, Lx, Ly, Lz, Lx, Ly, Lz)
+    )
     alpha_c = ecx * wcx + ecy * wcy + ecz * wcz
     a1 = (ecx * dw[k, 0] + ecy * dw[k, 1] + ecz * dw[k, 2]) - (Lx * wcx + Ly * wcy + Lz * wcz)
     D_c = ecx * ecx + ecy * ecy + ecz * ecz
@@ -293,16 +298,25 @@ def _segment_table(L, Maa, Ms, Mdd):
             tab[k, o + 4] = M[k, 0, 2] + M[k, 2, 0]
             tab[k, o + 5] = M[k, 1, 2] + M[k, 2, 1]
             for i in range(3):
-                tab[k, 18 + 3 * m + i] = ((M[k, i, 0] + M[k, 0, i]) * L[k, 0] + (M[k, i, 1] + M[k, 1, i]) * L[k, 1]
-                                          + (M[k, i, 2] + M[k, 2, i]) * L[k, 2])
+                tab[k, 18 + 3 * m + i] = (
+                    (M[k, i, 0] + M[k, 0, i]) * L[k, 0]
+                    + (M[k, i, 1] + M[k, 1, i]) * L[k, 1]
+                    + (M[k, i, 2] + M[k, 2, i]) * L[k, 2]
+                )
             tab[k, 27 + m] = _bilinear(M, k, L[k, 0], L[k, 1], L[k, 2], L[k, 0], L[k, 1], L[k, 2])
     return tab
 
 
 @njit(**_OPT)
 def _sym_form(tab, k, o, x, y, z):
-    return (tab[k, o] * x * x + tab[k, o + 1] * y * y + tab[k, o + 2] * z * z
-            + tab[k, o + 3] * x * y + tab[k, o + 4] * x * z + tab[k, o + 5] * y * z)
+    return (
+        tab[k, o] * x * x
+        + tab[k, o + 1] * y * y
+        + tab[k, o + 2] * z * z
+        + tab[k, o + 3] * x * y
+        + tab[k, o + 4] * x * z
+        + tab[k, o + 5] * y * z
+    )
 
 
 @njit(**_OPT)
@@ -313,10 +327,17 @@ def _pfl_floor_t(tab, k, L, e0x, e0y, e0z, C, mh):
     d1 = -2.0 * (e0x * Lx + e0y * Ly + e0z * Lz)
     d2 = Lx * Lx + Ly * Ly + Lz * Lz
     c0 = _sym_form(tab, k, 0, e0x, e0y, e0z) + mh * d0
-    c1 = (_sym_form(tab, k, 6, e0x, e0y, e0z)
-          - (tab[k, 18] * e0x + tab[k, 19] * e0y + tab[k, 20] * e0z) + mh * d1)
-    c2 = (tab[k, 27] - (tab[k, 21] * e0x + tab[k, 22] * e0y + tab[k, 23] * e0z)
-          + _sym_form(tab, k, 12, e0x, e0y, e0z) + mh * d2)
+    c1 = (
+        _sym_form(tab, k, 6, e0x, e0y, e0z)
+        - (tab[k, 18] * e0x + tab[k, 19] * e0y + tab[k, 20] * e0z)
+        + mh * d1
+    )
+    c2 = (
+        tab[k, 27]
+        - (tab[k, 21] * e0x + tab[k, 22] * e0y + tab[k, 23] * e0z)
+        + _sym_form(tab, k, 12, e0x, e0y, e0z)
+        + mh * d2
+    )
     c3 = tab[k, 28] - (tab[k, 24] * e0x + tab[k, 25] * e0y + tab[k, 26] * e0z)
     c4 = tab[k, 29]
     q_min = _quadratic_min(c0, c1, c2) - abs(c3) - abs(c4)
@@ -355,8 +376,11 @@ def _pfl_max(k, w_a, dw, Maa, Ms, Mdd, mh, work, chain, b1, b2, roots):
     W2 = bx * bx + by * by + bz * bz
     Z0 = _bilinear(Maa, k, ax, ay, az, ax, ay, az)
     Z1 = 2.0 * _bilinear(Maa, k, ax, ay, az, bx, by, bz) + _bilinear(Ms, k, ax, ay, az, ax, ay, az)
-    Z2 = (_bilinear(Maa, k, bx, by, bz, bx, by, bz) + 2.0 * _bilinear(Ms, k, ax, ay, az, bx, by, bz)
-          + _bilinear(Mdd, k, ax, ay, az, ax, ay, az))
+    Z2 = (
+        _bilinear(Maa, k, bx, by, bz, bx, by, bz)
+        + 2.0 * _bilinear(Ms, k, ax, ay, az, bx, by, bz)
+        + _bilinear(Mdd, k, ax, ay, az, ax, ay, az)
+    )
     Z3 = _bilinear(Ms, k, bx, by, bz, bx, by, bz) + 2.0 * _bilinear(Mdd, k, ax, ay, az, bx, by, bz)
     Z4 = _bilinear(Mdd, k, bx, by, bz, bx, by, bz)
     dW0, dW1 = W1, 2.0 * W2
@@ -364,8 +388,7 @@ def _pfl_max(k, w_a, dw, Maa, Ms, Mdd, mh, work, chain, b1, b2, roots):
     # 2 W' Z - W Z' + mh W W'
     work[0] = 2.0 * (dW0 * Z0) - W0 * dZ0 + mh * (W0 * dW0)
     work[1] = 2.0 * (dW0 * Z1 + dW1 * Z0) - (W0 * dZ1 + W1 * dZ0) + mh * (W0 * dW1 + W1 * dW0)
-    work[2] = (2.0 * (dW0 * Z2 + dW1 * Z1) - (W0 * dZ2 + W1 * dZ1 + W2 * dZ0)
-               + mh * (W1 * dW1 + W2 * dW0))
+    work[2] = 2.0 * (dW0 * Z2 + dW1 * Z1) - (W0 * dZ2 + W1 * dZ1 + W2 * dZ0) + mh * (W1 * dW1 + W2 * dW0)
     work[3] = 2.0 * (dW0 * Z3 + dW1 * Z2) - (W0 * dZ3 + W1 * dZ2 + W2 * dZ1) + mh * (W2 * dW1)
     work[4] = 2.0 * (dW0 * Z4 + dW1 * Z3) - (W1 * dZ3 + W2 * dZ2)
     work[5] = 2.0 * (dW1 * Z4) - W2 * dZ3

@@ -13,8 +13,6 @@ from numba import njit
 _OPT = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
 
 
-
-
 @njit(**_OPT)
 def _horner(c, n, x):
     """c[0] + c[1] x + ... + c[n] x^n."""

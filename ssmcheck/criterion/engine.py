@@ -22,8 +22,14 @@ import numpy as np
 from . import _kernel
 from .pfl import maximize_pfl
 from .ratio import maximize_pairs
-from .terms import (RIGIDITY_TOLERANCE, NonRigidSegmentError, SegmentTerms, closest_parameter,
-                    ratio_at, segment_terms)
+from .terms import (
+    RIGIDITY_TOLERANCE,
+    NonRigidSegmentError,
+    SegmentTerms,
+    closest_parameter,
+    ratio_at,
+    segment_terms,
+)
 from .types import CycleEvaluation, HumanPoints, RobotState
 
 #: Relative round-up of every utilisation (so delta errs to the safe side).
@@ -75,8 +81,7 @@ def evaluate_cycle(
     mh = np.asarray(humans.mh_inv, dtype=float)
     if compiled is not None and pts.shape == (P, 3) and C.shape == mh.shape == (P,):
         M_s = fast[1] if fast is not None else np.ascontiguousarray(seg.M_s)
-        result = _evaluate_compiled(compiled, seg, M_s, pts, C, mh, float(stopping_time),
-                                    float(d_min), cull)
+        result = _evaluate_compiled(compiled, seg, M_s, pts, C, mh, float(stopping_time), float(d_min), cull)
         if result is not None:
             return result
     pairs = PairGeometry.build(seg, pts)
@@ -89,8 +94,20 @@ def evaluate_cycle(
     u_comb, kind, binding = comb
     if close_u > u_comb:
         u_comb, kind, binding = close_u, "pfl", close_binding
-    return _assemble(seg, pts, C, mh, stopping_time, float(pairs.dist.min()), u_comb, kind,
-                     binding, ssm[0], u_pfl, fallbacks + nfb)
+    return _assemble(
+        seg,
+        pts,
+        C,
+        mh,
+        stopping_time,
+        float(pairs.dist.min()),
+        u_comb,
+        kind,
+        binding,
+        ssm[0],
+        u_pfl,
+        fallbacks + nfb,
+    )
 
 
 _EMPTY_VALUES = np.zeros(0)
@@ -104,26 +121,43 @@ def _compiled_segment_terms(kernel, state: RobotState, qd):
     r_a, r_b = c(state.r_a, dtype=float), c(state.r_b, dtype=float)
     J_a, J_b = c(state.J_a, dtype=float), c(state.J_b, dtype=float)
     B_inv, qd = c(state.B_inv, dtype=float), c(qd, dtype=float)
-    if (r_a.ndim != 2 or r_a.shape[1:] != (3,) or r_b.shape != r_a.shape or qd.ndim != 1
-            or J_a.shape != (r_a.shape[0], 3, qd.shape[0]) or J_b.shape != J_a.shape
-            or B_inv.shape != (qd.shape[0], qd.shape[0])):
+    if (
+        r_a.ndim != 2
+        or r_a.shape[1:] != (3,)
+        or r_b.shape != r_a.shape
+        or qd.ndim != 1
+        or J_a.shape != (r_a.shape[0], 3, qd.shape[0])
+        or J_b.shape != J_a.shape
+        or B_inv.shape != (qd.shape[0], qd.shape[0])
+    ):
         return None
-    L, w_a, dw, M_aa, M_ad, M_s, M_dd, bad = kernel.segment_arrays(r_a, r_b, J_a, J_b, B_inv, qd,
-                                                                   RIGIDITY_TOLERANCE)
+    L, w_a, dw, M_aa, M_ad, M_s, M_dd, bad = kernel.segment_arrays(
+        r_a, r_b, J_a, J_b, B_inv, qd, RIGIDITY_TOLERANCE
+    )
     if bad >= 0:
-        raise NonRigidSegmentError(
-            f"segment {int(bad)} is not rigid: (J_b - J_a)^T (r_b - r_a) != 0"
-        )
+        raise NonRigidSegmentError(f"segment {int(bad)} is not rigid: (J_b - J_a)^T (r_b - r_a) != 0")
     return SegmentTerms(r_a=r_a, L=L, w_a=w_a, dw=dw, M_aa=M_aa, M_ad=M_ad, M_dd=M_dd), M_s
 
 
-def _evaluate_compiled(kernel, seg: SegmentTerms, M_s, pts, C, mh, T: float, d_min: float,
-                       cull: bool):
+def _evaluate_compiled(kernel, seg: SegmentTerms, M_s, pts, C, mh, T: float, d_min: float, cull: bool):
     """The cycle through the compiled kernel (_kernel_numba.cycle); None: use the numpy path
     (a point exactly on a segment)."""
     c = np.ascontiguousarray
-    args = (c(seg.r_a), c(seg.L), c(seg.w_a), c(seg.dw), c(seg.M_aa), M_s, c(seg.M_dd),
-            c(pts), c(C), c(mh), T, d_min, bool(cull))
+    args = (
+        c(seg.r_a),
+        c(seg.L),
+        c(seg.w_a),
+        c(seg.dw),
+        c(seg.M_aa),
+        M_s,
+        c(seg.M_dd),
+        c(pts),
+        c(C),
+        c(mh),
+        T,
+        d_min,
+        bool(cull),
+    )
     out = kernel.cycle(*args, _EMPTY_VALUES, _EMPTY_INDEX)
     if out[0] == 2:  # many distinct m_H^-1: group them here
         values, index = np.unique(mh, return_inverse=True)
@@ -135,13 +169,30 @@ def _evaluate_compiled(kernel, seg: SegmentTerms, M_s, pts, C, mh, T: float, d_m
     binding = (int(ck), int(cp), float(cs)) if ck >= 0 else None
     if close_u > u_comb:
         u_comb, kind, binding = float(close_u), "pfl", (int(lk), int(lp), float(ls))
-    def speeds(si, pj, s, kind):
-        return kernel.binding_speeds(args[0], args[1], args[2], args[3], args[4], M_s, args[6], si,
-                                     pts[pj, 0], pts[pj, 1], pts[pj, 2], C[pj], mh[pj], T, s,
-                                     kind == "pfl")
 
-    return _assemble(seg, pts, C, mh, T, float(min_d), u_comb, kind, binding, float(u_s),
-                     float(u_p), int(n_fb), speeds)
+    def speeds(si, pj, s, kind):
+        return kernel.binding_speeds(
+            args[0],
+            args[1],
+            args[2],
+            args[3],
+            args[4],
+            M_s,
+            args[6],
+            si,
+            pts[pj, 0],
+            pts[pj, 1],
+            pts[pj, 2],
+            C[pj],
+            mh[pj],
+            T,
+            s,
+            kind == "pfl",
+        )
+
+    return _assemble(
+        seg, pts, C, mh, T, float(min_d), u_comb, kind, binding, float(u_s), float(u_p), int(n_fb), speeds
+    )
 
 
 class PairGeometry:
@@ -154,7 +205,7 @@ class PairGeometry:
     __slots__ = ("ex", "ey", "ez", "D_min", "dist", "a_max", "on_segment")
 
     @classmethod
-    def build(cls, seg: SegmentTerms, pts: np.ndarray) -> "PairGeometry":
+    def build(cls, seg: SegmentTerms, pts: np.ndarray) -> PairGeometry:
         self = cls()
         ra, L = seg.r_a, seg.L
         self.ex = pts[None, :, 0] - ra[:, 0:1]
@@ -195,8 +246,9 @@ def _pfl_values(pfl_u, pfl_s, pfl_rows, C, mh, close, dist):
     cols = pfl_rows[first]
     u = pfl_u[:, cols]
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(combos[:, 0] > 0, u / np.where(combos[:, 0] > 0, combos[:, 0], 1.0),
-                         np.where(u > 0, np.inf, 0.0))
+        ratio = np.where(
+            combos[:, 0] > 0, u / np.where(combos[:, 0] > 0, combos[:, 0], 1.0), np.where(u > 0, np.inf, 0.0)
+        )
     u_pfl = float(np.max(ratio))
     if not np.any(close):
         return u_pfl, -np.inf, None
@@ -234,12 +286,17 @@ def _pairs_max(seg, pairs: PairGeometry, C, mh, T, cull):
     zeros = np.zeros_like(C)
     limits = [(-np.inf, None), (-np.inf, None)]
     if np.any(pairs.on_segment):
-        limits = [_on_segment_limits(seg, pairs, C, mh, False),
-                  _on_segment_limits(seg, pairs, zeros, zeros, True)]
+        limits = [
+            _on_segment_limits(seg, pairs, C, mh, False),
+            _on_segment_limits(seg, pairs, zeros, zeros, True),
+        ]
     approaching = pairs.a_max > 0
     if not np.any(approaching):
-        return ((max(0.0, limits[0][0]), "combined", limits[0][1] if limits[0][0] > 0 else None),
-                (max(0.0, limits[1][0]), "ssm", limits[1][1] if limits[1][0] > 0 else None), 0)
+        return (
+            (max(0.0, limits[0][0]), "combined", limits[0][1] if limits[0][0] > 0 else None),
+            (max(0.0, limits[1][0]), "ssm", limits[1][1] if limits[1][0] > 0 else None),
+            0,
+        )
     cand = approaching & ~pairs.on_segment
     with np.errstate(divide="ignore", invalid="ignore"):
         ub1 = np.where(cand, T * pairs.a_max / pairs.D_min, -np.inf)
@@ -255,8 +312,10 @@ def _pairs_max(seg, pairs: PairGeometry, C, mh, T, cull):
     mh_k = np.concatenate([mh[pj_c], np.zeros(pj_s.size)])
     u, s_star, nfb = maximize_pairs(seg, si, pairs.e0(si, pj), C_k, mh_k, T)
     out = []
-    for part, kind, (limit_u, limit_b) in ((slice(0, si_c.size), "combined", limits[0]),
-                                           (slice(si_c.size, si.size), "ssm", limits[1])):
+    for part, kind, (limit_u, limit_b) in (
+        (slice(0, si_c.size), "combined", limits[0]),
+        (slice(si_c.size, si.size), "ssm", limits[1]),
+    ):
         best_u, binding = 0.0, None
         uu = u[part]
         if uu.size:
@@ -276,9 +335,11 @@ def _lower_bound(seg, pairs: PairGeometry, C, mh, T, score: np.ndarray) -> float
     finite = np.isfinite(score)
     if not np.any(finite):
         return 0.0
-    picks = {int(np.argmax(np.where(finite, score, -np.inf))),
-             int(np.argmin(np.where(finite, pairs.D_min, np.inf))),
-             int(np.argmax(np.where(finite, pairs.a_max, -np.inf)))}
+    picks = {
+        int(np.argmax(np.where(finite, score, -np.inf))),
+        int(np.argmin(np.where(finite, pairs.D_min, np.inf))),
+        int(np.argmax(np.where(finite, pairs.a_max, -np.inf))),
+    }
     si, pj = np.unravel_index(np.array(sorted(picks)), score.shape)
     e0 = pairs.e0(si, pj)
     s_cl = closest_parameter(e0, seg.L[si])
@@ -301,8 +362,9 @@ def _cull(seg, pairs: PairGeometry, C, mh, T, cand, ub1, ssm):
     si, pj = np.nonzero(ub1 >= threshold)
     if ssm or si.size == 0:
         return si, pj
-    ub2 = _q_upper_bound(seg, si, pairs.e0(si, pj), C[pj], mh[pj], T,
-                         pairs.a_max[si, pj], pairs.D_min[si, pj])
+    ub2 = _q_upper_bound(
+        seg, si, pairs.e0(si, pj), C[pj], mh[pj], T, pairs.a_max[si, pj], pairs.D_min[si, pj]
+    )
     keep = ub2 >= threshold
     return si[keep], pj[keep]
 
@@ -318,9 +380,13 @@ def _q_upper_bound(seg, si, e0, C, mh, T, a_max, D_min) -> np.ndarray:
     MaaL = np.einsum("kij,kj->ki", Maa, L)
     MdaL = np.einsum("kji,kj->ki", seg.M_ad[si], L)
     q0 = np.sum(e0 * Me, axis=1) + mh * d0
-    q1 = (np.einsum("ki,kij,kj->k", e0, Ms, e0) - 2.0 * np.sum(e0 * MaaL, axis=1) + mh * d1)
-    q2 = (np.einsum("ki,kij,kj->k", e0, Mdd, e0) - 2.0 * np.sum(e0 * MdaL, axis=1)
-          + np.sum(L * MaaL, axis=1) + mh * d2)
+    q1 = np.einsum("ki,kij,kj->k", e0, Ms, e0) - 2.0 * np.sum(e0 * MaaL, axis=1) + mh * d1
+    q2 = (
+        np.einsum("ki,kij,kj->k", e0, Mdd, e0)
+        - 2.0 * np.sum(e0 * MdaL, axis=1)
+        + np.sum(L * MaaL, axis=1)
+        + mh * d2
+    )
     q_min = _quadratic_min(q0, q1, q2)
     q_min = np.maximum(q_min - 1e-9 * (np.abs(q0) + np.abs(q1) + np.abs(q2)), 0.0)
     den = D_min * (1.0 - 1e-9) / T + C * np.sqrt(q_min)
@@ -364,15 +430,29 @@ def _on_segment_limits(seg, pairs: PairGeometry, C, mh, ssm):
     return best, binding
 
 
-def _assemble(seg, pts, C, mh, T, min_distance, u, kind, binding, u_ssm, u_pfl,
-              fallbacks, speeds=None) -> CycleEvaluation:
+def _assemble(
+    seg, pts, C, mh, T, min_distance, u, kind, binding, u_ssm, u_pfl, fallbacks, speeds=None
+) -> CycleEvaluation:
     u_r, u_ssm_r, u_pfl_r = round_up(u), round_up(u_ssm), round_up(u_pfl)
     if binding is None or not u > 0:
         base = _nothing(min_distance)
-        return CycleEvaluation(0.0, 1.0, base.margin, -1, -1, base.s_star, base.approach_speed,
-                               base.allowed_speed, min_distance, u_ssm_r,
-                               delta_from_utilisation(u_ssm_r), u_pfl_r,
-                               delta_from_utilisation(u_pfl_r), False, fallbacks)
+        return CycleEvaluation(
+            0.0,
+            1.0,
+            base.margin,
+            -1,
+            -1,
+            base.s_star,
+            base.approach_speed,
+            base.allowed_speed,
+            min_distance,
+            u_ssm_r,
+            delta_from_utilisation(u_ssm_r),
+            u_pfl_r,
+            delta_from_utilisation(u_pfl_r),
+            False,
+            fallbacks,
+        )
     si, pj, s = binding
     if speeds is None:
         v, allowed = binding_speeds(seg, si, pts[pj], C[pj], mh[pj], T, s, kind)
@@ -380,11 +460,20 @@ def _assemble(seg, pts, C, mh, T, min_distance, u, kind, binding, u_ssm, u_pfl,
         v, allowed = speeds(si, pj, s, kind)
     v, allowed = float(v), float(allowed)
     return CycleEvaluation(
-        utilisation=u_r, delta=delta_from_utilisation(u_r), margin=allowed - v,
-        segment=si, point=pj, s_star=s, approach_speed=v, allowed_speed=allowed,
-        min_distance=min_distance, utilisation_ssm=u_ssm_r,
-        delta_ssm=delta_from_utilisation(u_ssm_r), utilisation_pfl=u_pfl_r,
-        delta_pfl=delta_from_utilisation(u_pfl_r), close_range=(kind == "pfl"),
+        utilisation=u_r,
+        delta=delta_from_utilisation(u_r),
+        margin=allowed - v,
+        segment=si,
+        point=pj,
+        s_star=s,
+        approach_speed=v,
+        allowed_speed=allowed,
+        min_distance=min_distance,
+        utilisation_ssm=u_ssm_r,
+        delta_ssm=delta_from_utilisation(u_ssm_r),
+        utilisation_pfl=u_pfl_r,
+        delta_pfl=delta_from_utilisation(u_pfl_r),
+        close_range=(kind == "pfl"),
         n_fallback=fallbacks,
     )
 

@@ -54,8 +54,9 @@ def limit_curves(
     c = region_constant(region, contact, force_scale)
     pfl = c * np.sqrt(1.0 / reflected_mass + region_inverse_mass(region, contact))
     ssm = d / stopping_time
-    return LimitCurves(region.name, reflected_mass, stopping_time, contact, d, ssm,
-                       np.full_like(d, pfl), ssm + pfl)
+    return LimitCurves(
+        region.name, reflected_mass, stopping_time, contact, d, ssm, np.full_like(d, pfl), ssm + pfl
+    )
 
 
 def plot_curves(curves: LimitCurves, path: str) -> None:
@@ -74,8 +75,10 @@ def plot_curves(curves: LimitCurves, path: str) -> None:
     ax.axvline(curves.crossover_distance, color="0.6", lw=0.8, ls=":")
     ax.set_xlabel("separating distance d [m]")
     ax.set_ylabel("allowed approach speed [m/s]")
-    ax.set_title(f"{curves.region}, m_R = {curves.reflected_mass:g} kg, T_s = {curves.stopping_time:g} s, "
-                 f"{curves.contact}")
+    ax.set_title(
+        f"{curves.region}, m_R = {curves.reflected_mass:g} kg, T_s = {curves.stopping_time:g} s, "
+        f"{curves.contact}"
+    )
     ax.set_xlim(0, d.max())
     ax.set_ylim(0, None)
     ax.grid(True, alpha=0.3)

@@ -59,7 +59,7 @@ class Terms:
     y0: np.ndarray
     y1: np.ndarray
     alpha: tuple[float, float, float]  # alpha0, alpha1, alpha2
-    q: tuple[float, float, float]      # Q(s) = q0 + q1 s + q2 s^2
+    q: tuple[float, float, float]  # Q(s) = q0 + q1 s + q2 s^2
 
 
 @dataclass(frozen=True)
@@ -85,9 +85,11 @@ def terms(pair: Pair, delta: float = 1.0) -> Terms:
     alpha = (a0 - float(r_oa @ r_oa) / T, a1 + 2.0 * float(r_oa @ r_ba) / T, -float(r_ba @ r_ba) / T)
     Bi = np.asarray(pair.B_inv, float)
     mh = pair.mh
-    q = (float(y0 @ Bi @ y0) + mh * float(r_oa @ r_oa),
-         2.0 * float(y0 @ Bi @ y1) - 2.0 * mh * float(r_oa @ r_ba),
-         float(y1 @ Bi @ y1) + mh * float(r_ba @ r_ba))
+    q = (
+        float(y0 @ Bi @ y0) + mh * float(r_oa @ r_oa),
+        2.0 * float(y0 @ Bi @ y1) - 2.0 * mh * float(r_oa @ r_ba),
+        float(y1 @ Bi @ y1) + mh * float(r_ba @ r_ba),
+    )
     return Terms(y0, y1, alpha, q)
 
 
@@ -218,7 +220,9 @@ def pair_delta(pair: Pair, k_max: int = 200) -> float:
 
 def _slack(pair: Pair, t: Terms, delta: float, s: float) -> tuple[float, float]:
     """A(s*) = |r_os|^2/T + C sqrt(beta^T B^-1 beta + m_H^-1 |r_os|^2) and m = qd^T beta - A."""
-    r_os = np.asarray(pair.p, float) - (np.asarray(pair.r_a, float) + s * (np.asarray(pair.r_b, float) - np.asarray(pair.r_a, float)))
+    r_os = np.asarray(pair.p, float) - (
+        np.asarray(pair.r_a, float) + s * (np.asarray(pair.r_b, float) - np.asarray(pair.r_a, float))
+    )
     beta = t.y0 + s * t.y1
     Q = float(beta @ np.asarray(pair.B_inv, float) @ beta) + pair.mh * float(r_os @ r_os)
     A = float(r_os @ r_os) / pair.T + pair.C * math.sqrt(max(Q, 0.0))

@@ -36,13 +36,16 @@ def pfl_polynomial(seg: SegmentTerms, si: np.ndarray, mh: np.ndarray) -> np.ndar
         return np.einsum("ki,kij,kj->k", x, M, y)
 
     # Z(s) = (wa + s dw)^T (Maa + s Ms + s^2 Mdd) (wa + s dw)
-    Z = np.stack([
-        form(wa, Maa, wa),
-        2 * form(wa, Maa, dw) + form(wa, Ms, wa),
-        form(dw, Maa, dw) + 2 * form(wa, Ms, dw) + form(wa, Mdd, wa),
-        form(dw, Ms, dw) + 2 * form(wa, Mdd, dw),
-        form(dw, Mdd, dw),
-    ], axis=1)
+    Z = np.stack(
+        [
+            form(wa, Maa, wa),
+            2 * form(wa, Maa, dw) + form(wa, Ms, wa),
+            form(dw, Maa, dw) + 2 * form(wa, Ms, dw) + form(wa, Mdd, wa),
+            form(dw, Ms, dw) + 2 * form(wa, Mdd, dw),
+            form(dw, Mdd, dw),
+        ],
+        axis=1,
+    )
     dW, dZ = poly_derivative(W), poly_derivative(Z)
     out = poly_add(2.0 * poly_mul(dW, Z), -poly_mul(W, dZ))
     return poly_add(out, mh[:, None] * poly_mul(W, dW))

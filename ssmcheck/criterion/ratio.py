@@ -52,8 +52,7 @@ def expansion(seg: SegmentTerms, si: np.ndarray, e0: np.ndarray, mh: np.ndarray)
     d1 = -2.0 * np.sum(e_c * L, axis=1)
     q0 = np.sum(e_c * Mc_e, axis=1) + mh * D_c
     q1 = np.sum(e_c * Mp_e, axis=1) - 2.0 * np.sum(L * Mc_e, axis=1) + mh * d1
-    q2 = (np.sum(e_c * Mdd_e, axis=1) - 2.0 * np.sum(L * Mp_e, axis=1)
-          + np.sum(L * Mc_L, axis=1) + mh * LL)
+    q2 = np.sum(e_c * Mdd_e, axis=1) - 2.0 * np.sum(L * Mp_e, axis=1) + np.sum(L * Mc_L, axis=1) + mh * LL
     a = np.stack([alpha_c, a1 * h], axis=1)
     d = np.stack([D_c, d1 * h, LL * h * h], axis=1)
     q = np.stack([q0, q1 * h, q2 * h * h], axis=1)

@@ -14,8 +14,8 @@ import bisect
 import hashlib
 import heapq
 import math
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -72,14 +72,18 @@ class Series:
         if last is None or last.stamp_ns != s.stamp_ns:
             return False
         same_v = (last.velocity is None) == (s.velocity is None) and (
-            s.velocity is None or np.array_equal(last.velocity, s.velocity, equal_nan=True))
+            s.velocity is None or np.array_equal(last.velocity, s.velocity, equal_nan=True)
+        )
         return same_v and np.array_equal(last.values, s.values, equal_nan=True)
 
     def _mark(self, stamp: int, newest: int) -> None:
         assert self.margin is not None
         lo, hi = stamp - self.margin, newest + self.margin
-        why = (f"stamp {stamp} repeated with different values" if stamp == newest else
-               f"stamp went back by {(newest - stamp) / 1e9:.3f} s")
+        why = (
+            f"stamp {stamp} repeated with different values"
+            if stamp == newest
+            else f"stamp went back by {(newest - stamp) / 1e9:.3f} s"
+        )
         if self.suspect and lo <= self.suspect[-1][1]:
             plo, phi, pwhy = self.suspect[-1]
             self.suspect[-1] = (min(plo, lo), max(phi, hi), pwhy)
@@ -138,8 +142,15 @@ def interpolate(a: np.ndarray, b: np.ndarray, w: float, continuous: np.ndarray) 
 class CycleAssembler:
     """Turns mapped samples and decoded clouds into Cycles in stamp order."""
 
-    def __init__(self, safety, continuous: Sequence[bool], has_command: bool, has_scaling: bool,
-                 state_topic: str = "", command_topic: str = "") -> None:
+    def __init__(
+        self,
+        safety,
+        continuous: Sequence[bool],
+        has_command: bool,
+        has_scaling: bool,
+        state_topic: str = "",
+        command_topic: str = "",
+    ) -> None:
         self.max_state_age = int(round(safety.max_state_age * 1e9))
         self.max_command_age = int(round(safety.max_command_age * 1e9))
         self.max_cloud_period = int(round(safety.max_cloud_period * 1e9))
@@ -166,7 +177,9 @@ class CycleAssembler:
         if self.max_cloud_stamp is not None and cloud.stamp_ns <= self.max_cloud_stamp:
             back = self.max_cloud_stamp - cloud.stamp_ns
             how = f"went back by {back / 1e9:.3f} s" if back else "same stamp twice"
-            cloud.stamp_problem = f"cloud stamp not after the previous cloud's ({how}): its time is not trusted"
+            cloud.stamp_problem = (
+                f"cloud stamp not after the previous cloud's ({how}): its time is not trusted"
+            )
         else:
             self.max_cloud_stamp = cloud.stamp_ns
         heapq.heappush(self.pending, cloud)
@@ -193,10 +206,16 @@ class CycleAssembler:
         return not self.has_scaling or (self.scaling.max_stamp is not None and self.scaling.max_stamp >= s)
 
     def _prune(self) -> None:
-        lows = [x for x in (self.pending[0].stamp_ns if self.pending else None, self.last_emitted)
-                if x is not None]
-        for series, age in ((self.states, self.max_state_age), (self.commands, self.max_command_age),
-                            (self.scaling, 0)):
+        lows = [
+            x
+            for x in (self.pending[0].stamp_ns if self.pending else None, self.last_emitted)
+            if x is not None
+        ]
+        for series, age in (
+            (self.states, self.max_state_age),
+            (self.commands, self.max_command_age),
+            (self.scaling, 0),
+        ):
             if series.max_stamp is None:
                 continue
             cutoff = series.max_stamp - KEEP_NS
@@ -222,10 +241,19 @@ class CycleAssembler:
         reasons += self._stamp_problems(c)
         if c.n_raw and not len(c.points) and c.n_nonfinite:
             reasons.append(f"all {c.n_raw} cloud points dropped ({c.n_nonfinite} non-finite)")
-        cycle = Cycle(index=self.index, stamp_ns=s, q=q, qd_cmd=qd_cmd, qd_meas=qd_meas,
-                      points=c.points, region=c.region, n_dropped=c.n_dropped,
-                      delta_applied=float(scaling.values[0]) if scaling is not None else None,
-                      reason="; ".join(reasons) if reasons else None, frame_id=c.frame_id)
+        cycle = Cycle(
+            index=self.index,
+            stamp_ns=s,
+            q=q,
+            qd_cmd=qd_cmd,
+            qd_meas=qd_meas,
+            points=c.points,
+            region=c.region,
+            n_dropped=c.n_dropped,
+            delta_applied=float(scaling.values[0]) if scaling is not None else None,
+            reason="; ".join(reasons) if reasons else None,
+            frame_id=c.frame_id,
+        )
         self.index += 1
         return cycle
 
@@ -258,9 +286,15 @@ class CycleAssembler:
             return None, None, [f"no joint state on {topic} {side} the cloud stamp (no extrapolation)"]
         age_b, age_a = s - before.stamp_ns, after.stamp_ns - s
         if age_b > self.max_state_age or age_a > self.max_state_age:
-            return None, None, [f"stale joint state on {topic}: {age_b / 1e9:.3f} s before, "
-                                f"{age_a / 1e9:.3f} s after the cloud stamp "
-                                f"(max_state_age {self.max_state_age / 1e9:.3f} s)"]
+            return (
+                None,
+                None,
+                [
+                    f"stale joint state on {topic}: {age_b / 1e9:.3f} s before, "
+                    f"{age_a / 1e9:.3f} s after the cloud stamp "
+                    f"(max_state_age {self.max_state_age / 1e9:.3f} s)"
+                ],
+            )
         span = after.stamp_ns - before.stamp_ns
         w = age_b / span if span else 0.0
         q = interpolate(before.values, after.values, w, self.continuous)
@@ -280,8 +314,10 @@ class CycleAssembler:
             return None, [f"no joint command on {topic} at or before the cloud stamp"]
         age = s - cmd.stamp_ns
         if age > self.max_command_age:
-            return None, [f"joint command on {topic} too old: {age / 1e9:.3f} s "
-                          f"(max_command_age {self.max_command_age / 1e9:.3f} s)"]
+            return None, [
+                f"joint command on {topic} too old: {age / 1e9:.3f} s "
+                f"(max_command_age {self.max_command_age / 1e9:.3f} s)"
+            ]
         if cmd.velocity is None:
             return None, [f"joint command on {topic} has no velocities"]
         if not np.all(np.isfinite(cmd.velocity)):
@@ -308,8 +344,22 @@ class CycleAssembler:
         for series in (self.states, self.commands, self.scaling):
             _hash_series(h, series, floor)
         for c in sorted(self.pending):  # pop order: (stamp, seq); seq itself is relative
-            h.update(repr((c.stamp_ns, c.log_time, c.frame_id, c.n_dropped, c.n_nonfinite, c.n_raw,
-                           c.stamp_problem, c.points.dtype.str, c.points.shape, c.region.dtype.str)).encode())
+            h.update(
+                repr(
+                    (
+                        c.stamp_ns,
+                        c.log_time,
+                        c.frame_id,
+                        c.n_dropped,
+                        c.n_nonfinite,
+                        c.n_raw,
+                        c.stamp_problem,
+                        c.points.dtype.str,
+                        c.points.shape,
+                        c.region.dtype.str,
+                    )
+                ).encode()
+            )
             h.update(np.ascontiguousarray(c.points).tobytes())
             h.update(np.ascontiguousarray(c.region).tobytes())
         h.update(repr((self.last_emitted, self.max_cloud_stamp)).encode())
@@ -322,25 +372,41 @@ class CycleAssembler:
         stamped within a max age of it (see `Series._mark`): the reader of a window checks that
         none such comes after the window's start (else it does not trust the window).
         """
-        lows = [x for x in (self.pending[0].stamp_ns if self.pending else None, self.last_emitted)
-                if x is not None]
+        lows = [
+            x
+            for x in (self.pending[0].stamp_ns if self.pending else None, self.last_emitted)
+            if x is not None
+        ]
         return min(lows) - REORDER_WINDOW_NS if lows else None
 
 
-def _hash_series(h: "hashlib._Hash", series: Series, floor: int | None) -> None:
+def _hash_series(h: hashlib._Hash, series: Series, floor: int | None) -> None:
     suspect = [x for x in series.suspect if floor is None or x[1] >= floor]
     h.update(repr((len(series.stamps), series.max_stamp, suspect)).encode())
     h.update(np.asarray(series.stamps, dtype=np.int64).tobytes())
     for s in series.samples:
-        h.update(repr((s.stamp_ns, s.values.dtype.str, s.values.shape,
-                       None if s.velocity is None else (s.velocity.dtype.str, s.velocity.shape))).encode())
+        h.update(
+            repr(
+                (
+                    s.stamp_ns,
+                    s.values.dtype.str,
+                    s.values.shape,
+                    None if s.velocity is None else (s.velocity.dtype.str, s.velocity.shape),
+                )
+            ).encode()
+        )
         h.update(np.ascontiguousarray(s.values).tobytes())
         if s.velocity is not None:
             h.update(np.ascontiguousarray(s.velocity).tobytes())
 
 
-def edge_gaps(first_ns: int | None, last_ns: int | None, first_cloud: int | None,
-              last_cloud: int | None, max_cloud_period: int) -> list[Interval]:
+def edge_gaps(
+    first_ns: int | None,
+    last_ns: int | None,
+    first_cloud: int | None,
+    last_cloud: int | None,
+    max_cloud_period: int,
+) -> list[Interval]:
     """Cloud-less stretches [ns] at the start and end of a recording (or all of it).
 
     first_ns / last_ns: the recording's first and last stamps; first_cloud: the first emitted
@@ -352,9 +418,19 @@ def edge_gaps(first_ns: int | None, last_ns: int | None, first_cloud: int | None
         return [Interval(first_ns, last_ns, "no cloud in the recording")]
     out = []
     if first_cloud - first_ns > max_cloud_period:
-        out.append(Interval(first_ns, first_cloud, "no cloud for "
-                            f"{(first_cloud - first_ns) / 1e9:.2f} s at the start of the recording"))
+        out.append(
+            Interval(
+                first_ns,
+                first_cloud,
+                f"no cloud for {(first_cloud - first_ns) / 1e9:.2f} s at the start of the recording",
+            )
+        )
     if last_cloud is not None and last_ns - last_cloud > max_cloud_period:
-        out.append(Interval(last_cloud, last_ns, "no cloud for "
-                            f"{(last_ns - last_cloud) / 1e9:.2f} s at the end of the recording"))
+        out.append(
+            Interval(
+                last_cloud,
+                last_ns,
+                f"no cloud for {(last_ns - last_cloud) / 1e9:.2f} s at the end of the recording",
+            )
+        )
     return out

@@ -18,8 +18,9 @@ import contextlib
 import io
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from mcap_ros2.decoder import DecoderFactory
@@ -75,8 +76,11 @@ def check_role(role: str, channel: Any, schema: Any, file: str) -> None:
     enc, name = kind_of(channel, schema)
     if (enc, name) not in ACCEPTED[role]:
         wanted = " or ".join(f"{n or 'schemaless'} ({e})" for e, n in sorted(ACCEPTED[role]))
-        raise InputError(f"unsupported message type {name or 'schemaless'!r} with encoding {enc!r} "
-                         f"(expected {wanted})", file=file, where=channel.topic)
+        raise InputError(
+            f"unsupported message type {name or 'schemaless'!r} with encoding {enc!r} (expected {wanted})",
+            file=file,
+            where=channel.topic,
+        )
 
 
 def frame_name(frame: str) -> str:
@@ -120,8 +124,9 @@ class Decoders:
         try:
             return dec(msg.data)
         except Exception as exc:  # noqa: BLE001 - truncated / malformed CDR
-            raise self.fail(msg, f"cannot decode CDR message at log time {msg.log_time}: "
-                            f"{exc.__class__.__name__}: {exc}") from None
+            raise self.fail(
+                msg, f"cannot decode CDR message at log time {msg.log_time}: {exc.__class__.__name__}: {exc}"
+            ) from None
 
     def _make_decoders(self, msg: RawMessage) -> tuple[Callable[[bytes], Any] | None, Callable[[bytes], Any]]:
         """(fast decoder or None, dynamic decoder) of a channel; the definition is parsed once."""
@@ -169,8 +174,9 @@ class Decoders:
             raise self.fail(msg, f"'stamp_ns' must be a non-negative integer [ns], got {stamp!r}")
         return stamp if stamp > 0 else msg.log_time
 
-    def _joint_sample(self, msg: RawMessage, stamp: int, names: list, pos: Any, vel: Any,
-                      command: bool) -> JointSample:
+    def _joint_sample(
+        self, msg: RawMessage, stamp: int, names: list, pos: Any, vel: Any, command: bool
+    ) -> JointSample:
         position = self._numbers(msg, "position", pos if pos is not None else [])
         velocity = self._numbers(msg, "velocity", vel if vel is not None else [])
         if len(position) != len(names) and not (command and len(position) == 0):
@@ -207,7 +213,12 @@ class Decoders:
         out = []
         for t in self.cdr(msg).transforms:
             tr, rot = t.transform.translation, t.transform.rotation
-            out.append(StaticTransform(frame_name(t.header.frame_id), frame_name(t.child_frame_id),
-                                       (float(tr.x), float(tr.y), float(tr.z)),
-                                       (float(rot.x), float(rot.y), float(rot.z), float(rot.w))))
+            out.append(
+                StaticTransform(
+                    frame_name(t.header.frame_id),
+                    frame_name(t.child_frame_id),
+                    (float(tr.x), float(tr.y), float(tr.z)),
+                    (float(rot.x), float(rot.y), float(rot.z), float(rot.w)),
+                )
+            )
         return out

@@ -20,8 +20,9 @@ aligned); strings are a uint32 length that counts the terminating NUL.
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
 from functools import partial
-from typing import Any, Callable, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -90,10 +91,16 @@ class Float64(NamedTuple):
     data: float
 
 
-_LE = {"i4": struct.Struct("<i").unpack_from, "u4": struct.Struct("<I").unpack_from,
-       "f8": struct.Struct("<d").unpack_from}
-_BE = {"i4": struct.Struct(">i").unpack_from, "u4": struct.Struct(">I").unpack_from,
-       "f8": struct.Struct(">d").unpack_from}
+_LE = {
+    "i4": struct.Struct("<i").unpack_from,
+    "u4": struct.Struct("<I").unpack_from,
+    "f8": struct.Struct("<d").unpack_from,
+}
+_BE = {
+    "i4": struct.Struct(">i").unpack_from,
+    "u4": struct.Struct(">I").unpack_from,
+    "f8": struct.Struct(">d").unpack_from,
+}
 
 
 class _Reader:
@@ -113,8 +120,9 @@ class _Reader:
 
     def _need(self, n: int, what: str) -> None:
         if n > self.end - self.pos:
-            raise CdrError(f"{what} needs {n} bytes at offset {self.pos}, the payload has "
-                           f"{self.end - self.pos} left")
+            raise CdrError(
+                f"{what} needs {n} bytes at offset {self.pos}, the payload has {self.end - self.pos} left"
+            )
 
     def _align(self, size: int) -> None:
         self.pos += -(self.pos - 4) % size
@@ -162,7 +170,7 @@ class _Reader:
         if self.buf[last] != 0:
             raise CdrError(f"{what}: string of length {n} at offset {self.pos} has no NUL terminator")
         try:
-            s = self.buf[self.pos:last].decode("utf-8")
+            s = self.buf[self.pos : last].decode("utf-8")
         except UnicodeDecodeError as exc:
             raise CdrError(f"{what}: string is not UTF-8 ({exc.reason})") from None
         self.pos = last + 1
@@ -202,8 +210,9 @@ class _Reader:
             return np.zeros(0)
         self._align(8)
         if n > (self.end - self.pos) // 8:
-            raise CdrError(f"{what} claims {n} float64 values, the payload has {self.end - self.pos} "
-                           "bytes left")
+            raise CdrError(
+                f"{what} claims {n} float64 values, the payload has {self.end - self.pos} bytes left"
+            )
         arr = np.frombuffer(self.buf, dtype="<f8" if self.le else ">f8", count=n, offset=self.pos)
         self.pos += 8 * n
         return arr if self.le else arr.astype(np.float64)
@@ -211,7 +220,7 @@ class _Reader:
     def uint8s(self, what: str) -> memoryview:
         n = self.uint32(what)
         self._need(n, what)
-        view = memoryview(self.buf)[self.pos:self.pos + n]
+        view = memoryview(self.buf)[self.pos : self.pos + n]
         self.pos += n
         return view
 
@@ -255,9 +264,8 @@ class JointStateDecoder:
             r.pos, names = start + len(self._raw), list(self._names)
         else:
             names = r.strings("name")
-            self._phase, self._raw, self._names = phase, r.buf[start:r.pos], tuple(names)
-        return JointState(header, names, r.float64s("position"), r.float64s("velocity"),
-                          r.float64s("effort"))
+            self._phase, self._raw, self._names = phase, r.buf[start : r.pos], tuple(names)
+        return JointState(header, names, r.float64s("position"), r.float64s("velocity"), r.float64s("effort"))
 
 
 def decode_point_cloud2(data: bytes, signed_sec: bool = True) -> PointCloud2:
@@ -265,14 +273,21 @@ def decode_point_cloud2(data: bytes, signed_sec: bool = True) -> PointCloud2:
     r = _Reader(_payload(data))
     header = r.header(signed_sec)
     height, width = r.uint32("height"), r.uint32("width")
-    fields = [PointField(r.string("fields.name"), r.uint32("fields.offset"), r.uint8("fields.datatype"),
-                         r.uint32("fields.count"))
-              for _ in range(r.count("fields", MIN_POINT_FIELD))]
+    fields = [
+        PointField(
+            r.string("fields.name"),
+            r.uint32("fields.offset"),
+            r.uint8("fields.datatype"),
+            r.uint32("fields.count"),
+        )
+        for _ in range(r.count("fields", MIN_POINT_FIELD))
+    ]
     is_bigendian = r.uint8("is_bigendian") != 0
     point_step, row_step = r.uint32("point_step"), r.uint32("row_step")
     cloud = r.uint8s("data")
-    return PointCloud2(header, height, width, fields, is_bigendian, point_step, row_step, cloud,
-                       r.uint8("is_dense") != 0)
+    return PointCloud2(
+        header, height, width, fields, is_bigendian, point_step, row_step, cloud, r.uint8("is_dense") != 0
+    )
 
 
 def decode_float64(data: bytes) -> Float64:
@@ -287,6 +302,7 @@ def plain_cdr(data: bytes) -> bool:
 
 # ---------------------------------------------------------------------- message definitions
 
+
 def _p(t: str, array: bool = False) -> tuple:
     return (t, array, None, False, None)
 
@@ -296,21 +312,36 @@ def _header(sec: str) -> tuple:
     return (("stamp", (time, False, None, False, None)), ("frame_id", _p("string")))
 
 
-_POINT_FIELD = (("name", _p("string")), ("offset", _p("uint32")), ("datatype", _p("uint8")),
-                ("count", _p("uint32")))
+_POINT_FIELD = (
+    ("name", _p("string")),
+    ("offset", _p("uint32")),
+    ("datatype", _p("uint8")),
+    ("count", _p("uint32")),
+)
 
 
 def _joint_shape(sec: str) -> tuple:
-    return (("header", (_header(sec), False, None, False, None)), ("name", _p("string", True)),
-            ("position", _p("float64", True)), ("velocity", _p("float64", True)),
-            ("effort", _p("float64", True)))
+    return (
+        ("header", (_header(sec), False, None, False, None)),
+        ("name", _p("string", True)),
+        ("position", _p("float64", True)),
+        ("velocity", _p("float64", True)),
+        ("effort", _p("float64", True)),
+    )
 
 
 def _cloud_shape(sec: str) -> tuple:
-    return (("header", (_header(sec), False, None, False, None)), ("height", _p("uint32")),
-            ("width", _p("uint32")), ("fields", (_POINT_FIELD, True, None, False, None)),
-            ("is_bigendian", _p("bool")), ("point_step", _p("uint32")), ("row_step", _p("uint32")),
-            ("data", _p("uint8", True)), ("is_dense", _p("bool")))
+    return (
+        ("header", (_header(sec), False, None, False, None)),
+        ("height", _p("uint32")),
+        ("width", _p("uint32")),
+        ("fields", (_POINT_FIELD, True, None, False, None)),
+        ("is_bigendian", _p("bool")),
+        ("point_step", _p("uint32")),
+        ("row_step", _p("uint32")),
+        ("data", _p("uint8", True)),
+        ("is_dense", _p("bool")),
+    )
 
 
 def _shapes() -> dict[str, dict[tuple, Callable[[], Callable[[bytes], Any]]]]:
@@ -320,8 +351,11 @@ def _shapes() -> dict[str, dict[tuple, Callable[[], Callable[[bytes], Any]]]]:
     for sec, signed in (("int32", True), ("uint32", False)):  # uint32: the parser's built-in Time
         joint[_joint_shape(sec)] = partial(JointStateDecoder, signed)
         cloud[_cloud_shape(sec)] = partial(partial, decode_point_cloud2, signed_sec=signed)
-    return {"sensor_msgs/msg/JointState": joint, "sensor_msgs/msg/PointCloud2": cloud,
-            "std_msgs/msg/Float64": {(("data", _p("float64")),): lambda: decode_float64}}
+    return {
+        "sensor_msgs/msg/JointState": joint,
+        "sensor_msgs/msg/PointCloud2": cloud,
+        "std_msgs/msg/Float64": {(("data", _p("float64")),): lambda: decode_float64},
+    }
 
 
 SHAPES = _shapes()
@@ -331,8 +365,10 @@ def _msgdefs(schema_name: str, text: str) -> dict[str, Any]:
     """The definitions mcap-ros2-support's generate_dynamic builds from this schema text."""
     from mcap_ros2._dynamic import TimeDefinition, _for_each_msgdef
 
-    defs: dict[str, Any] = {"builtin_interfaces/Time": TimeDefinition,
-                            "builtin_interfaces/Duration": TimeDefinition}
+    defs: dict[str, Any] = {
+        "builtin_interfaces/Time": TimeDefinition,
+        "builtin_interfaces/Duration": TimeDefinition,
+    }
 
     def add(name: str, short: str, msgdef: Any) -> None:
         defs[name] = defs[short] = msgdef
@@ -352,8 +388,9 @@ def _shape(msgdef: Any, defs: dict[str, Any], depth: int = 0) -> tuple:
             out.append((f.name, (t.type, t.is_array, t.array_size, t.is_upper_bound, t.string_upper_bound)))
         else:
             nested = defs[f"{t.pkg_name}/{t.type}"]
-            out.append((f.name, (_shape(nested, defs, depth + 1), t.is_array, t.array_size,
-                                 t.is_upper_bound, None)))
+            out.append(
+                (f.name, (_shape(nested, defs, depth + 1), t.is_array, t.array_size, t.is_upper_bound, None))
+            )
     return tuple(out)
 
 

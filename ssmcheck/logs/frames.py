@@ -32,8 +32,9 @@ class FrameTree:
             return
         old = self.edges.get(child)
         if old is not None and old[0] != parent:
-            self.notes.append(f"frame {child!r}: parent {old[0]!r} ({old[2]}) replaced by "
-                              f"{parent!r} ({source})")
+            self.notes.append(
+                f"frame {child!r}: parent {old[0]!r} ({old[2]}) replaced by {parent!r} ({source})"
+            )
         self.edges[child] = (parent, matrix, source)
 
     def _chain(self, frame: str) -> dict[str, np.ndarray]:
@@ -63,6 +64,7 @@ class FrameTree:
 
     def path(self, target: str, source: str) -> str:
         """Human-readable description of where the chain's edges come from."""
-        sources = sorted({s for c, (_, _, s) in self.edges.items() if c in self._chain(source)
-                          or c in self._chain(target)})
+        sources = sorted(
+            {s for c, (_, _, s) in self.edges.items() if c in self._chain(source) or c in self._chain(target)}
+        )
         return ", ".join(sources)

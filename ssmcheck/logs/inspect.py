@@ -10,16 +10,16 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from ..config import CellConfig
 from ..errors import InputError, SsmcheckError
-from .decode import (FLOAT64, FOXGLOVE_CLOUD, JOINT_STATE, JSON_JOINT_STATE, POINT_CLOUD2, TF_MESSAGE,
-                     Decoders)
+from .decode import FLOAT64, FOXGLOVE_CLOUD, JOINT_STATE, JSON_JOINT_STATE, POINT_CLOUD2, TF_MESSAGE, Decoders
 from .pointcloud import decode_cloud
 from .source import Damage, McapFile, RawMessage, merged_messages, open_files, sha256_file
 
@@ -60,14 +60,20 @@ class TopicStats:
         mean = self._sum / n if n > 0 else None
         std = math.sqrt(max(self._sum2 / n - mean * mean, 0.0)) if mean is not None else None
         span = (self.last_ns - self.first_ns) / 1e9 if self.count > 1 else 0.0
-        return {"topic": self.topic, "schema": self.schema, "schema_encoding": self.schema_encoding,
-                "message_encoding": self.message_encoding, "count": self.count,
-                "first_ns": self.first_ns, "last_ns": self.last_ns,
-                "rate_hz": n / span if span > 0 else None,
-                "period_mean_s": mean / 1e9 if mean is not None else None,
-                "period_std_s": std / 1e9 if std is not None else None,
-                "period_max_s": self.max_period_ns / 1e9 if n > 0 else None,
-                "decode_errors": self.decode_errors}
+        return {
+            "topic": self.topic,
+            "schema": self.schema,
+            "schema_encoding": self.schema_encoding,
+            "message_encoding": self.message_encoding,
+            "count": self.count,
+            "first_ns": self.first_ns,
+            "last_ns": self.last_ns,
+            "rate_hz": n / span if span > 0 else None,
+            "period_mean_s": mean / 1e9 if mean is not None else None,
+            "period_std_s": std / 1e9 if std is not None else None,
+            "period_max_s": self.max_period_ns / 1e9 if n > 0 else None,
+            "decode_errors": self.decode_errors,
+        }
 
 
 @dataclass
@@ -122,15 +128,18 @@ class _Inspector:
     def _stats_for(self, topic: str, schema: Any, ch: Any) -> TopicStats:
         st = self.stats.get(topic)
         if st is None:
-            st = TopicStats(topic, schema.name if schema else "", schema.encoding if schema else "",
-                            ch.message_encoding)
+            st = TopicStats(
+                topic, schema.name if schema else "", schema.encoding if schema else "", ch.message_encoding
+            )
             self.stats[topic] = st
         return st
 
     def _take(self, msg: RawMessage) -> None:
         st = self._stats_for(msg.channel.topic, msg.schema, msg.channel)
         lt = msg.log_time
-        self.log_range = [min(self.log_range[0], lt), max(self.log_range[1], lt)] if self.log_range else [lt, lt]
+        self.log_range = (
+            [min(self.log_range[0], lt), max(self.log_range[1], lt)] if self.log_range else [lt, lt]
+        )
         try:
             t = self._decode(msg)
         except SsmcheckError as exc:
@@ -201,14 +210,21 @@ def inspect_log(paths: Sequence[Path], cfg: CellConfig | None = None) -> Inspect
 
 def _file_info(f: McapFile) -> dict[str, Any]:
     stats = f.summary.statistics if f.summary else None
-    return {"path": str(f.path), "size": f.size, "sha256": sha256_file(f.path),
-            "indexed": f.indexed, "chunks": len(f.summary.chunk_indexes) if f.summary else None,
-            "messages": stats.message_count if stats else None,
-            "attachments": stats.attachment_count if stats else None,
-            "metadata": stats.metadata_count if stats else None}
+    return {
+        "path": str(f.path),
+        "size": f.size,
+        "sha256": sha256_file(f.path),
+        "indexed": f.indexed,
+        "chunks": len(f.summary.chunk_indexes) if f.summary else None,
+        "messages": stats.message_count if stats else None,
+        "attachments": stats.attachment_count if stats else None,
+        "metadata": stats.metadata_count if stats else None,
+    }
 
 
-def _fill(report: InspectReport, ins: _Inspector, files: list[McapFile], damage: dict[int, list[Damage]]) -> None:
+def _fill(
+    report: InspectReport, ins: _Inspector, files: list[McapFile], damage: dict[int, list[Damage]]
+) -> None:
     report.topics = [s.as_dict() for s in sorted(ins.stats.values(), key=lambda s: s.topic)]
     if ins.log_range:
         lo, hi = ins.log_range
@@ -220,8 +236,9 @@ def _fill(report: InspectReport, ins: _Inspector, files: list[McapFile], damage:
     report.static_frames = [{"parent": p, "child": c, "topic": t} for c, (p, t) in sorted(ins.static.items())]
     for topic, gaps in ins.state_gaps.items():
         for a, b in gaps:
-            report.gaps.append({"topic": topic, "kind": "state gap", "start_ns": a, "end_ns": b,
-                                "duration_s": (b - a) / 1e9})
+            report.gaps.append(
+                {"topic": topic, "kind": "state gap", "start_ns": a, "end_ns": b, "duration_s": (b - a) / 1e9}
+            )
         extra = ins.state_gap_count[topic] - len(gaps)
         if extra > 0:
             report.notes.append(f"{topic}: {extra} more state gaps not listed")
@@ -233,11 +250,17 @@ def _fill(report: InspectReport, ins: _Inspector, files: list[McapFile], damage:
     report.problems.extend(ins.problems)
 
 
-def _with_config(paths: Sequence[Path], cfg: CellConfig, ins: _Inspector, report: InspectReport) -> dict[str, Any]:
+def _with_config(
+    paths: Sequence[Path], cfg: CellConfig, ins: _Inspector, report: InspectReport
+) -> dict[str, Any]:
     out: dict[str, Any] = {"path": str(cfg.path) if cfg.path else None, "topics": {}}
     t = cfg.topics
-    for role, topic in (("joint_states", t.joint_states), ("joint_command", t.joint_command),
-                        ("human_cloud", t.human_cloud), ("scaling", t.scaling)):
+    for role, topic in (
+        ("joint_states", t.joint_states),
+        ("joint_command", t.joint_command),
+        ("human_cloud", t.human_cloud),
+        ("scaling", t.scaling),
+    ):
         if topic is None:
             continue
         present = topic in ins.stats
@@ -296,6 +319,11 @@ def _cycles(paths: Sequence[Path], cfg: CellConfig, joints: tuple, report: Inspe
         return {"error": exc.one_line()}
     info = rec.info
     report.notes.extend(info.notes)
-    return {"cycles": n, "unverifiable": sum(reasons.values()), "reasons": dict(reasons),
-            "velocity_source": info.velocity_source, "has_measured_velocity": info.has_measured_velocity,
-            "gaps": [{"start_ns": g.start_ns, "end_ns": g.end_ns, "reason": g.reason} for g in info.gaps]}
+    return {
+        "cycles": n,
+        "unverifiable": sum(reasons.values()),
+        "reasons": dict(reasons),
+        "velocity_source": info.velocity_source,
+        "has_measured_velocity": info.has_measured_velocity,
+        "gaps": [{"start_ns": g.start_ns, "end_ns": g.end_ns, "reason": g.reason} for g in info.gaps],
+    }

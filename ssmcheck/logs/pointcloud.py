@@ -7,8 +7,9 @@ length has been checked against width * height * point_step (and row_step).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -50,8 +51,9 @@ def decode_cloud(dec: Decoders, msg: RawMessage) -> CloudData:
         return _foxglove(dec, msg)
     m = dec.cdr(msg)
     fields = _ros_fields(dec, msg, m.fields)
-    layout = Layout(fields, int(m.point_step), int(m.width), int(m.height), int(m.row_step),
-                    bool(m.is_bigendian))
+    layout = Layout(
+        fields, int(m.point_step), int(m.width), int(m.height), int(m.row_step), bool(m.is_bigendian)
+    )
     xyz, label = unpack(dec, msg, layout, bytes_of(m.data))
     return CloudData(header_stamp(m.header, msg.log_time), frame_name(m.header.frame_id), xyz, label)
 
@@ -77,7 +79,9 @@ def _ros_fields(dec: Decoders, msg: RawMessage, fields: Sequence[Any]) -> dict[s
     return out
 
 
-def unpack(dec: Decoders, msg: RawMessage, layout: Layout, data: bytes) -> tuple[np.ndarray, np.ndarray | None]:
+def unpack(
+    dec: Decoders, msg: RawMessage, layout: Layout, data: bytes
+) -> tuple[np.ndarray, np.ndarray | None]:
     """(xyz (N, 3) float64, label (N,) int64 or None) from a packed buffer, checked first."""
     _check_layout(dec, msg, layout, len(data))
     n = layout.width * layout.height
@@ -85,12 +89,20 @@ def unpack(dec: Decoders, msg: RawMessage, layout: Layout, data: bytes) -> tuple
         return np.zeros((0, 3)), np.zeros(0, dtype=np.int64) if "label" in layout.fields else None
     order = ">" if layout.big_endian else "<"
     names = list(layout.fields)
-    dtype = np.dtype({"names": names,
-                      "formats": [order + layout.fields[k][1] for k in names],
-                      "offsets": [layout.fields[k][0] for k in names],
-                      "itemsize": layout.point_step})
-    view = np.ndarray(shape=(layout.height, layout.width), dtype=dtype, buffer=data,
-                      strides=(layout.row_step, layout.point_step))
+    dtype = np.dtype(
+        {
+            "names": names,
+            "formats": [order + layout.fields[k][1] for k in names],
+            "offsets": [layout.fields[k][0] for k in names],
+            "itemsize": layout.point_step,
+        }
+    )
+    view = np.ndarray(
+        shape=(layout.height, layout.width),
+        dtype=dtype,
+        buffer=data,
+        strides=(layout.row_step, layout.point_step),
+    )
     xyz = np.empty((n, 3), dtype=np.float64)
     for i, axis in enumerate(AXES):
         xyz[:, i] = view[axis].reshape(-1)
@@ -113,16 +125,20 @@ def _check_layout(dec: Decoders, msg: RawMessage, lay: Layout, length: int) -> N
         raise dec.fail(msg, "negative cloud width or height")
     if lay.width * lay.height == 0:
         if length:
-            raise dec.fail(msg, f"cloud data has {length} bytes but width {lay.width} * height "
-                           f"{lay.height} = 0 points")
+            raise dec.fail(
+                msg, f"cloud data has {length} bytes but width {lay.width} * height {lay.height} = 0 points"
+            )
         return
     if lay.row_step < lay.width * lay.point_step:
         raise dec.fail(msg, f"row_step {lay.row_step} < width {lay.width} * point_step {lay.point_step}")
     need = (lay.height - 1) * lay.row_step + lay.width * lay.point_step
     if length < need:
-        raise dec.fail(msg, f"cloud data has {length} bytes, its layout needs {need} "
-                       f"(width {lay.width}, height {lay.height}, point_step {lay.point_step}, "
-                       f"row_step {lay.row_step})")
+        raise dec.fail(
+            msg,
+            f"cloud data has {length} bytes, its layout needs {need} "
+            f"(width {lay.width}, height {lay.height}, point_step {lay.point_step}, "
+            f"row_step {lay.row_step})",
+        )
 
 
 def _foxglove(dec: Decoders, msg: RawMessage) -> CloudData:

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -14,8 +14,7 @@ from .assembler import REORDER_WINDOW_NS, CycleAssembler, PendingCloud, Sample, 
 from .decode import Decoders, JointSample, StaticTransform, check_role
 from .frames import FrameTree
 from .pointcloud import CloudData, decode_cloud
-from .source import (Damage, McapFile, RawMessage, _chunk_may_hold, merged_messages, open_files,
-                     sha256_file)
+from .source import Damage, McapFile, RawMessage, _chunk_may_hold, merged_messages, open_files, sha256_file
 from .types import Cycle, FileInfo, Interval, RecordingInfo
 
 TF_STATIC = "/tf_static"
@@ -49,8 +48,12 @@ class JointMapper:
         for i, n in enumerate(names):
             model_name = self.joint_map.get(n, n)
             if model_name in where:
-                raise InputError(f"joint names {names[where[model_name]]!r} and {n!r} both map to "
-                                 f"model joint {model_name!r}", file=file, where=self.topic)
+                raise InputError(
+                    f"joint names {names[where[model_name]]!r} and {n!r} both map to "
+                    f"model joint {model_name!r}",
+                    file=file,
+                    where=self.topic,
+                )
             where[model_name] = i
         idx = np.full(len(self.model), -1, dtype=np.int64)
         fixed = np.zeros(len(self.model))
@@ -63,9 +66,12 @@ class JointMapper:
             else:
                 missing.append(m)
         if missing:
-            raise InputError(f"no value for model joint(s) {', '.join(missing)} (log names: "
-                             f"{', '.join(names) or 'none'}; map them with [robot] joint_map)",
-                             file=file, where=self.topic)
+            raise InputError(
+                f"no value for model joint(s) {', '.join(missing)} (log names: "
+                f"{', '.join(names) or 'none'}; map them with [robot] joint_map)",
+                file=file,
+                where=self.topic,
+            )
         extra = [n for n in names if self.joint_map.get(n, n) not in set(self.model)]
         if extra:
             self.notes.append(f"{self.topic}: log joints not in the model ignored: {', '.join(extra)}")
@@ -98,23 +104,29 @@ class CloudProcessor:
         if frame in self._frames:
             return self._frames[frame]
         if self.base is None:
-            self.notes.append(f"no base frame configured: clouds in frame {frame!r} taken as in the "
-                              "robot base frame")
+            self.notes.append(
+                f"no base frame configured: clouds in frame {frame!r} taken as in the robot base frame"
+            )
             self.base = frame
         if frame == self.base:
             m = None
         else:
             if not frame:
-                raise InputError(f"cloud has an empty frame_id (base frame is {self.base!r})",
-                                 file=file, where=self.topic)
+                raise InputError(
+                    f"cloud has an empty frame_id (base frame is {self.base!r})", file=file, where=self.topic
+                )
             m = self.tree.lookup(self.base, frame)
             if m is None:
                 known = ", ".join(sorted(self.tree.edges)) or "none"
-                raise InputError(f"no transform from cloud frame {frame!r} to base frame {self.base!r} "
-                                 f"(static frames known: {known}; add /tf_static or [cloud] transform)",
-                                 file=file, where=self.topic)
-            self.notes.append(f"clouds in frame {frame!r} transformed to {self.base!r} "
-                              f"({self.tree.path(self.base, frame)})")
+                raise InputError(
+                    f"no transform from cloud frame {frame!r} to base frame {self.base!r} "
+                    f"(static frames known: {known}; add /tf_static or [cloud] transform)",
+                    file=file,
+                    where=self.topic,
+                )
+            self.notes.append(
+                f"clouds in frame {frame!r} transformed to {self.base!r} ({self.tree.path(self.base, frame)})"
+            )
         self._frames[frame] = m
         return m
 
@@ -124,8 +136,11 @@ class CloudProcessor:
             try:
                 r = self.cfg.label_region_index(int(label))
             except KeyError:
-                raise InputError(f"unmapped label {label} (map it in [labels] or list it in "
-                                 "[labels] ignore)", file=file, where=self.topic) from None
+                raise InputError(
+                    f"unmapped label {label} (map it in [labels] or list it in [labels] ignore)",
+                    file=file,
+                    where=self.topic,
+                ) from None
             hit = -1 if r is None else r
             self._labels[label] = hit
         return hit
@@ -144,7 +159,7 @@ class CloudProcessor:
             return np.array([self.region_of(int(u), file) for u in uniq], dtype=np.int64)[inv.reshape(-1)]
         if hi >= len(self._lut):
             grown = np.full(hi + 1, UNRESOLVED, dtype=np.int64)
-            grown[:len(self._lut)] = self._lut
+            grown[: len(self._lut)] = self._lut
             self._lut = grown
         regions = self._lut[label]
         unresolved = regions == UNRESOLVED
@@ -173,8 +188,17 @@ class CloudProcessor:
             moved = xyz @ m[:3, :3].T
             moved += m[:3, 3]
             xyz = moved
-        return PendingCloud(cloud.stamp_ns, 0, log_time, cloud.frame_id, np.ascontiguousarray(xyz),
-                            regions, n_dropped=n_raw - len(xyz), n_nonfinite=n_raw - n_finite, n_raw=n_raw)
+        return PendingCloud(
+            cloud.stamp_ns,
+            0,
+            log_time,
+            cloud.frame_id,
+            np.ascontiguousarray(xyz),
+            regions,
+            n_dropped=n_raw - len(xyz),
+            n_nonfinite=n_raw - n_finite,
+            n_raw=n_raw,
+        )
 
 
 @dataclass
@@ -190,7 +214,7 @@ class Recording:
     _file_names: list[str] = field(default_factory=list)
     window: Window | None = None
     margin_ns: int | None = None
-    window_report: "WindowReport | None" = None
+    window_report: WindowReport | None = None
 
     def cycles(self) -> Iterator[Cycle]:
         """Cycles in stamp order; every one is yielded (unverifiable ones carry a reason).
@@ -233,10 +257,17 @@ class Recording:
         info.damage, info.gaps, info.notes, info.topics = [], [], [], {}
 
 
-def open_recording(paths: Sequence[Path], cfg: CellConfig, joint_names: Sequence[str],
-                   continuous: Sequence[bool], base_frame: str | None = None, *,
-                   window: Window | None = None, margin_ns: int | None = None,
-                   hash_files: bool = True) -> Recording:
+def open_recording(
+    paths: Sequence[Path],
+    cfg: CellConfig,
+    joint_names: Sequence[str],
+    continuous: Sequence[bool],
+    base_frame: str | None = None,
+    *,
+    window: Window | None = None,
+    margin_ns: int | None = None,
+    hash_files: bool = True,
+) -> Recording:
     """Open one LOG argument (an .mcap file or a ROS 2 bag directory) for the audit.
 
     base_frame: the robot model's base frame, used when [robot] base_frame is not configured.
@@ -252,8 +283,15 @@ def open_recording(paths: Sequence[Path], cfg: CellConfig, joint_names: Sequence
         raise ValueError("joint_names and continuous differ in length")
     name, files = open_files([Path(p) for p in paths])
     info = RecordingInfo(name=name)
-    rec = Recording(info, cfg, files, list(joint_names), list(continuous),
-                    cfg.robot.base_frame or base_frame, [str(f.path) for f in files])
+    rec = Recording(
+        info,
+        cfg,
+        files,
+        list(joint_names),
+        list(continuous),
+        cfg.robot.base_frame or base_frame,
+        [str(f.path) for f in files],
+    )
     for f in files:
         f.scan_channels()
         if hash_files:
@@ -347,11 +385,15 @@ def _merge_topics(into: dict[str, dict], part: dict[str, dict]) -> None:
             into[topic] = {k: v for k, v in st.items() if k != "rate_hz"}
             continue
         have["count"] += st["count"]
-        have["first_ns"], have["last_ns"] = min(have["first_ns"], st["first_ns"]), max(have["last_ns"], st["last_ns"])
+        have["first_ns"], have["last_ns"] = (
+            min(have["first_ns"], st["first_ns"]),
+            max(have["last_ns"], st["last_ns"]),
+        )
 
 
-def window_messages(f: McapFile, topics: Iterable[str], damage: list[Damage],
-                    start_ns: int | None) -> Iterator[RawMessage]:
+def window_messages(
+    f: McapFile, topics: Iterable[str], damage: list[Damage], start_ns: int | None
+) -> Iterator[RawMessage]:
     """An indexed file's messages of `topics` in log-time order from about start_ns [ns].
 
     Every chunk ending at or after start_ns is read (so every message from start_ns on comes,
@@ -365,20 +407,27 @@ def window_messages(f: McapFile, topics: Iterable[str], damage: list[Damage],
     wanted = set(topics)
     ids = {c.id for c in f.channels.values() if c.topic in wanted}
     chunks = [ci for ci in f.summary.chunk_indexes if _chunk_may_hold(ci, ids)]
-    later = sorted((ci for ci in chunks if ci.message_end_time >= start_ns),
-                   key=lambda c: (c.message_start_time, c.chunk_start_offset))
+    later = sorted(
+        (ci for ci in chunks if ci.message_end_time >= start_ns),
+        key=lambda c: (c.message_start_time, c.chunk_start_offset),
+    )
     with open(f.path, "rb") as stream:
         seed = _seed_messages(f, stream, chunks, ids, start_ns, damage)
         yield from f.merge_chunks(stream, later, ids, damage, seed)
 
 
-def _seed_messages(f: McapFile, stream, chunks: list, ids: set[int], start_ns: int,
-                   damage: list[Damage]) -> list[RawMessage]:
+def _seed_messages(
+    f: McapFile, stream, chunks: list, ids: set[int], start_ns: int, damage: list[Damage]
+) -> list[RawMessage]:
     """Per channel, its newest message in the last chunk that ends before start_ns and holds it."""
     picks: dict[int, tuple[object, set[int]]] = {}
     for cid in sorted(ids):
-        before = [ci for ci in chunks if ci.message_end_time < start_ns
-                  and (not ci.message_index_offsets or cid in ci.message_index_offsets)]
+        before = [
+            ci
+            for ci in chunks
+            if ci.message_end_time < start_ns
+            and (not ci.message_index_offsets or cid in ci.message_index_offsets)
+        ]
         if before:
             ci = max(before, key=lambda c: (c.message_end_time, c.chunk_start_offset))
             picks.setdefault(ci.chunk_start_offset, (ci, set()))[1].add(cid)
@@ -415,7 +464,9 @@ def _check_topics(rec: Recording, log: str) -> None:
             present[ch.topic] = present.get(ch.topic, 0) + 1
             role = roles.get(ch.topic)
             if role is not None:
-                check_role("joint" if role == "command" else role, ch, f.schemas.get(ch.schema_id), str(f.path))
+                check_role(
+                    "joint" if role == "command" else role, ch, f.schemas.get(ch.schema_id), str(f.path)
+                )
             elif ch.topic == TF_STATIC:
                 check_role("tf", ch, f.schemas.get(ch.schema_id), str(f.path))
     for topic in roles:
@@ -423,7 +474,9 @@ def _check_topics(rec: Recording, log: str) -> None:
             known = ", ".join(sorted(present)) or "none"
             damage = [d.text for f in rec.files for d in f.damage]
             hint = f"; the file is damaged: {damage[0]}" if damage else ""
-            raise InputError(f"topic not found in the log (topics present: {known}{hint})", file=log, where=topic)
+            raise InputError(
+                f"topic not found in the log (topics present: {known}{hint})", file=log, where=topic
+            )
 
 
 class _Run:
@@ -436,8 +489,14 @@ class _Run:
         self.roles = _roles(self.cfg)
         self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states)
         self.commands = JointMapper(self.cfg, rec.joint_names, t.joint_command or "")
-        self.asm = CycleAssembler(self.cfg.safety, rec.continuous, t.joint_command is not None,
-                                  t.scaling is not None, t.joint_states, t.joint_command or "")
+        self.asm = CycleAssembler(
+            self.cfg.safety,
+            rec.continuous,
+            t.joint_command is not None,
+            t.scaling is not None,
+            t.joint_states,
+            t.joint_command or "",
+        )
         self.damage: dict[int, list[Damage]] = {}
         # range of (stamp - log time) [ns] over the messages: damage found in log time is widened
         # by it to cover every stamp the lost messages could have had
@@ -514,13 +573,16 @@ class _Run:
         info = self.info
         rep.first_ns, rep.last_ns, rep.topics = info.first_ns, info.last_ns, info.topics
         rep.has_measured_velocity = info.has_measured_velocity
-        rep.gaps = list(self.asm.gaps[marks[0]:])
+        rep.gaps = list(self.asm.gaps[marks[0] :])
         rep.out_of_order = self.asm.out_of_order - marks[1]
         rep.dropped, rep.last_emitted = self.dropped, self.asm.last_emitted
         rep.notes = [self.states.notes, self.commands.notes, self.clouds.notes, tree.notes]
         rep.crc_missing = any(f.crc_missing for f in self.rec.files)
-        rep.damage = [f"{f.path}: {d.text}" for f in self.rec.files
-                      for d in list(f.damage) + self.damage.get(f.index, [])]
+        rep.damage = [
+            f"{f.path}: {d.text}"
+            for f in self.rec.files
+            for d in list(f.damage) + self.damage.get(f.index, [])
+        ]
 
     def _count(self, cycles: Iterator[Cycle]) -> Iterator[Cycle]:
         for c in cycles:
@@ -540,8 +602,9 @@ class _Run:
                     tree.add(t, TF_STATIC)
         ct = self.cfg.cloud_transform
         if ct is not None:
-            tree.add(StaticTransform(ct.parent, ct.child, ct.translation, ct.rotation_xyzw),
-                     "[cloud] transform")
+            tree.add(
+                StaticTransform(ct.parent, ct.child, ct.translation, ct.rotation_xyzw), "[cloud] transform"
+            )
         return tree
 
     def _take(self, msg: RawMessage) -> None:
@@ -575,9 +638,17 @@ class _Run:
         off = stamp - msg.log_time
         self.off_min = off if self.off_min is None else min(self.off_min, off)
         self.off_max = off if self.off_max is None else max(self.off_max, off)
-        st = info.topics.setdefault(msg.channel.topic, {
-            "role": self.roles[msg.channel.topic], "schema": msg.schema.name if msg.schema else "",
-            "encoding": msg.channel.message_encoding, "count": 0, "first_ns": stamp, "last_ns": stamp})
+        st = info.topics.setdefault(
+            msg.channel.topic,
+            {
+                "role": self.roles[msg.channel.topic],
+                "schema": msg.schema.name if msg.schema else "",
+                "encoding": msg.channel.message_encoding,
+                "count": 0,
+                "first_ns": stamp,
+                "last_ns": stamp,
+            },
+        )
         st["count"] += 1
         st["first_ns"], st["last_ns"] = min(st["first_ns"], stamp), max(st["last_ns"], stamp)
 

@@ -16,9 +16,10 @@ import heapq
 import io
 import struct
 import zlib
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Iterator, NamedTuple, Sequence
+from typing import NamedTuple
 
 import yaml
 from mcap.data_stream import ReadDataStream
@@ -128,7 +129,7 @@ class McapFile:
     _scanned: bool = False
 
     @classmethod
-    def open(cls, path: Path, index: int = 0) -> "McapFile":
+    def open(cls, path: Path, index: int = 0) -> McapFile:
         """Check the magic and read the summary; a file that is not MCAP raises InputError."""
         f = cls(path=Path(path), index=index)
         try:
@@ -138,8 +139,9 @@ class McapFile:
         except OSError as exc:
             raise InputError(f"cannot read: {exc.strerror or exc}", file=str(path)) from None
         if head == b"version ":
-            raise InputError("a Git LFS pointer, not the MCAP data (fetch it with `git lfs pull`)",
-                             file=str(path))
+            raise InputError(
+                "a Git LFS pointer, not the MCAP data (fetch it with `git lfs pull`)", file=str(path)
+            )
         if head != MAGIC:
             raise InputError("not an MCAP file (bad magic bytes)", file=str(path))
         f._read_summary()
@@ -164,8 +166,12 @@ class McapFile:
                     self._check_summary_crc(stream)
                     self._check_chunk_indexes(summary)
             except Exception as exc:  # noqa: BLE001 - any failure here is damage, salvaged below
-                self.damage.append(Damage(f"no valid summary/footer ({_describe(exc)}); "
-                                          "read linearly up to the damage", tail=True))
+                self.damage.append(
+                    Damage(
+                        f"no valid summary/footer ({_describe(exc)}); read linearly up to the damage",
+                        tail=True,
+                    )
+                )
                 return
         self.summary = summary
         if summary is not None and summary.channels:
@@ -203,7 +209,9 @@ class McapFile:
             pass
         self._scanned = True
 
-    def messages(self, topics: Iterable[str] | None, damage: list[Damage] | None = None) -> Iterator[RawMessage]:
+    def messages(
+        self, topics: Iterable[str] | None, damage: list[Damage] | None = None
+    ) -> Iterator[RawMessage]:
         """Messages of `topics` (None: all); log-time order when indexed, file order otherwise.
 
         Damage found while reading is appended to `damage` (the file's open-time damage, such
@@ -219,13 +227,21 @@ class McapFile:
     def _indexed(self, wanted: set[str] | None, damage: list[Damage]) -> Iterator[RawMessage]:
         assert self.summary is not None
         ids = {c.id for c in self.channels.values() if wanted is None or c.topic in wanted}
-        chunks = sorted((ci for ci in self.summary.chunk_indexes if _chunk_may_hold(ci, ids)),
-                        key=lambda c: (c.message_start_time, c.chunk_start_offset))
+        chunks = sorted(
+            (ci for ci in self.summary.chunk_indexes if _chunk_may_hold(ci, ids)),
+            key=lambda c: (c.message_start_time, c.chunk_start_offset),
+        )
         with open(self.path, "rb") as stream:
             yield from self.merge_chunks(stream, chunks, ids, damage)
 
-    def merge_chunks(self, stream: io.BufferedReader, chunks: list[ChunkIndex], ids: set[int],
-                     damage: list[Damage], seed: Iterable[RawMessage] = ()) -> Iterator[RawMessage]:
+    def merge_chunks(
+        self,
+        stream: io.BufferedReader,
+        chunks: list[ChunkIndex],
+        ids: set[int],
+        damage: list[Damage],
+        seed: Iterable[RawMessage] = (),
+    ) -> Iterator[RawMessage]:
         """The messages of `chunks` (sorted by start time) and `seed`, merged in log-time order.
 
         A chunk is loaded only when the merge reaches its start time, so memory holds about one
@@ -243,8 +259,9 @@ class McapFile:
             if heap:
                 yield heapq.heappop(heap)[2]
 
-    def _load_chunk(self, stream: io.BufferedReader, ci: ChunkIndex, ids: set[int],
-                    damage: list[Damage]) -> list[RawMessage]:
+    def _load_chunk(
+        self, stream: io.BufferedReader, ci: ChunkIndex, ids: set[int], damage: list[Damage]
+    ) -> list[RawMessage]:
         try:
             stream.seek(ci.chunk_start_offset)
             head = stream.read(9)
@@ -254,14 +271,22 @@ class McapFile:
             if ci.uncompressed_size > MAX_CHUNK_BYTES:
                 raise McapError(f"chunk claims {ci.uncompressed_size} bytes uncompressed")
             chunk = Chunk.read(ReadDataStream(stream))
-            if (chunk.uncompressed_size != ci.uncompressed_size or chunk.compression != ci.compression
-                    or chunk.message_start_time != ci.message_start_time
-                    or chunk.message_end_time != ci.message_end_time):
+            if (
+                chunk.uncompressed_size != ci.uncompressed_size
+                or chunk.compression != ci.compression
+                or chunk.message_start_time != ci.message_start_time
+                or chunk.message_end_time != ci.message_end_time
+            ):
                 raise McapError("chunk does not match its index")
             return self._chunk_messages(chunk, ids)
         except Exception as exc:  # noqa: BLE001 - damage: salvage the other chunks
-            damage.append(Damage(f"chunk at byte {ci.chunk_start_offset}: {_describe(exc)}",
-                                 ci.message_start_time, ci.message_end_time))
+            damage.append(
+                Damage(
+                    f"chunk at byte {ci.chunk_start_offset}: {_describe(exc)}",
+                    ci.message_start_time,
+                    ci.message_end_time,
+                )
+            )
             return []
 
     def _chunk_messages(self, chunk: Chunk, ids: set[int] | None) -> list[RawMessage]:
@@ -293,11 +318,18 @@ class McapFile:
                 except StopIteration:
                     return
                 except Exception as exc:  # noqa: BLE001 - truncation or structural damage
-                    damage.append(Damage(f"unreadable from about byte {stream.tell()}: {_describe(exc)}; "
-                                         "the rest of the file is lost", last_time, None, tail=True))
+                    damage.append(
+                        Damage(
+                            f"unreadable from about byte {stream.tell()}: {_describe(exc)}; "
+                            "the rest of the file is lost",
+                            last_time,
+                            None,
+                            tail=True,
+                        )
+                    )
                     return
                 if isinstance(rec, DataEnd):  # the summary section after it repeats the data section's
-                    return                    # records; read linearly, its copy is not trusted
+                    return  # records; read linearly, its copy is not trusted
                 for msg in self._linear_record(rec, wanted, damage):
                     last_time = msg.log_time if last_time is None else max(last_time, msg.log_time)
                     yield msg
@@ -313,13 +345,17 @@ class McapFile:
                     raise McapError(f"chunk claims {rec.uncompressed_size} bytes uncompressed")
                 msgs = self._chunk_messages(rec, None)
             except Exception as exc:  # noqa: BLE001
-                damage.append(Damage(f"chunk ({_describe(exc)})", rec.message_start_time, rec.message_end_time))
+                damage.append(
+                    Damage(f"chunk ({_describe(exc)})", rec.message_start_time, rec.message_end_time)
+                )
                 return []
             return [m for m in msgs if wanted is None or m.channel.topic in wanted]
         elif isinstance(rec, Message):
             ch = self.channels.get(rec.channel_id)
             if ch is None:
-                damage.append(Damage(f"message on unknown channel id {rec.channel_id}", rec.log_time, rec.log_time))
+                damage.append(
+                    Damage(f"message on unknown channel id {rec.channel_id}", rec.log_time, rec.log_time)
+                )
                 return []
             if wanted is None or ch.topic in wanted:
                 return [RawMessage(rec.log_time, ch, self.schemas.get(ch.schema_id), rec.data, self.index)]
@@ -343,8 +379,9 @@ def open_files(paths: Sequence[Path]) -> tuple[str, list[McapFile]]:
     return name, [McapFile.open(p, i) for i, p in enumerate(files)]
 
 
-def merged_messages(files: Sequence[McapFile], topics: Iterable[str] | None,
-                    damage: dict[int, list[Damage]] | None = None) -> Iterator[RawMessage]:
+def merged_messages(
+    files: Sequence[McapFile], topics: Iterable[str] | None, damage: dict[int, list[Damage]] | None = None
+) -> Iterator[RawMessage]:
     """Messages of all files on one timeline (log-time merge of the per-file streams).
 
     Damage found while reading file i is appended to damage[i].

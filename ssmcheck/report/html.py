@@ -37,6 +37,7 @@ FIGURES = {
 
 # --------------------------------------------------------------------------- formatting
 
+
 def fmt(value: Any, digits: int = 4) -> str:
     """A number for display: None/NaN -> "—", inf -> "∞", otherwise `digits` significant."""
     if value is None:
@@ -63,9 +64,13 @@ def fmt_p(value: Any) -> str:
 
 
 def _environment() -> jinja2.Environment:
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), autoescape=True,
-                             undefined=jinja2.StrictUndefined, trim_blocks=True,
-                             lstrip_blocks=True)
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
     env.filters["fmt"] = fmt
     env.filters["fmt_p"] = fmt_p
     env.globals["css"] = markupsafe.Markup((TEMPLATES / "_style.css").read_text(encoding="utf-8"))
@@ -89,6 +94,7 @@ def _rows(table: pd.DataFrame) -> list[dict[str, Any]]:
 
 # --------------------------------------------------------------------------- context
 
+
 def cell_parameters(result: RecordingResult) -> dict[str, Any]:
     """Safety parameters, robot, topics and the body-region limits in force."""
     cfg = result.config
@@ -97,14 +103,29 @@ def cell_parameters(result: RecordingResult) -> dict[str, Any]:
     strict = cfg.strictest_region() if "strictest" in used else None
     regions = []
     for i, (name, r) in enumerate(cfg.regions.items()):
-        labels = sorted(k for k, v in cfg.labels.items() if v == name or (v == "strictest" and name == strict))
-        regions.append({"name": name, "max_force": r.max_force, "spring_constant": r.spring_constant,
-                        "effective_mass": r.effective_mass, "C": float(c[i]), "mh_inv": float(mh[i]),
-                        "labels": ", ".join(str(k) for k in labels),
-                        "transient_allowed": r.transient_allowed})
+        labels = sorted(
+            k for k, v in cfg.labels.items() if v == name or (v == "strictest" and name == strict)
+        )
+        regions.append(
+            {
+                "name": name,
+                "max_force": r.max_force,
+                "spring_constant": r.spring_constant,
+                "effective_mass": r.effective_mass,
+                "C": float(c[i]),
+                "mh_inv": float(mh[i]),
+                "labels": ", ".join(str(k) for k in labels),
+                "transient_allowed": r.transient_allowed,
+            }
+        )
     resolved = cfg.resolved()
-    return {"safety": resolved["safety"], "robot": resolved["robot"], "topics": resolved["topics"],
-            "regions": regions, "ignore_labels": resolved["ignore_labels"]}
+    return {
+        "safety": resolved["safety"],
+        "robot": resolved["robot"],
+        "topics": resolved["topics"],
+        "regions": regions,
+        "ignore_labels": resolved["ignore_labels"],
+    }
 
 
 def comparison_context(df: pd.DataFrame) -> tuple[dict[str, Any], dict[str, dict[str, np.ndarray]]]:
@@ -119,8 +140,14 @@ def comparison_context(df: pd.DataFrame) -> tuple[dict[str, Any], dict[str, dict
         vals = deltas[row["name"]]
         row["min"] = float(vals.min()) if vals.size else None
         row["below_one"] = int((vals < 1 - 1e-12).sum())
-    ctx = {"deltas": delta_rows, "r": _rows(comp["r"]), "tool_speed": _rows(comp["tool_speed"]),
-           "tests": comp["tests"], "n_sampled": comp["n_sampled"], "period_ms": comp["period_s"] * 1000}
+    ctx = {
+        "deltas": delta_rows,
+        "r": _rows(comp["r"]),
+        "tool_speed": _rows(comp["tool_speed"]),
+        "tests": comp["tests"],
+        "n_sampled": comp["n_sampled"],
+        "period_ms": comp["period_s"] * 1000,
+    }
     return ctx, samples
 
 
@@ -140,18 +167,28 @@ def render_figures(result: RecordingResult, samples: dict[str, dict[str, np.ndar
     }
 
 
-def recording_context(result: RecordingResult, rec: dict[str, Any], verdict: dict[str, Any],
-                      figures: dict[str, bytes], comp: dict[str, Any]) -> dict[str, Any]:
+def recording_context(
+    result: RecordingResult,
+    rec: dict[str, Any],
+    verdict: dict[str, Any],
+    figures: dict[str, bytes],
+    comp: dict[str, Any],
+) -> dict[str, Any]:
     """Everything the recording template shows (comp: from comparison_context, {} if no cycle)."""
     status = int(rec["exit_status"])
     _, pfl_origin = plots.pfl_term(result.cycles, result.config.safety.stopping_time)
     return {
-        "rec": rec, "verdict": verdict, "status": status,
-        "verdict_text": VERDICT_TEXT[status], "verdict_class": VERDICT_CLASS[status],
+        "rec": rec,
+        "verdict": verdict,
+        "status": status,
+        "verdict_text": VERDICT_TEXT[status],
+        "verdict_class": VERDICT_CLASS[status],
         "exit_meaning": EXIT_MEANING[status],
         "cell": cell_parameters(result),
-        "figures": [{"key": k, "title": FIGURES[k], "src": _data_uri(v), "file": f"figures/{k}.png"}
-                    for k, v in figures.items()],
+        "figures": [
+            {"key": k, "title": FIGURES[k], "src": _data_uri(v), "file": f"figures/{k}.png"}
+            for k, v in figures.items()
+        ],
         "pfl_origin": pfl_origin,
         "regions": _breakdown(result.cycles, "body_region"),
         "segments": _breakdown(result.cycles, "segment"),
@@ -162,8 +199,14 @@ def recording_context(result: RecordingResult, rec: dict[str, Any], verdict: dic
 
 # --------------------------------------------------------------------------- writing
 
-def _write_recording(folder: Path, result: RecordingResult, rec: dict[str, Any],
-                     verdict: dict[str, Any], env: jinja2.Environment) -> None:
+
+def _write_recording(
+    folder: Path,
+    result: RecordingResult,
+    rec: dict[str, Any],
+    verdict: dict[str, Any],
+    env: jinja2.Environment,
+) -> None:
     (folder / "figures").mkdir(parents=True, exist_ok=True)
     if len(result.cycles):
         comp, samples = comparison_context(result.cycles)
@@ -173,19 +216,37 @@ def _write_recording(folder: Path, result: RecordingResult, rec: dict[str, Any],
     for key, png in figures.items():
         (folder / "figures" / f"{key}.png").write_bytes(png)
     write_cycles(folder / "cycles.csv", [result])
-    html = env.get_template("recording.html.j2").render(**recording_context(result, rec, verdict, figures, comp))
+    html = env.get_template("recording.html.j2").render(
+        **recording_context(result, rec, verdict, figures, comp)
+    )
     (folder / "index.html").write_text(html, encoding="utf-8")
 
 
-def _write_index(out: Path, results: list[RecordingResult], verdict: dict[str, Any],
-                 folders: list[str], env: jinja2.Environment) -> None:
+def _write_index(
+    out: Path,
+    results: list[RecordingResult],
+    verdict: dict[str, Any],
+    folders: list[str],
+    env: jinja2.Environment,
+) -> None:
     status = int(verdict["exit_status"])
-    entries = [{"rec": rec, "href": f"{folder}/index.html", "folder": folder,
-                "verdict_class": VERDICT_CLASS[int(rec["exit_status"])]}
-               for rec, folder in zip(verdict["recordings"], folders)]
+    entries = [
+        {
+            "rec": rec,
+            "href": f"{folder}/index.html",
+            "folder": folder,
+            "verdict_class": VERDICT_CLASS[int(rec["exit_status"])],
+        }
+        for rec, folder in zip(verdict["recordings"], folders)
+    ]
     html = env.get_template("index.html.j2").render(
-        verdict=verdict, status=status, verdict_text=VERDICT_TEXT[status],
-        verdict_class=VERDICT_CLASS[status], exit_meaning=EXIT_MEANING[status], entries=entries)
+        verdict=verdict,
+        status=status,
+        verdict_text=VERDICT_TEXT[status],
+        verdict_class=VERDICT_CLASS[status],
+        exit_meaning=EXIT_MEANING[status],
+        entries=entries,
+    )
     (out / "index.html").write_text(html, encoding="utf-8")
     write_cycles(out / "cycles.csv", results)
 

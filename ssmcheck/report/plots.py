@@ -8,7 +8,8 @@ plain text. PNG metadata carries no software version or time, so bytes repeat.
 from __future__ import annotations
 
 import io
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import matplotlib
 
@@ -33,8 +34,14 @@ RC = {
     "axes.spines.top": False,
     "axes.spines.right": False,
 }
-COLOURS = {"ok": "#3b6ea8", "violation": "#c62828", "unverifiable": "#9e9e9e",
-           "ssm": "#2e7d32", "pfl": "#ef6c00", "combined": "#3949ab"}
+COLOURS = {
+    "ok": "#3b6ea8",
+    "violation": "#c62828",
+    "unverifiable": "#9e9e9e",
+    "ssm": "#2e7d32",
+    "pfl": "#ef6c00",
+    "combined": "#3949ab",
+}
 MAX_BARS = 12
 
 
@@ -55,20 +62,34 @@ def _col(df: pd.DataFrame, name: str) -> np.ndarray:
     return df[name].to_numpy(dtype=float) if name in df else np.full(len(df), np.nan)
 
 
-def _shade(ax: Any, violations: Sequence[ViolationInterval],
-           unverifiable: Sequence[UnverifiableInterval], pad: float) -> None:
+def _shade(
+    ax: Any, violations: Sequence[ViolationInterval], unverifiable: Sequence[UnverifiableInterval], pad: float
+) -> None:
     """Violation intervals in red, unverifiable stretches hatched grey."""
     for i, v in enumerate(violations):
-        ax.axvspan(v.start_t - pad, v.end_t + pad, color=COLOURS["violation"], alpha=0.18, lw=0,
-                   label="violation interval" if i == 0 else None)
+        ax.axvspan(
+            v.start_t - pad,
+            v.end_t + pad,
+            color=COLOURS["violation"],
+            alpha=0.18,
+            lw=0,
+            label="violation interval" if i == 0 else None,
+        )
     for i, u in enumerate(unverifiable):
-        ax.axvspan(u.start_t, max(u.end_t, u.start_t + pad), facecolor="none",
-                   edgecolor=COLOURS["unverifiable"], hatch="///", lw=0,
-                   label="not verifiable" if i == 0 else None)
+        ax.axvspan(
+            u.start_t,
+            max(u.end_t, u.start_t + pad),
+            facecolor="none",
+            edgecolor=COLOURS["unverifiable"],
+            hatch="///",
+            lw=0,
+            label="not verifiable" if i == 0 else None,
+        )
 
 
-def timeline(df: pd.DataFrame, violations: Sequence[ViolationInterval],
-             unverifiable: Sequence[UnverifiableInterval]) -> bytes:
+def timeline(
+    df: pd.DataFrame, violations: Sequence[ViolationInterval], unverifiable: Sequence[UnverifiableInterval]
+) -> bytes:
     """Utilisation (combined, measured) and minimum distance over time [s]."""
     with matplotlib.rc_context(RC):
         fig, (ax_u, ax_d) = _figure(9.0, 5.2, 2, 1, sharex=True)
@@ -77,15 +98,32 @@ def timeline(df: pd.DataFrame, violations: Sequence[ViolationInterval],
         finite = u[np.isfinite(u)]
         top = max(1.25, float(finite.max()) * 1.08) if finite.size else 1.25
         _shade(ax_u, violations, unverifiable, pad)
-        ax_u.plot(t, np.where(np.isinf(u), np.nan, u), color=COLOURS["combined"], lw=1,
-                  label="utilisation (checked velocity)")
+        ax_u.plot(
+            t,
+            np.where(np.isinf(u), np.nan, u),
+            color=COLOURS["combined"],
+            lw=1,
+            label="utilisation (checked velocity)",
+        )
         um = _col(df, "utilisation_measured")
         if np.isfinite(um).any():
-            ax_u.plot(t, np.where(np.isinf(um), np.nan, um), color=COLOURS["pfl"], lw=0.8,
-                      ls="--", label="utilisation (measured velocity)")
+            ax_u.plot(
+                t,
+                np.where(np.isinf(um), np.nan, um),
+                color=COLOURS["pfl"],
+                lw=0.8,
+                ls="--",
+                label="utilisation (measured velocity)",
+            )
         if np.isinf(u).any():
-            ax_u.plot(t[np.isinf(u)], np.full(int(np.isinf(u).sum()), top * 0.97), "v",
-                      color=COLOURS["violation"], ms=5, label="infinite (allowed speed 0)")
+            ax_u.plot(
+                t[np.isinf(u)],
+                np.full(int(np.isinf(u).sum()), top * 0.97),
+                "v",
+                color=COLOURS["violation"],
+                ms=5,
+                label="infinite (allowed speed 0)",
+            )
         ax_u.axhline(1.0, color=COLOURS["violation"], lw=1, ls=":", label="bound (1)")
         ax_u.set_ylim(0, top)
         ax_u.set_ylabel("utilisation v/allowed [-]")
@@ -131,18 +169,36 @@ def speed_distance(df: pd.DataFrame, stopping_time: float) -> bytes:
         status = df["status"].astype(str).to_numpy() if "status" in df else np.array([""] * len(df))
         for name in ("ok", "violation"):
             m = (status == name) & np.isfinite(x) & np.isfinite(v)
-            ax.plot(x[m], v[m], ".", ms=3 if name == "ok" else 5, color=COLOURS[name],
-                    alpha=0.6 if name == "ok" else 0.9, label=f"{name} cycles", ls="none")
+            ax.plot(
+                x[m],
+                v[m],
+                ".",
+                ms=3 if name == "ok" else 5,
+                color=COLOURS[name],
+                alpha=0.6 if name == "ok" else 0.9,
+                label=f"{name} cycles",
+                ls="none",
+            )
         finite_x = x[np.isfinite(x)]
         xmax = max(float(finite_x.max()) * 1.05, 0.1) if finite_x.size else 1.0
         grid = np.linspace(0, xmax, 200)
         ax.plot(grid, grid / stopping_time, color=COLOURS["ssm"], lw=1.5, label="SSM: d/Tₛ")
         term, origin = pfl_term(df, stopping_time)
         if term is not None:
-            ax.plot(grid, np.full_like(grid, term), color=COLOURS["pfl"], lw=1.5,
-                    label=f"PFL: C·√(m_R⁻¹+m_H⁻¹)\n= {term:.3g} m/s")
-            ax.plot(grid, grid / stopping_time + term, color=COLOURS["combined"], lw=2,
-                    label="combined: d/Tₛ + PFL")
+            ax.plot(
+                grid,
+                np.full_like(grid, term),
+                color=COLOURS["pfl"],
+                lw=1.5,
+                label=f"PFL: C·√(m_R⁻¹+m_H⁻¹)\n= {term:.3g} m/s",
+            )
+            ax.plot(
+                grid,
+                grid / stopping_time + term,
+                color=COLOURS["combined"],
+                lw=2,
+                label="combined: d/Tₛ + PFL",
+            )
         finite_v = v[np.isfinite(v)]
         vmax = max(float(finite_v.max()) if finite_v.size else 0.0, (term or 0.0) * 1.5, 0.1)
         ax.set_ylim(min(0.0, float(finite_v.min()) if finite_v.size else 0.0), vmax * 1.1)
@@ -160,12 +216,14 @@ def breakdown_table(df: pd.DataFrame, by: str) -> pd.DataFrame:
     if keyed.empty:
         return pd.DataFrame(columns=["cycles", "violations", "max_utilisation", "min_margin"])
     g = keyed.groupby(keyed[by].astype(str), sort=True)
-    out = pd.DataFrame({
-        "cycles": g.size(),
-        "violations": g["status"].apply(lambda s: int((s == "violation").sum())),
-        "max_utilisation": g["utilisation"].max(),
-        "min_margin": g["margin"].min() if "margin" in keyed else np.nan,
-    })
+    out = pd.DataFrame(
+        {
+            "cycles": g.size(),
+            "violations": g["status"].apply(lambda s: int((s == "violation").sum())),
+            "max_utilisation": g["utilisation"].max(),
+            "min_margin": g["margin"].min() if "margin" in keyed else np.nan,
+        }
+    )
     return out.sort_values(["max_utilisation", "cycles"], ascending=[False, False], kind="stable")
 
 
@@ -177,12 +235,10 @@ def _bars(ax: Any, table: pd.DataFrame, title: str) -> None:
     shown = np.where(np.isinf(vals), cap, vals)
     colours = [COLOURS["violation"] if v > 1 + 1e-9 else COLOURS["ok"] for v in vals]
     labels = [str(k) if len(str(k)) <= 32 else str(k)[:29] + "..." for k in table.index]
-    ax.barh(np.arange(len(table)), shown, color=colours,
-            hatch=["//" if np.isinf(v) else "" for v in vals])
+    ax.barh(np.arange(len(table)), shown, color=colours, hatch=["//" if np.isinf(v) else "" for v in vals])
     ax.set_yticks(np.arange(len(table)), labels)
     for i, (v, n) in enumerate(zip(vals, table["cycles"])):
-        ax.text(shown[i], i, f" {'inf' if np.isinf(v) else f'{v:.3f}'} ({n} cycles)",
-                va="center", fontsize=7)
+        ax.text(shown[i], i, f" {'inf' if np.isinf(v) else f'{v:.3f}'} ({n} cycles)", va="center", fontsize=7)
     ax.axvline(1.0, color=COLOURS["violation"], ls=":", lw=1)
     ax.set_xlim(0, cap * 1.9)
     ax.set_xlabel("peak utilisation [-]")
@@ -211,8 +267,9 @@ def comparison(samples: dict[str, dict[str, np.ndarray]]) -> bytes:
         for ax, (metric, per) in zip(axes, samples.items()):
             names = list(per)
             data = [per[n] if per[n].size else np.array([np.nan]) for n in names]
-            bp = ax.boxplot(data, tick_labels=names, showfliers=False, patch_artist=True,
-                            medianprops={"color": "black"})
+            bp = ax.boxplot(
+                data, tick_labels=names, showfliers=False, patch_artist=True, medianprops={"color": "black"}
+            )
             for patch, key in zip(bp["boxes"], ("ssm", "pfl", "combined")):
                 patch.set_facecolor(COLOURS[key])
                 patch.set_alpha(0.45)

@@ -21,8 +21,9 @@ CRITERIA = {"SSM only": "delta_ssm", "PFL only": "delta_pfl", "combined": "delta
 TABLE_ONE_COLUMNS = ("mean", "std", "p25", "p75", "max", "n")
 
 
-def sample_every(df: pd.DataFrame, period_s: float = 0.12, *, time_col: str = "t",
-                 group_col: str = "log") -> pd.DataFrame:
+def sample_every(
+    df: pd.DataFrame, period_s: float = 0.12, *, time_col: str = "t", group_col: str = "log"
+) -> pd.DataFrame:
     """Rows at least `period_s` [s] apart in `time_col`, greedily from the first, per log.
 
     Rows without a finite time are dropped. The result keeps the original index and order
@@ -107,14 +108,27 @@ def comparison(df: pd.DataFrame, period_s: float = 0.12) -> dict[str, Any]:
     """
     checked = df[df["status"].isin(["ok", "violation"])] if "status" in df else df
     sampled = sample_every(checked, period_s)
-    out: dict[str, Any] = {"deltas": table_one(delta_samples(checked)), "n_sampled": len(sampled),
-                           "period_s": period_s, "tests": []}
+    out: dict[str, Any] = {
+        "deltas": table_one(delta_samples(checked)),
+        "n_sampled": len(sampled),
+        "period_s": period_s,
+        "tests": [],
+    }
     for metric in ("r", "tool_speed"):
         samples = criterion_samples(sampled, metric)
         out[metric] = table_one(samples)
         for other in ("SSM only", "PFL only"):
             u, p, a = mann_whitney_greater(samples["combined"], samples[other])
-            out["tests"].append({"metric": metric, "greater": "combined", "than": other,
-                                 "U": u, "p": p, "effect_size": a,
-                                 "n_a": samples["combined"].size, "n_b": samples[other].size})
+            out["tests"].append(
+                {
+                    "metric": metric,
+                    "greater": "combined",
+                    "than": other,
+                    "U": u,
+                    "p": p,
+                    "effect_size": a,
+                    "n_a": samples["combined"].size,
+                    "n_b": samples[other].size,
+                }
+            )
     return out

@@ -7,8 +7,8 @@ an infinite utilisation is written `inf`.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 import pandas as pd
 
@@ -17,9 +17,24 @@ from ..errors import UsageError
 
 #: CONTRACT §5 columns, in the contract's order; they come first in every table.
 CONTRACT_COLUMNS = (
-    "log", "t", "stamp_ns", "status", "delta", "utilisation", "margin", "min_distance",
-    "segment", "body_region", "delta_ssm", "delta_pfl", "utilisation_measured",
-    "delta_applied", "r", "n_points", "n_dropped", "reason",
+    "log",
+    "t",
+    "stamp_ns",
+    "status",
+    "delta",
+    "utilisation",
+    "margin",
+    "min_distance",
+    "segment",
+    "body_region",
+    "delta_ssm",
+    "delta_pfl",
+    "utilisation_measured",
+    "delta_applied",
+    "r",
+    "n_points",
+    "n_dropped",
+    "reason",
 )
 
 INT_COLUMNS = ("cycle", "stamp_ns", "n_points", "n_dropped")
@@ -62,8 +77,9 @@ def write_cycles(path: str | Path, results: list[RecordingResult]) -> None:
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
-        raise UsageError(f"the cycles table must end in .csv or .parquet, not {path.suffix or '(none)'!r}",
-                         file=str(path))
+        raise UsageError(
+            f"the cycles table must end in .csv or .parquet, not {path.suffix or '(none)'!r}", file=str(path)
+        )
     df = cycles_table(results)
     try:
         if suffix == ".csv":

@@ -10,9 +10,10 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
+from collections.abc import Iterable
 from importlib import metadata, resources
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -55,6 +56,7 @@ DEPENDENCIES = {
 
 # --------------------------------------------------------------------------- exit status
 
+
 def combine_exit_status(statuses: Iterable[int]) -> int:
     """The most severe status: 2, then 1, then 3, then 0 (0 for an empty list)."""
     present = {int(s) for s in statuses}
@@ -85,6 +87,7 @@ def recording_exit_status(result: RecordingResult) -> int:
 
 
 # --------------------------------------------------------------------------- JSON values
+
 
 def _number(value: Any) -> Any:
     """A JSON-safe number: inf -> "inf", -inf -> "-inf", NaN/None -> None, numpy -> Python."""
@@ -132,6 +135,7 @@ def _int(value: Any) -> int | None:
 
 # --------------------------------------------------------------------------- pieces
 
+
 def dependency_versions() -> dict[str, str | None]:
     """Installed versions of the tool and its dependencies (None when not installed)."""
     out: dict[str, str | None] = {}
@@ -167,19 +171,27 @@ def _worst(result: RecordingResult) -> dict[str, Any] | None:
 
 def _violation(v: ViolationInterval) -> dict[str, Any]:
     return {
-        "start_t": _number(v.start_t), "end_t": _number(v.end_t),
-        "start_ns": int(v.start_ns), "end_ns": int(v.end_ns),
-        "duration": _number(v.duration), "n_cycles": int(v.n_cycles),
-        "peak_utilisation": _number(v.peak_utilisation), "peak_t": _number(v.peak_t),
-        "segment": str(v.segment), "body_region": str(v.body_region),
+        "start_t": _number(v.start_t),
+        "end_t": _number(v.end_t),
+        "start_ns": int(v.start_ns),
+        "end_ns": int(v.end_ns),
+        "duration": _number(v.duration),
+        "n_cycles": int(v.n_cycles),
+        "peak_utilisation": _number(v.peak_utilisation),
+        "peak_t": _number(v.peak_t),
+        "segment": str(v.segment),
+        "body_region": str(v.body_region),
     }
 
 
 def _unverifiable(u: UnverifiableInterval) -> dict[str, Any]:
     return {
-        "start_t": _number(u.start_t), "end_t": _number(u.end_t),
-        "start_ns": int(u.start_ns), "end_ns": int(u.end_ns),
-        "duration": _number(u.end_t - u.start_t), "n_cycles": int(u.n_cycles),
+        "start_t": _number(u.start_t),
+        "end_t": _number(u.end_t),
+        "start_ns": int(u.start_ns),
+        "end_ns": int(u.end_ns),
+        "duration": _number(u.end_t - u.start_t),
+        "n_cycles": int(u.n_cycles),
         "reason": str(u.reason),
     }
 
@@ -208,9 +220,14 @@ def productivity(result: RecordingResult) -> dict[str, Any] | None:
     nominal = np.minimum(df["delta_nominal"].to_numpy(dtype=float), 1.0)
     both = ~np.isnan(applied) & ~np.isnan(nominal)
     if not both.any():
-        return {"cycles": 0, "mean_delta_applied": None, "mean_delta_nominal": None,
-                "mean_speed_given_away": None, "max_speed_given_away": None,
-                "cycles_giving_away": 0}
+        return {
+            "cycles": 0,
+            "mean_delta_applied": None,
+            "mean_delta_nominal": None,
+            "mean_speed_given_away": None,
+            "max_speed_given_away": None,
+            "cycles_giving_away": 0,
+        }
     gap = np.maximum(nominal[both] - applied[both], 0.0)
     return {
         "cycles": int(both.sum()),
@@ -228,13 +245,11 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
     info, cfg = result.info, result.config
     return {
         "name": str(result.name),
-        "files": [{"path": str(f.path), "size": int(f.size), "sha256": str(f.sha256)}
-                  for f in info.files],
+        "files": [{"path": str(f.path), "size": int(f.size), "sha256": str(f.sha256)} for f in info.files],
         "config": jsonable(cfg.resolved()),
         "config_sha256": cfg.sha256(),
         "config_path": str(cfg.path) if cfg.path else None,
-        "model": {"sha256": str(result.model_sha256),
-                  "summary": jsonable(dict(result.model_summary or {}))},
+        "model": {"sha256": str(result.model_sha256), "summary": jsonable(dict(result.model_summary or {}))},
         "velocity_source": str(info.velocity_source),
         "measured_velocity_checked": bool(info.has_measured_velocity),
         "scaling_topic": bool(info.has_scaling),
@@ -243,8 +258,7 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "counts": {k: int(v) for k, v in result.counts().items()},
         "worst_cycle": _worst(result),
         "max_utilisation_measured": _column_stat(result.cycles, "utilisation_measured", "max"),
-        "min_delta": {c: _column_stat(result.cycles, c, "min")
-                      for c in ("delta", "delta_ssm", "delta_pfl")},
+        "min_delta": {c: _column_stat(result.cycles, c, "min") for c in ("delta", "delta_ssm", "delta_pfl")},
         "violations": [_violation(v) for v in result.violations],
         "unverifiable": [_unverifiable(u) for u in result.unverifiable],
         "productivity": productivity(result),
@@ -265,8 +279,10 @@ def _totals(recordings: list[dict[str, Any]]) -> dict[str, int]:
 
 # --------------------------------------------------------------------------- public API
 
-def build_verdict(results: list[RecordingResult], *, command: list[str] | None = None,
-                  include_time: bool = False) -> dict[str, Any]:
+
+def build_verdict(
+    results: list[RecordingResult], *, command: list[str] | None = None, include_time: bool = False
+) -> dict[str, Any]:
     """The whole verdict document for the audited recordings (one entry each, in order).
 
     command: the command line to record (None: not recorded). include_time: add a
@@ -280,8 +296,10 @@ def build_verdict(results: list[RecordingResult], *, command: list[str] | None =
         "tool": {"name": "ssmcheck", "version": versions["ssmcheck"]},
         "dependencies": versions,
         "command": [str(c) for c in command] if command is not None else None,
-        "criterion": ("combined SSM+PFL bound of Lucci et al. (RA-L 2020) with ISO/TS 15066 "
-                      "Annex A quasi-static force limits"),
+        "criterion": (
+            "combined SSM+PFL bound of Lucci et al. (RA-L 2020) with ISO/TS 15066 "
+            "Annex A quasi-static force limits"
+        ),
         "recordings": recordings,
         "totals": _totals(recordings),
         "verdict": VERDICT_TEXT[status],
@@ -289,15 +307,14 @@ def build_verdict(results: list[RecordingResult], *, command: list[str] | None =
         "exit_meaning": EXIT_MEANING[status],
     }
     if include_time:
-        now = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0)
+        now = _dt.datetime.now(_dt.UTC).replace(microsecond=0)
         verdict["generated_at"] = now.isoformat().replace("+00:00", "Z")
     return verdict
 
 
 def dumps(verdict: dict[str, Any]) -> str:
     """Canonical JSON text: sorted keys, 2-space indent, no NaN, trailing newline."""
-    return json.dumps(jsonable(verdict), sort_keys=True, indent=2, ensure_ascii=False,
-                      allow_nan=False) + "\n"
+    return json.dumps(jsonable(verdict), sort_keys=True, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
 
 
 def write_verdict(path: str | Path, verdict: dict[str, Any]) -> None:
@@ -307,8 +324,11 @@ def write_verdict(path: str | Path, verdict: dict[str, Any]) -> None:
 
 def load_schema() -> dict[str, Any]:
     """The verdict JSON Schema (2020-12), from the installed package."""
-    text = resources.files("ssmcheck.report").joinpath("templates/verdict.schema.json").read_text(
-        encoding="utf-8")
+    text = (
+        resources.files("ssmcheck.report")
+        .joinpath("templates/verdict.schema.json")
+        .read_text(encoding="utf-8")
+    )
     return json.loads(text)
 
 
@@ -317,5 +337,4 @@ def validate_verdict(verdict: dict[str, Any]) -> None:
     import jsonschema
 
     data = json.loads(dumps(verdict))
-    jsonschema.Draft202012Validator(load_schema(),
-                                    format_checker=jsonschema.FormatChecker()).validate(data)
+    jsonschema.Draft202012Validator(load_schema(), format_checker=jsonschema.FormatChecker()).validate(data)

@@ -7,8 +7,7 @@ import rerun.blueprint as rrb
 
 def default_blueprint() -> rrb.Blueprint:
     """3D view (robot, segments, human cloud, binding pair) left; plots and events right."""
-    cell = rrb.Spatial3DView(name="cell", origin="/",
-                             contents=["+ /**", "- /metrics/**", "- /events/**"])
+    cell = rrb.Spatial3DView(name="cell", origin="/", contents=["+ /**", "- /metrics/**", "- /events/**"])
     plots = rrb.Vertical(
         rrb.TimeSeriesView(name="δ (combined, SSM, PFL)", origin="/metrics/delta"),
         rrb.TimeSeriesView(name="utilisation (limit 1)", origin="/metrics/utilisation"),

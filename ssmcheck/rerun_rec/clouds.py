@@ -9,8 +9,8 @@ look-ahead buffer of `window_ns` until a later violation can no longer reach the
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 
@@ -62,8 +62,12 @@ class CloudSelector:
     AUTO_FULL_CYCLES). max_points: at most N points per cloud away from violations (None: all).
     """
 
-    def __init__(self, cloud_every: int | None = None, max_points: int | None = None,
-                 window_ns: int = DEFAULT_WINDOW_NS) -> None:
+    def __init__(
+        self,
+        cloud_every: int | None = None,
+        max_points: int | None = None,
+        window_ns: int = DEFAULT_WINDOW_NS,
+    ) -> None:
         if cloud_every is not None and cloud_every < 1:
             raise ValueError("cloud_every must be >= 1")
         if max_points is not None and max_points < 1:
@@ -75,8 +79,9 @@ class CloudSelector:
         self._last_violation_ns: int | None = None
         self._seen = 0
 
-    def push(self, cycle: int, stamp_ns: int, points: np.ndarray, region: np.ndarray,
-             violation: bool) -> Iterator[CloudDecision]:
+    def push(
+        self, cycle: int, stamp_ns: int, points: np.ndarray, region: np.ndarray, violation: bool
+    ) -> Iterator[CloudDecision]:
         """Add one cycle's cloud; yield the decisions that became final."""
         stamp_ns = int(stamp_ns)
         if violation:
@@ -111,4 +116,3 @@ class CloudSelector:
         if idx is None:
             return CloudDecision(p.cycle, p.stamp_ns, p.points, p.region, True)
         return CloudDecision(p.cycle, p.stamp_ns, p.points[idx], p.region[idx], False)
-

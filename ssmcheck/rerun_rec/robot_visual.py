@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -72,11 +73,14 @@ class RobotVisual:
         try:
             with _package_path(list(getattr(model, "package_dirs", None) or [])):
                 tree = rru.UrdfTree.from_file_path(str(urdf), ROBOT_ENTITY)
-                chunks = [c for c in tree.stream().to_chunks()
-                          if "/collision_geometries/" not in c.entity_path]
+                chunks = [
+                    c for c in tree.stream().to_chunks() if "/collision_geometries/" not in c.entity_path
+                ]
         except Exception as exc:  # rerun's importer: any failure means "segments only"
-            self.notes.append(f"URDF meshes not shown ({exc.__class__.__name__}: {exc}); "
-                              "the robot is shown by its checked segments only")
+            self.notes.append(
+                f"URDF meshes not shown ({exc.__class__.__name__}: {exc}); "
+                "the robot is shown by its checked segments only"
+            )
             self._connect(self.base_frame)
             return
         self.tree = tree
@@ -86,8 +90,9 @@ class RobotVisual:
         links = {j.child_link for j in tree.joints()} | {tree.root_link().name}
         self._connect(tree.root_link().name)
         if self.base_frame not in links:
-            self.notes.append(f"base frame {self.base_frame!r} is not a URDF link: the cell is "
-                              "drawn at the URDF root")
+            self.notes.append(
+                f"base frame {self.base_frame!r} is not a URDF link: the cell is drawn at the URDF root"
+            )
             self._connect(self.base_frame, entity=f"{ROBOT_ENTITY}/base_frame")
 
     def _count_geometry(self, chunks: list[Any]) -> int:
@@ -98,19 +103,24 @@ class RobotVisual:
                 continue
             visual.add(c.entity_path)
             names = c.to_record_batch().schema.names
-            if any(n.startswith(("Asset3D:blob", "Boxes3D:", "Capsules3D:", "Ellipsoids3D:",
-                                 "Cylinders3D:", "Mesh3D:")) for n in names):
+            if any(
+                n.startswith(
+                    ("Asset3D:blob", "Boxes3D:", "Capsules3D:", "Ellipsoids3D:", "Cylinders3D:", "Mesh3D:")
+                )
+                for n in names
+            ):
                 shown.add(c.entity_path)
         missing = len(visual - shown)
         if missing:
-            self.notes.append(f"{missing} of {len(visual)} URDF visual meshes could not be "
-                              "resolved (package:// not found) and are not shown")
+            self.notes.append(
+                f"{missing} of {len(visual)} URDF visual meshes could not be "
+                "resolved (package:// not found) and are not shown"
+            )
         return len(shown)
 
     def _connect(self, frame: str, entity: str = ROBOT_ENTITY) -> None:
         """Identity link from the viewer's root frame to `frame` (static)."""
-        self.rec.log(entity, rr.Transform3D(parent_frame=ROOT_FRAME, child_frame=frame),
-                     static=True)
+        self.rec.log(entity, rr.Transform3D(parent_frame=ROOT_FRAME, child_frame=frame), static=True)
 
     # ----------------------------------------------------------------- per cycle
     def add(self, cycle_index: int, stamp_ns: int, values: Mapping[str, float] | None) -> None:
@@ -144,6 +154,7 @@ class RobotVisual:
         ]
         for k, joint in enumerate(self._joints):
             columns = joint.compute_transform_columns(values[:, k].tolist(), clamp=False)
-            rr.send_columns(f"{JOINTS_ENTITY}/{joint.name}", indexes=indexes, columns=columns,
-                            recording=self.rec)
+            rr.send_columns(
+                f"{JOINTS_ENTITY}/{joint.name}", indexes=indexes, columns=columns, recording=self.rec
+            )
         self._stamps, self._cycles, self._values = [], [], []

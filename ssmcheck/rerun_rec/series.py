@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -47,8 +48,7 @@ class SeriesBuffer:
         self._values: dict[str, list[float]] = {e: [] for e in SERIES}
         for entity, (_, name, color) in SERIES.items():
             rec.log(entity, rr.SeriesLines(names=name, colors=[color]), static=True)
-        rec.log(LIMIT_ENTITY, rr.SeriesLines(names="limit 1", colors=[(120, 120, 120)]),
-                static=True)
+        rec.log(LIMIT_ENTITY, rr.SeriesLines(names="limit 1", colors=[(120, 120, 120)]), static=True)
 
     def add(self, cycle_index: int, stamp_ns: int, row: Mapping[str, Any]) -> None:
         self._stamps.append(int(stamp_ns))
@@ -68,11 +68,17 @@ class SeriesBuffer:
             rr.TimeColumn("cycle", sequence=np.array(self._cycles, dtype=np.int64)),
         ]
         for entity, values in self._values.items():
-            rr.send_columns(entity, indexes=indexes,
-                            columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)),
-                            recording=self.rec)
-        rr.send_columns(LIMIT_ENTITY, indexes=indexes,
-                        columns=rr.Scalars.columns(scalars=np.ones(len(self._stamps))),
-                        recording=self.rec)
+            rr.send_columns(
+                entity,
+                indexes=indexes,
+                columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)),
+                recording=self.rec,
+            )
+        rr.send_columns(
+            LIMIT_ENTITY,
+            indexes=indexes,
+            columns=rr.Scalars.columns(scalars=np.ones(len(self._stamps))),
+            recording=self.rec,
+        )
         self._stamps, self._cycles = [], []
         self._values = {e: [] for e in SERIES}

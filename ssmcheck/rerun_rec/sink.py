@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import math
 import uuid
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -80,9 +81,17 @@ class RerunSink:
     cycle are always kept whole [s].
     """
 
-    def __init__(self, path: Path, cfg: CellConfig, model: Any, *, cloud_every: int | None = None,
-                 max_points: int | None = None, recording_name: str = "ssmcheck audit",
-                 violation_window: float = DEFAULT_WINDOW_NS * 1e-9) -> None:
+    def __init__(
+        self,
+        path: Path,
+        cfg: CellConfig,
+        model: Any,
+        *,
+        cloud_every: int | None = None,
+        max_points: int | None = None,
+        recording_name: str = "ssmcheck audit",
+        violation_window: float = DEFAULT_WINDOW_NS * 1e-9,
+    ) -> None:
         self.path = Path(path)
         if not self.path.parent.is_dir():
             raise UsageError("the directory for the recording does not exist", file=str(self.path))
@@ -149,8 +158,10 @@ class RerunSink:
             if i < len(colors):
                 colors[i] = utilisation_colors(np.array([self._util(row)]))[0]
         labels = self.segment_labels if len(self.segment_labels) == len(strips) else None
-        self.rec.log(SEGMENTS, rr.LineStrips3D(strips, colors=colors, radii=SEGMENT_RADIUS,
-                                               labels=labels, show_labels=False))
+        self.rec.log(
+            SEGMENTS,
+            rr.LineStrips3D(strips, colors=colors, radii=SEGMENT_RADIUS, labels=labels, show_labels=False),
+        )
 
     @staticmethod
     def _util(row: Mapping[str, Any]) -> float:
@@ -168,16 +179,33 @@ class RerunSink:
         human = np.asarray(human, dtype=float).reshape(3)
         link = np.asarray(link, dtype=float).reshape(3)
         u = self._util(row)
-        label = (f"u={_fmt(u)} margin={_fmt(row.get('margin'))} m/s "
-                 f"{row.get('segment') or ''} -> {row.get('body_region') or ''}").strip()
-        self.rec.log(BINDING, rr.Arrows3D(origins=[link], vectors=[human - link],
-                                          colors=utilisation_colors(np.array([u])),
-                                          radii=ARROW_RADIUS, labels=[label],
-                                          show_labels=not violation))
+        label = (
+            f"u={_fmt(u)} margin={_fmt(row.get('margin'))} m/s "
+            f"{row.get('segment') or ''} -> {row.get('body_region') or ''}"
+        ).strip()
+        self.rec.log(
+            BINDING,
+            rr.Arrows3D(
+                origins=[link],
+                vectors=[human - link],
+                colors=utilisation_colors(np.array([u])),
+                radii=ARROW_RADIUS,
+                labels=[label],
+                show_labels=not violation,
+            ),
+        )
         if violation:
-            self.rec.log(VIOLATION, rr.Arrows3D(origins=[link], vectors=[human - link],
-                                                colors=[VIOLATION_RED], radii=VIOLATION_RADIUS,
-                                                labels=[f"VIOLATION {label}"], show_labels=True))
+            self.rec.log(
+                VIOLATION,
+                rr.Arrows3D(
+                    origins=[link],
+                    vectors=[human - link],
+                    colors=[VIOLATION_RED],
+                    radii=VIOLATION_RADIUS,
+                    labels=[f"VIOLATION {label}"],
+                    show_labels=True,
+                ),
+            )
             self._in_violation = True
         else:
             self._end_violation()
@@ -217,20 +245,33 @@ class RerunSink:
         start = first if first is not None else 0
         for k, v in enumerate(result.violations, 1):
             self.rec.set_time("stamp", timestamp=_stamp(v.start_ns))
-            self.rec.log(EV_VIOLATIONS, rr.TextLog(
-                f"violation {k}: t={v.start_t:.3f}–{v.end_t:.3f} s ({v.n_cycles} cycles), "
-                f"peak utilisation {_fmt(v.peak_utilisation)} at t={v.peak_t:.3f} s, "
-                f"segment {v.segment}, body region {v.body_region}", level=rr.TextLogLevel.WARN))
+            self.rec.log(
+                EV_VIOLATIONS,
+                rr.TextLog(
+                    f"violation {k}: t={v.start_t:.3f}–{v.end_t:.3f} s ({v.n_cycles} cycles), "
+                    f"peak utilisation {_fmt(v.peak_utilisation)} at t={v.peak_t:.3f} s, "
+                    f"segment {v.segment}, body region {v.body_region}",
+                    level=rr.TextLogLevel.WARN,
+                ),
+            )
         for u in result.unverifiable:
             self.rec.set_time("stamp", timestamp=_stamp(u.start_ns))
-            self.rec.log(EV_UNVERIFIABLE, rr.TextLog(
-                f"unverifiable t={u.start_t:.3f}–{u.end_t:.3f} s ({u.n_cycles} cycles): {u.reason}",
-                level=rr.TextLogLevel.WARN))
+            self.rec.log(
+                EV_UNVERIFIABLE,
+                rr.TextLog(
+                    f"unverifiable t={u.start_t:.3f}–{u.end_t:.3f} s ({u.n_cycles} cycles): {u.reason}",
+                    level=rr.TextLogLevel.WARN,
+                ),
+            )
         self.rec.set_time("stamp", timestamp=_stamp(start))
         counts = result.counts()
         summary = ", ".join(f"{k} {v}" for k, v in counts.items())
-        self.rec.log(EV_RECORDING, rr.TextLog(
-            f"{result.name}: exit status {result.exit_status}; {summary}", level=rr.TextLogLevel.INFO))
+        self.rec.log(
+            EV_RECORDING,
+            rr.TextLog(
+                f"{result.name}: exit status {result.exit_status}; {summary}", level=rr.TextLogLevel.INFO
+            ),
+        )
         for text in result.info.damage:
             self.rec.log(EV_RECORDING, rr.TextLog(f"damage: {text}", level=rr.TextLogLevel.ERROR))
         for text in list(result.assumptions) + self.notes:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import rerun as rr
@@ -35,10 +35,12 @@ def region_color(name: str, index: int) -> tuple[int, int, int]:
 
 def annotation_context(region_names: Sequence[str]) -> rr.AnnotationContext:
     """class id = region index (CellConfig.region_names() order) -> label and colour."""
-    return rr.AnnotationContext([
-        rr.AnnotationInfo(id=i, label=name, color=region_color(name, i))
-        for i, name in enumerate(region_names)
-    ])
+    return rr.AnnotationContext(
+        [
+            rr.AnnotationInfo(id=i, label=name, color=region_color(name, i))
+            for i, name in enumerate(region_names)
+        ]
+    )
 
 
 def utilisation_colors(util: np.ndarray) -> np.ndarray:

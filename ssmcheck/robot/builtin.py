@@ -50,8 +50,9 @@ def share_dir() -> Path:
         share = root / "cmeel.prefix" / "share"
         if (share / "example-robot-data" / "robots").is_dir():
             return share
-    raise ModelError(f"the {DISTRIBUTION} package is not installed (pip install {DISTRIBUTION})",
-                     where="robot.builtin")
+    raise ModelError(
+        f"the {DISTRIBUTION} package is not installed (pip install {DISTRIBUTION})", where="robot.builtin"
+    )
 
 
 def version() -> str | None:
@@ -65,10 +66,16 @@ def version() -> str | None:
 def builtin_urdf_path(name: str, *, file: str | None = None) -> Path:
     """URDF path of a built-in robot; ConfigError for an unknown name."""
     if name not in BUILTIN_URDFS:
-        raise ConfigError(f"unknown built-in robot {name!r} (known: {', '.join(BUILTIN_URDFS)})",
-                          file=file, where="robot.builtin")
+        raise ConfigError(
+            f"unknown built-in robot {name!r} (known: {', '.join(BUILTIN_URDFS)})",
+            file=file,
+            where="robot.builtin",
+        )
     path = share_dir() / "example-robot-data" / "robots" / BUILTIN_URDFS[name]
     if not path.is_file():
-        raise ModelError(f"built-in robot {name!r}: {path} is missing from {DISTRIBUTION}",
-                         file=file, where="robot.builtin")
+        raise ModelError(
+            f"built-in robot {name!r}: {path} is missing from {DISTRIBUTION}",
+            file=file,
+            where="robot.builtin",
+        )
     return path

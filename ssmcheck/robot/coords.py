@@ -13,8 +13,8 @@ through the leader).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 import pinocchio as pin
@@ -37,8 +37,9 @@ class FullJoint:
 class JointCoordinates:
     """The affine map from the n moving joints to the full pinocchio configuration."""
 
-    def __init__(self, model: pin.Model, info: UrdfInfo, fixed_joints: Mapping[str, float],
-                 file: str | None) -> None:
+    def __init__(
+        self, model: pin.Model, info: UrdfInfo, fixed_joints: Mapping[str, float], file: str | None
+    ) -> None:
         self.model = model
         self.file = file
         self.joints = self._classify(info, fixed_joints)
@@ -65,8 +66,11 @@ class JointCoordinates:
         for i in range(1, m.njoints):
             jm, name = m.joints[i], m.names[i]
             if jm.nv != 1:
-                raise ModelError(f"joint {name!r} has {jm.nv} degrees of freedom; only 1-DoF joints "
-                                 "(revolute, continuous, prismatic) are supported", file=str(info.path))
+                raise ModelError(
+                    f"joint {name!r} has {jm.nv} degrees of freedom; only 1-DoF joints "
+                    "(revolute, continuous, prismatic) are supported",
+                    file=str(info.path),
+                )
             kind = "mimic" if name in info.mimic else "locked" if name in fixed else "moving"
             out.append(FullJoint(name, jm.idx_q, jm.idx_v, jm.nq == 2, kind))
         return out
@@ -74,12 +78,19 @@ class JointCoordinates:
     def _check_fixed_key(self, key: str, names: list[str], info: UrdfInfo) -> None:
         where = f"robot.fixed_joints.{key}"
         if key in info.mimic:
-            raise ConfigError(f"joint {key!r} is a mimic joint following {info.mimic[key].leader!r}: "
-                              "hold its leader instead", file=self.file, where=where)
+            raise ConfigError(
+                f"joint {key!r} is a mimic joint following {info.mimic[key].leader!r}: "
+                "hold its leader instead",
+                file=self.file,
+                where=where,
+            )
         if key not in names:
             kind = info.joint_types.get(key)
-            cause = (f"joint {key!r} is a fixed joint in the URDF and takes no value" if kind == "fixed"
-                     else f"no joint {key!r} in the model (joints: {', '.join(names)})")
+            cause = (
+                f"joint {key!r} is a fixed joint in the URDF and takes no value"
+                if kind == "fixed"
+                else f"no joint {key!r} in the model (joints: {', '.join(names)})"
+            )
             raise ConfigError(cause, file=self.file, where=where)
 
     def _affine(self, info: UrdfInfo, fixed: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
@@ -99,8 +110,10 @@ class JointCoordinates:
                 return np.zeros(self.n), float(fixed[name])
             mim = info.mimic.get(name)
             if mim is None or mim.leader not in index:
-                raise ModelError(f"mimic joint {name!r} follows unknown joint "
-                                 f"{mim.leader if mim else None!r}", file=str(info.path))
+                raise ModelError(
+                    f"mimic joint {name!r} follows unknown joint {mim.leader if mim else None!r}",
+                    file=str(info.path),
+                )
             col, off = resolve(mim.leader, depth + 1)
             return mim.multiplier * col, mim.multiplier * off + mim.offset
 

@@ -39,8 +39,15 @@ class BaseTransform:
 class Evaluator:
     """Positions, point Jacobians and B^-1 of a fixed list of frames, for batches of q."""
 
-    def __init__(self, model: pin.Model, coords: JointCoordinates, frames: list[str],
-                 armature: np.ndarray, base: BaseTransform, file: str | None) -> None:
+    def __init__(
+        self,
+        model: pin.Model,
+        coords: JointCoordinates,
+        frames: list[str],
+        armature: np.ndarray,
+        base: BaseTransform,
+        file: str | None,
+    ) -> None:
         self.model, self.coords, self.file = model, coords, file
         self.data = model.createData()
         self.frame_names = list(frames)
@@ -52,7 +59,7 @@ class Evaluator:
             for s in model.supports[joint]:
                 if s > 0:
                     jm = model.joints[s]
-                    mask[i, jm.idx_v:jm.idx_v + jm.nv] = 1.0
+                    mask[i, jm.idx_v : jm.idx_v + jm.nv] = 1.0
         self.mask = mask
         self.armature = np.diag(np.asarray(armature, dtype=float))
         self.base = base
@@ -84,14 +91,14 @@ class Evaluator:
         Everything is expressed in base_frame. B = G^T sym(crba) G + diag(armature).
         """
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        outs = [self._evaluate_chunk(Q[s:s + CHUNK]) for s in range(0, Q.shape[0], CHUNK)]
+        outs = [self._evaluate_chunk(Q[s : s + CHUNK]) for s in range(0, Q.shape[0], CHUNK)]
         if len(outs) == 1:
             return outs[0]
         return tuple(np.concatenate(parts) for parts in zip(*outs))  # type: ignore[return-value]
 
     def _evaluate_chunk(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         P, Jw, Bu = self.raw(self.coords.full_configurations(Q))
-        Jp = self._point_jacobians(P, Jw) @ self.coords.G           # (N, F, 3, n)
+        Jp = self._point_jacobians(P, Jw) @ self.coords.G  # (N, F, 3, n)
         B = np.where(self._triu, Bu, np.swapaxes(Bu, 1, 2))
         G = self.coords.G
         Br = G.T @ B @ G + self.armature
@@ -104,13 +111,16 @@ class Evaluator:
 
     def _point_jacobians(self, P: np.ndarray, Jw: np.ndarray) -> np.ndarray:
         """J_p = mask * (J_v + J_w x p) for every frame point: (N, F, 3, nv)."""
-        Jv, Jang = Jw[:, None, :3, :], Jw[:, None, 3:, :]          # (N, 1, 3, nv)
-        p = P[:, :, :, None]                                       # (N, F, 3, 1)
-        cross = np.stack([
-            Jang[:, :, 1] * p[:, :, 2] - Jang[:, :, 2] * p[:, :, 1],
-            Jang[:, :, 2] * p[:, :, 0] - Jang[:, :, 0] * p[:, :, 2],
-            Jang[:, :, 0] * p[:, :, 1] - Jang[:, :, 1] * p[:, :, 0],
-        ], axis=2)                                                 # w x p: (N, F, 3, nv)
+        Jv, Jang = Jw[:, None, :3, :], Jw[:, None, 3:, :]  # (N, 1, 3, nv)
+        p = P[:, :, :, None]  # (N, F, 3, 1)
+        cross = np.stack(
+            [
+                Jang[:, :, 1] * p[:, :, 2] - Jang[:, :, 2] * p[:, :, 1],
+                Jang[:, :, 2] * p[:, :, 0] - Jang[:, :, 0] * p[:, :, 2],
+                Jang[:, :, 0] * p[:, :, 1] - Jang[:, :, 1] * p[:, :, 0],
+            ],
+            axis=2,
+        )  # w x p: (N, F, 3, nv)
         return (Jv + cross) * self.mask[None, :, None, :]
 
     def _inverse(self, B: np.ndarray, Q: np.ndarray) -> np.ndarray:
@@ -119,9 +129,12 @@ class Evaluator:
             L = np.linalg.cholesky(B)
         except np.linalg.LinAlgError:
             bad = next(i for i in range(B.shape[0]) if not _is_pd(B[i]))
-            raise ModelError("joint-space inertia B(q) is not positive definite at q = "
-                             f"{np.array2string(Q[bad], precision=4)} (a joint moves no mass: "
-                             "configure its armature or hold it in fixed_joints)", file=self.file) from None
+            raise ModelError(
+                "joint-space inertia B(q) is not positive definite at q = "
+                f"{np.array2string(Q[bad], precision=4)} (a joint moves no mass: "
+                "configure its armature or hold it in fixed_joints)",
+                file=self.file,
+            ) from None
         Linv = np.linalg.inv(L)
         Binv = np.swapaxes(Linv, 1, 2) @ Linv
         return 0.5 * (Binv + np.swapaxes(Binv, 1, 2))

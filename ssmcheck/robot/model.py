@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -30,11 +31,20 @@ class RobotModel:
     `base_frame`; Jacobian columns follow `joint_names` (pinocchio velocity order).
     """
 
-    def __init__(self, info: UrdfInfo, *, builtin: str | None = None, base_frame: str | None = None,
-                 segments: Sequence[Sequence[str]] | None = None, joint_map: Mapping[str, str] | None = None,
-                 fixed_joints: Mapping[str, float] | None = None, tool_frame: str | None = None,
-                 armature: Sequence[float] | None = None, payload: Payload | None = None,
-                 config_file: str | None = None) -> None:
+    def __init__(
+        self,
+        info: UrdfInfo,
+        *,
+        builtin: str | None = None,
+        base_frame: str | None = None,
+        segments: Sequence[Sequence[str]] | None = None,
+        joint_map: Mapping[str, str] | None = None,
+        fixed_joints: Mapping[str, float] | None = None,
+        tool_frame: str | None = None,
+        armature: Sequence[float] | None = None,
+        payload: Payload | None = None,
+        config_file: str | None = None,
+    ) -> None:
         self.urdf_path = info.path
         self.builtin = builtin
         self._info, self._file = info, config_file
@@ -71,26 +81,36 @@ class RobotModel:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def from_config(cls, cfg: CellConfig) -> "RobotModel":
+    def from_config(cls, cfg: CellConfig) -> RobotModel:
         """The model of a cell configuration's [robot] table."""
         r = cfg.robot
         file = str(cfg.path) if cfg.path else None
         path = r.urdf if r.urdf is not None else builtin_mod.builtin_urdf_path(r.builtin or "", file=file)
-        return cls(read_urdf(Path(path)), builtin=r.builtin, base_frame=r.base_frame, segments=r.segments,
-                   joint_map=r.joint_map, fixed_joints=r.fixed_joints, tool_frame=r.tool_frame,
-                   armature=r.armature, payload=r.payload, config_file=file)
+        return cls(
+            read_urdf(Path(path)),
+            builtin=r.builtin,
+            base_frame=r.base_frame,
+            segments=r.segments,
+            joint_map=r.joint_map,
+            fixed_joints=r.fixed_joints,
+            tool_frame=r.tool_frame,
+            armature=r.armature,
+            payload=r.payload,
+            config_file=file,
+        )
 
     @classmethod
-    def from_urdf(cls, path: str | Path, **options: Any) -> "RobotModel":
+    def from_urdf(cls, path: str | Path, **options: Any) -> RobotModel:
         """The model of a URDF file; options as in [robot] (payload: Payload or a dict)."""
         payload = options.get("payload")
         if isinstance(payload, Mapping):
-            options["payload"] = Payload(payload["frame"], float(payload["mass"]),
-                                         tuple(payload.get("com", (0.0, 0.0, 0.0))))  # type: ignore[arg-type]
+            options["payload"] = Payload(
+                payload["frame"], float(payload["mass"]), tuple(payload.get("com", (0.0, 0.0, 0.0)))
+            )  # type: ignore[arg-type]
         return cls(read_urdf(Path(path)), **options)
 
     @classmethod
-    def from_builtin(cls, name: str, **options: Any) -> "RobotModel":
+    def from_builtin(cls, name: str, **options: Any) -> RobotModel:
         """A built-in robot of example-robot-data by name (panda, ur3, ur5, ur10, kinova, xarm7)."""
         return cls(read_urdf(builtin_mod.builtin_urdf_path(name)), builtin=name, **options)
 
@@ -129,11 +149,19 @@ class RobotModel:
         """Every non-fixed URDF joint (moving, held, mimic) -> value [rad or m], to pose a viewer."""
         return self.coords.value_map(self._check_q(q, 1))
 
-    def map_log_joints(self, log_names: Sequence[str], *, file: str | None = None,
-                       where: str | None = None) -> JointMapping:
+    def map_log_joints(
+        self, log_names: Sequence[str], *, file: str | None = None, where: str | None = None
+    ) -> JointMapping:
         """Where each of joint_names sits in a log's joint list (joint_map applied)."""
-        return map_log_joints(log_names, self.joint_names, self._joint_map, tuple(self._fixed),
-                              self.mimic, file=file, where=where)
+        return map_log_joints(
+            log_names,
+            self.joint_names,
+            self._joint_map,
+            tuple(self._fixed),
+            self.mimic,
+            file=file,
+            where=where,
+        )
 
     # ------------------------------------------------------------------ reporting
     def summary(self) -> dict[str, Any]:
@@ -148,14 +176,19 @@ class RobotModel:
             "fixed_joints": dict(self._fixed),
             "mimic": dict(self.mimic),
             "joint_map": dict(self._joint_map),
-            "segments": [{"frame_a": a, "frame_b": b, "label": f"{a}->{b}", "derived": self.segments_derived}
-                         for a, b in self.segments],
+            "segments": [
+                {"frame_a": a, "frame_b": b, "label": f"{a}->{b}", "derived": self.segments_derived}
+                for a, b in self.segments
+            ],
             "segments_derived": self.segments_derived,
             "tool_frame": self.tool_frame,
             "base_frame": self.base_frame,
             "armature": [float(a) for a in self.armature] if self._armature_given else None,
-            "payload": ({"frame": self.payload.frame, "mass": self.payload.mass, "com": list(self.payload.com)}
-                        if self.payload else None),
+            "payload": (
+                {"frame": self.payload.frame, "mass": self.payload.mass, "com": list(self.payload.com)}
+                if self.payload
+                else None
+            ),
             "assumptions": list(self.assumptions),
             "notes": list(self.notes),
             "sha256": self.sha256,
@@ -171,7 +204,9 @@ class RobotModel:
         frame = self.model.frames[self.model.getFrameId(payload.frame)]
         lever = frame.placement.act(np.asarray(payload.com, dtype=float))
         joint = frame.parentJoint
-        self.model.inertias[joint] = self.model.inertias[joint] + pin.Inertia(payload.mass, lever, np.zeros((3, 3)))
+        self.model.inertias[joint] = self.model.inertias[joint] + pin.Inertia(
+            payload.mass, lever, np.zeros((3, 3))
+        )
         if joint == 0:
             self.notes.append(f"payload frame {payload.frame} does not move: the payload changes nothing")
 
@@ -181,8 +216,11 @@ class RobotModel:
             return np.zeros(len(self.joint_names))
         arm = np.asarray(armature, dtype=float)
         if arm.shape != (len(self.joint_names),):
-            raise self._fail("robot.armature", f"expected {len(self.joint_names)} rotor inertias (one per "
-                             f"joint: {', '.join(self.joint_names)}), got {arm.size}")
+            raise self._fail(
+                "robot.armature",
+                f"expected {len(self.joint_names)} rotor inertias (one per "
+                f"joint: {', '.join(self.joint_names)}), got {arm.size}",
+            )
         if np.any(arm < 0) or not np.all(np.isfinite(arm)):
             raise self._fail("robot.armature", "rotor inertias must be finite and >= 0 [kg m^2]")
         return arm
@@ -191,13 +229,16 @@ class RobotModel:
         name = base_frame or self._info.root_link
         require_frame(self.model, name, self._file, "robot.base_frame", "base_frame")
         if probe.moves(name):
-            raise self._fail("robot.base_frame", f"{name!r} moves with the joints; the base frame must be "
-                             "fixed to the model root")
+            raise self._fail(
+                "robot.base_frame",
+                f"{name!r} moves with the joints; the base frame must be fixed to the model root",
+            )
         oMb = probe.placements(name)[0]
         return name, BaseTransform(R=oMb.rotation.copy(), p=oMb.translation.copy())
 
-    def _segments(self, probe: FrameProbe, segments: Sequence[Sequence[str]] | None,
-                  tool_frame: str | None) -> SegmentSet:
+    def _segments(
+        self, probe: FrameProbe, segments: Sequence[Sequence[str]] | None, tool_frame: str | None
+    ) -> SegmentSet:
         if tool_frame is not None:
             require_frame(self.model, tool_frame, self._file, "robot.tool_frame", "tool_frame")
         if segments:
@@ -210,12 +251,16 @@ class RobotModel:
             out.append(NO_ARMATURE)
         out.append("URDF inertial parameters taken as exact")
         if self.payload is not None:
-            out.append(f"payload {self.payload.mass} kg at {list(self.payload.com)} m in {self.payload.frame} "
-                       "modelled as a point mass (its rotational inertia is neglected: permissive)")
+            out.append(
+                f"payload {self.payload.mass} kg at {list(self.payload.com)} m in {self.payload.frame} "
+                "modelled as a point mass (its rotational inertia is neglected: permissive)"
+            )
         if self._fixed:
-            out.append("joints held by fixed_joints are locked in B(q) (rows and columns removed before "
-                       "inversion, the stricter choice): " +
-                       ", ".join(f"{k} = {v}" for k, v in sorted(self._fixed.items())))
+            out.append(
+                "joints held by fixed_joints are locked in B(q) (rows and columns removed before "
+                "inversion, the stricter choice): "
+                + ", ".join(f"{k} = {v}" for k, v in sorted(self._fixed.items()))
+            )
         for follower, m in sorted(self._info.mimic.items()):
             out.append(f"mimic joint {follower} = {m.multiplier} * {m.leader} + {m.offset}")
         out.append("segments are lines between frame origins: link thickness is not modelled")
@@ -229,12 +274,19 @@ class RobotModel:
 
     def _hash(self) -> str:
         options = {
-            "builtin": self.builtin, "base_frame": self.base_frame,
-            "segments": [list(s) for s in self.segments], "segments_derived": self.segments_derived,
-            "joint_map": self._joint_map, "fixed_joints": self._fixed, "tool_frame": self.tool_frame,
+            "builtin": self.builtin,
+            "base_frame": self.base_frame,
+            "segments": [list(s) for s in self.segments],
+            "segments_derived": self.segments_derived,
+            "joint_map": self._joint_map,
+            "fixed_joints": self._fixed,
+            "tool_frame": self.tool_frame,
             "armature": [float(a) for a in self.armature] if self._armature_given else None,
-            "payload": ({"frame": self.payload.frame, "mass": self.payload.mass, "com": list(self.payload.com)}
-                        if self.payload else None),
+            "payload": (
+                {"frame": self.payload.frame, "mass": self.payload.mass, "com": list(self.payload.com)}
+                if self.payload
+                else None
+            ),
         }
         h = hashlib.sha256(self._info.data)
         h.update(json.dumps(options, sort_keys=True, separators=(",", ":")).encode())
@@ -257,5 +309,6 @@ def _build_pinocchio(info: UrdfInfo) -> pin.Model:
     try:
         return pin.buildModelFromUrdf(str(info.path), mimic=False)
     except Exception as exc:  # pinocchio raises ValueError / RuntimeError / std::exception wrappers
-        raise ModelError(f"pinocchio cannot parse the URDF: {' '.join(str(exc).split())}",
-                         file=str(info.path)) from None
+        raise ModelError(
+            f"pinocchio cannot parse the URDF: {' '.join(str(exc).split())}", file=str(info.path)
+        ) from None

@@ -16,9 +16,9 @@ import pinocchio as pin
 from ..errors import ConfigError, ModelError
 from .coords import JointCoordinates
 
-RIGID_TOL = 1e-9    # [m] allowed variation of frame_b's origin in frame_a over sampled q
+RIGID_TOL = 1e-9  # [m] allowed variation of frame_b's origin in frame_a over sampled q
 ZERO_LENGTH = 1e-9  # [m] shorter segments are points
-N_SAMPLES = 12      # random configurations for the rigidity and mobility checks
+N_SAMPLES = 12  # random configurations for the rigidity and mobility checks
 
 
 @dataclass
@@ -81,15 +81,22 @@ def check_rigid(probe: FrameProbe, a: str, b: str, file: str | None, where: str,
     rel = probe.origin_in(a, b)
     drift = float(np.max(np.linalg.norm(rel - rel[0], axis=1)))
     if drift > RIGID_TOL:
-        hint = ("derived from the joint chain (a prismatic joint?); give [robot] segments"
-                if derived else "a joint between them moves it; split the segment at that joint")
-        raise ConfigError(f"segment [{a}, {b}]: the origin of {b} is not fixed in {a}'s body "
-                          f"(moves by up to {drift:.3g} m over sampled configurations): {hint}",
-                          file=file, where=where)
+        hint = (
+            "derived from the joint chain (a prismatic joint?); give [robot] segments"
+            if derived
+            else "a joint between them moves it; split the segment at that joint"
+        )
+        raise ConfigError(
+            f"segment [{a}, {b}]: the origin of {b} is not fixed in {a}'s body "
+            f"(moves by up to {drift:.3g} m over sampled configurations): {hint}",
+            file=file,
+            where=where,
+        )
 
 
-def explicit_segments(probe: FrameProbe, segments: tuple[tuple[str, str], ...], tool_frame: str | None,
-                      file: str | None) -> SegmentSet:
+def explicit_segments(
+    probe: FrameProbe, segments: tuple[tuple[str, str], ...], tool_frame: str | None, file: str | None
+) -> SegmentSet:
     """Validate configured segments; the tool frame defaults to the last segment's frame_b."""
     notes = []
     for i, (a, b) in enumerate(segments):
@@ -103,7 +110,9 @@ def explicit_segments(probe: FrameProbe, segments: tuple[tuple[str, str], ...], 
     return SegmentSet(list(segments), False, tool_frame or segments[-1][1], notes)
 
 
-def derive_segments(probe: FrameProbe, root_link: str, tool_frame: str | None, file: str | None) -> SegmentSet:
+def derive_segments(
+    probe: FrameProbe, root_link: str, tool_frame: str | None, file: str | None
+) -> SegmentSet:
     """Segments between consecutive joint origins from the root to the tip (or tool_frame)."""
     model = probe.model
     chain, notes = _chain(probe, tool_frame)
@@ -123,8 +132,11 @@ def derive_segments(probe: FrameProbe, root_link: str, tool_frame: str | None, f
         check_rigid(probe, a, b, file, "robot.segments", derived=True)
         segments.append((a, b))
     if not segments:
-        raise ModelError("no moving segment could be derived from the joint chain; give [robot] segments",
-                         file=file, where="robot.segments")
+        raise ModelError(
+            "no moving segment could be derived from the joint chain; give [robot] segments",
+            file=file,
+            where="robot.segments",
+        )
     return SegmentSet(segments, True, tool_frame or segments[-1][1], notes)
 
 
@@ -146,8 +158,10 @@ def _chain(probe: FrameProbe, tool_frame: str | None) -> tuple[list[int], list[s
         nxt = movers(cur)
         if len(nxt) != 1:
             if len(nxt) > 1:
-                notes.append(f"segment derivation stops at {model.names[cur]}: the chain branches into "
-                             f"{', '.join(model.names[c] for c in nxt)} (give [robot] segments to cover them)")
+                notes.append(
+                    f"segment derivation stops at {model.names[cur]}: the chain branches into "
+                    f"{', '.join(model.names[c] for c in nxt)} (give [robot] segments to cover them)"
+                )
             return chain, notes
         cur = nxt[0]
         chain.append(cur)

@@ -68,8 +68,9 @@ def read_urdf(path: Path) -> UrdfInfo:
     if len(roots) != 1:
         raise ModelError(f"URDF must have exactly one root link, found {roots}", file=str(path))
     packages = tuple(sorted(set(_PACKAGE_URI.findall(data.decode("utf-8", "replace")))))
-    return UrdfInfo(path=path, data=data, root_link=roots[0], joint_types=joint_types,
-                    mimic=mimic, package_names=packages)
+    return UrdfInfo(
+        path=path, data=data, root_link=roots[0], joint_types=joint_types, mimic=mimic, package_names=packages
+    )
 
 
 def _mimic(elem: ET.Element, name: str, path: Path) -> Mimic:
@@ -79,8 +80,9 @@ def _mimic(elem: ET.Element, name: str, path: Path) -> Mimic:
     try:
         return Mimic(leader, float(elem.get("multiplier", 1.0)), float(elem.get("offset", 0.0)))
     except ValueError:
-        raise ModelError("<mimic> multiplier/offset is not a number", file=str(path),
-                         where=f"joint {name}") from None
+        raise ModelError(
+            "<mimic> multiplier/offset is not a number", file=str(path), where=f"joint {name}"
+        ) from None
 
 
 def package_dirs(info: UrdfInfo, extra: list[Path] | None = None) -> list[Path]:

@@ -53,7 +53,7 @@ class DepthCamera:
         return 3.0 * (self.noise_a + self.noise_b * depth**2) + pixel * depth + 5e-4
 
     @staticmethod
-    def looking_at(position, target, **kw) -> "DepthCamera":
+    def looking_at(position, target, **kw) -> DepthCamera:
         """A camera at `position` whose optical axis points at `target` (base frame, z up)."""
         position, target = np.asarray(position, float), np.asarray(target, float)
         z = target - position
@@ -66,25 +66,29 @@ class DepthCamera:
     @property
     def focal(self) -> tuple[float, float]:
         """fx, fy [px] at full resolution."""
-        return (self.width / 2 / np.tan(np.radians(self.fov_x / 2)),
-                self.height / 2 / np.tan(np.radians(self.fov_y / 2)))
+        return (
+            self.width / 2 / np.tan(np.radians(self.fov_x / 2)),
+            self.height / 2 / np.tan(np.radians(self.fov_y / 2)),
+        )
 
     def quaternion_xyzw(self) -> np.ndarray:
         """Orientation of the camera frame in the base frame, (x, y, z, w)."""
         m = self.rotation
         w = np.sqrt(max(1e-12, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2.0
-        q = np.array([(m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w),
-                      (m[1, 0] - m[0, 1]) / (4 * w), w])
+        q = np.array(
+            [(m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w), (m[1, 0] - m[0, 1]) / (4 * w), w]
+        )
         return q / np.linalg.norm(q)
 
-    def capture(self, caps: Capsules, rng: np.random.Generator, table: Table | None = None
-                ) -> tuple[np.ndarray, np.ndarray]:
+    def capture(
+        self, caps: Capsules, rng: np.random.Generator, table: Table | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One frame: (points (P, 3) in the camera frame [m], label ids (P,) uint8)."""
         rays = self._rays(caps)
         if rays is None:
             return np.zeros((0, 3)), np.zeros(0, np.uint8)
         dirs_cam = rays
-        dirs = dirs_cam @ self.rotation.T                     # base frame, unit length
+        dirs = dirs_cam @ self.rotation.T  # base frame, unit length
         t, k = _cast(self.position, dirs, caps)
         hit = np.isfinite(t) & (t < self.max_range)
         if table is not None:
@@ -94,7 +98,7 @@ class DepthCamera:
         label = _labels(self.position + t[:, None] * dirs, k, caps)
         depth = t * dirs_cam[:, 2]
         depth = depth + rng.normal(0.0, 1.0, len(depth)) * (self.noise_a + self.noise_b * depth**2)
-        depth = np.round(depth, 3)                            # millimetre depth, as ToF cameras report
+        depth = np.round(depth, 3)  # millimetre depth, as ToF cameras report
         pts = dirs_cam * (depth / dirs_cam[:, 2])[:, None]
         return pts, label.astype(np.uint8)
 
@@ -123,10 +127,10 @@ class DepthCamera:
 
 def _cast(origin: np.ndarray, dirs: np.ndarray, caps: Capsules) -> tuple[np.ndarray, np.ndarray]:
     """Nearest ray-capsule hit: distance t (M,) [m] (inf for none) and capsule index (M,)."""
-    ba = caps.b - caps.a                                      # (K, 3)
-    oa = origin[None, :] - caps.a                             # (K, 3)
+    ba = caps.b - caps.a  # (K, 3)
+    oa = origin[None, :] - caps.a  # (K, 3)
     baba = np.einsum("kj,kj->k", ba, ba)
-    bard = dirs @ ba.T                                        # (M, K)
+    bard = dirs @ ba.T  # (M, K)
     baoa = np.einsum("kj,kj->k", ba, oa)
     rdoa = dirs @ oa.T
     oaoa = np.einsum("kj,kj->k", oa, oa)
@@ -159,7 +163,9 @@ def _occluded(origin: np.ndarray, dirs: np.ndarray, t: np.ndarray, table: Table)
     with np.errstate(divide="ignore", invalid="ignore"):
         tt = (table.z - origin[2]) / dirs[:, 2]
     p = origin[None, :] + tt[:, None] * dirs
-    inside = (p[:, 0] >= table.x[0]) & (p[:, 0] <= table.x[1]) & (p[:, 1] >= table.y[0]) & (p[:, 1] <= table.y[1])
+    inside = (
+        (p[:, 0] >= table.x[0]) & (p[:, 0] <= table.x[1]) & (p[:, 1] >= table.y[0]) & (p[:, 1] <= table.y[1])
+    )
     return inside & (tt > 0) & (tt < t)
 
 

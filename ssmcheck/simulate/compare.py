@@ -10,9 +10,9 @@ superiority; rank-biserial = 2A - 1).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 import pandas as pd
@@ -35,20 +35,26 @@ except ImportError:  # pragma: no cover - fallback kept equivalent
         return df.iloc[keep]
 
     def table_one(samples):
-        rows = {k: (np.mean(v), np.std(v, ddof=1), *np.percentile(v, [25, 75]), np.max(v), len(v))
-                for k, v in samples.items()}
+        rows = {
+            k: (np.mean(v), np.std(v, ddof=1), *np.percentile(v, [25, 75]), np.max(v), len(v))
+            for k, v in samples.items()
+        }
         return pd.DataFrame.from_dict(rows, orient="index", columns=["mean", "std", "p25", "p75", "max", "n"])
 
     def mann_whitney_greater(a, b):
         res = _sps.mannwhitneyu(a, b, alternative="greater")
         return float(res.statistic), float(res.pvalue), float(res.statistic) / (len(a) * len(b))
 
+
 RUNS = ("PFL", "SSM", "Mixed")
 TESTS = (("Mixed", "SSM"), ("SSM", "PFL"), ("Mixed", "PFL"))
-PERIOD = 0.12          # [s] the paper's sampling period
+PERIOD = 0.12  # [s] the paper's sampling period
 #: Lucci et al. 2020, Table I, and the end-effector speed gains stated in Sec. IV-B.
-PAPER_R = {"PFL": (0.4526, 0.7978, 0.0890, 0.3947, 4.8702), "SSM": (0.6448, 0.6354, 0.0791, 0.9261, 4.9942),
-           "Mixed": (1.1820, 1.3981, 0.4521, 1.4517, 18.464)}
+PAPER_R = {
+    "PFL": (0.4526, 0.7978, 0.0890, 0.3947, 4.8702),
+    "SSM": (0.6448, 0.6354, 0.0791, 0.9261, 4.9942),
+    "Mixed": (1.1820, 1.3981, 0.4521, 1.4517, 18.464),
+}
 
 
 @dataclass
@@ -83,27 +89,45 @@ def compare(logs: Mapping[str, Path], cfg: CellConfig, model, period: float = PE
         for metric, data in (("r", r), ("approach speed", v)):
             u, p, eff = mann_whitney_greater(data[a], data[b])
             gain = np.mean(data[a]) / np.mean(data[b]) - 1 if len(data[a]) and len(data[b]) else np.nan
-            rows.append({"metric": metric, "hypothesis": f"{a} > {b}", "U": u, "p": p, "A": eff,
-                         "rank_biserial": 2 * eff - 1, "mean_gain": gain})
+            rows.append(
+                {
+                    "metric": metric,
+                    "hypothesis": f"{a} > {b}",
+                    "U": u,
+                    "p": p,
+                    "A": eff,
+                    "rank_biserial": 2 * eff - 1,
+                    "mean_gain": gain,
+                }
+            )
     return Comparison(table_one(r), table_one(v), pd.DataFrame(rows), samples, counts)
 
 
 def format_comparison(c: Comparison) -> str:
     """Plain-text tables (Table I layout) for the terminal."""
+
     def table(t: pd.DataFrame, label: str) -> list[str]:
         out = [f"{label:<14}{'mean':>9}{'std':>9}{'25th':>9}{'75th':>9}{'max':>9}{'n':>6}"]
         for name, row in t.iterrows():
-            out.append(f"{name:<14}{row['mean']:9.4f}{row['std']:9.4f}{row['p25']:9.4f}"
-                       f"{row['p75']:9.4f}{row['max']:9.4f}{int(row['n']):6d}")
+            out.append(
+                f"{name:<14}{row['mean']:9.4f}{row['std']:9.4f}{row['p25']:9.4f}"
+                f"{row['p75']:9.4f}{row['max']:9.4f}{int(row['n']):6d}"
+            )
         return out
+
     lines = ["Table I: r = n.v_tool / d_tool [1/s], sampled every 120 ms (n.v_tool > 0, d_tool <= 0.4 m)"]
     lines += table(c.table_r, "r")
     lines += ["", "End-effector approach speed n.v_tool [m/s], same samples"]
     lines += table(c.table_speed, "speed")
     lines += ["", "One-sided Mann-Whitney U tests (A = P(a > b), rank-biserial = 2A - 1)"]
     for _, t in c.tests.iterrows():
-        lines.append(f"  {t['metric']:<15}{t['hypothesis']:<14} p = {t['p']:.3g}  A = {t['A']:.3f}  "
-                     f"rank-biserial = {t['rank_biserial']:+.3f}  mean gain = {100 * t['mean_gain']:+.0f} %")
-    lines += ["", "Paper (Lucci et al. 2020, Table I): mean r PFL 0.4526, SSM 0.6448, Mixed 1.1820; "
-              "speed Mixed +20 % over SSM, +460 % over PFL"]
+        lines.append(
+            f"  {t['metric']:<15}{t['hypothesis']:<14} p = {t['p']:.3g}  A = {t['A']:.3f}  "
+            f"rank-biserial = {t['rank_biserial']:+.3f}  mean gain = {100 * t['mean_gain']:+.0f} %"
+        )
+    lines += [
+        "",
+        "Paper (Lucci et al. 2020, Table I): mean r PFL 0.4526, SSM 0.6448, Mixed 1.1820; "
+        "speed Mixed +20 % over SSM, +460 % over PFL",
+    ]
     return "\n".join(lines)

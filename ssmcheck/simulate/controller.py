@@ -44,7 +44,7 @@ from ..criterion import HumanPoints, RobotState, evaluate_cycle
 
 POLICIES = ("ssm", "pfl", "mixed")
 FAULTS = ("late", "drop", "ignore-region", "sign")
-ISO13855_HAND_SPEED = 2.0          # [m/s]
+ISO13855_HAND_SPEED = 2.0  # [m/s]
 
 
 @dataclass(frozen=True)
@@ -78,10 +78,10 @@ def approach_dilation(points: np.ndarray, state: RobotState, margin: np.ndarray 
     margin = np.broadcast_to(np.asarray(margin, dtype=float), (len(points),))
     if len(points) == 0 or not np.any(margin):
         return points
-    L = state.r_b - state.r_a                                              # (S, 3)
-    e = points[None, :, :] - state.r_a[:, None, :]                         # (S, P, 3)
+    L = state.r_b - state.r_a  # (S, 3)
+    e = points[None, :, :] - state.r_a[:, None, :]  # (S, P, 3)
     s = np.clip(np.einsum("spj,sj->sp", e, L) / np.maximum(np.einsum("sj,sj->s", L, L), 1e-12)[:, None], 0, 1)
-    diff = e - s[..., None] * L[:, None, :]                                # point - nearest (S, P, 3)
+    diff = e - s[..., None] * L[:, None, :]  # point - nearest (S, P, 3)
     d2 = np.einsum("spj,spj->sp", diff, diff)
     k = np.argmin(d2, axis=0)
     vec = diff[k, np.arange(len(points))]
@@ -100,7 +100,9 @@ def segment_state(state: RobotState, j: int) -> RobotState:
 
 def segment_point_speed(state: RobotState, qd: np.ndarray) -> float:
     """Largest segment end-point speed |J qd| [m/s] (a point between them moves no faster)."""
-    return float(max(np.linalg.norm(state.J_a @ qd, axis=1).max(), np.linalg.norm(state.J_b @ qd, axis=1).max()))
+    return float(
+        max(np.linalg.norm(state.J_a @ qd, axis=1).max(), np.linalg.norm(state.J_b @ qd, axis=1).max())
+    )
 
 
 class Controller:
@@ -109,8 +111,8 @@ class Controller:
     def __init__(self, settings: ControllerSettings, cloud_period: float) -> None:
         self.s = settings
         self.period = cloud_period
-        self.pending: list[tuple[float, float]] = []      # (apply time [s], delta)
-        self.delta = 0.0                                   # start at rest until the first cloud
+        self.pending: list[tuple[float, float]] = []  # (apply time [s], delta)
+        self.delta = 0.0  # start at rest until the first cloud
 
     def missed(self, t: float) -> bool:
         """True when the ``drop`` fault makes the controller miss the cloud stamped t [s]."""
@@ -129,8 +131,13 @@ class Controller:
         known = max([self.delta] + [d for _, d in self.pending])
         return sigma, sigma + known * self.s.reaction_delay + self.period + 3 * self.s.tick
 
-    def decide(self, samples: list[tuple[RobotState, np.ndarray]], humans: HumanPoints,
-               labels: np.ndarray, margin: np.ndarray | float) -> float:
+    def decide(
+        self,
+        samples: list[tuple[RobotState, np.ndarray]],
+        humans: HumanPoints,
+        labels: np.ndarray,
+        margin: np.ndarray | float,
+    ) -> float:
         """The policy's delta, safe for every (robot state, nominal joint velocity [rad/s]) in
         `samples` with the human points moved toward each segment by `margin` [m] ((P,) or scalar)."""
         s = self.s
@@ -138,7 +145,7 @@ class Controller:
         if s.fault == "ignore-region":
             keep = ~np.isin(labels, s.ignored_labels)
         margin = np.broadcast_to(np.asarray(margin, dtype=float), (humans.n_points,))[keep]
-        if s.fault == "sign":      # n = (r_s - p)/d: the margin pushes points away, approach <-> recede
+        if s.fault == "sign":  # n = (r_s - p)/d: the margin pushes points away, approach <-> recede
             margin = -margin
         pts, C, mh, reg = humans.points[keep], humans.C[keep], humans.mh_inv[keep], humans.region[keep]
         delta = 1.0

@@ -14,12 +14,22 @@ import numpy as np
 
 #: Label ids written into the clouds, and the ISO/TS 15066 region each one denotes.
 LABELS: dict[int, str] = {
-    0: "skull_forehead", 1: "face", 2: "neck", 3: "back_shoulders", 4: "chest", 5: "abdomen",
-    6: "pelvis", 7: "upper_arm", 8: "lower_arm", 9: "hand", 10: "thigh", 11: "lower_leg",
+    0: "skull_forehead",
+    1: "face",
+    2: "neck",
+    3: "back_shoulders",
+    4: "chest",
+    5: "abdomen",
+    6: "pelvis",
+    7: "upper_arm",
+    8: "lower_arm",
+    9: "hand",
+    10: "thigh",
+    11: "lower_leg",
 }
 LABEL_OF = {name: i for i, name in LABELS.items()}
 
-UPPER_ARM, FOREARM, HAND = 0.30, 0.27, 0.17   # segment lengths [m]
+UPPER_ARM, FOREARM, HAND = 0.30, 0.27, 0.17  # segment lengths [m]
 
 
 @dataclass(frozen=True)
@@ -88,7 +98,7 @@ def skeleton(pose: Pose, floor_z: float) -> Capsules:
     rz = _rot_z(pose.heading)
     fwd, left, up = rz[:, 0], rz[:, 1], np.array([0.0, 0.0, 1.0])
     hip_c = np.array([pose.root[0], pose.root[1], floor_z + 0.93]) + pose.sway * left
-    upper = rz @ _rot_y(pose.lean)          # trunk frame: bent forward about the hip axis
+    upper = rz @ _rot_y(pose.lean)  # trunk frame: bent forward about the hip axis
 
     def trunk(x: float, y: float, z: float) -> np.ndarray:
         return hip_c + upper @ np.array([x, y, z])
@@ -111,13 +121,14 @@ def skeleton(pose: Pose, floor_z: float) -> Capsules:
     return Capsules(np.array(a), np.array(b), np.array(r), np.array(lab), np.array(front), fwd)
 
 
-def _arms(pose: Pose, shoulders: list[np.ndarray], fwd: np.ndarray, left: np.ndarray,
-          up: np.ndarray, add) -> None:
+def _arms(
+    pose: Pose, shoulders: list[np.ndarray], fwd: np.ndarray, left: np.ndarray, up: np.ndarray, add
+) -> None:
     swing = 0.25 * np.sin(pose.gait) if pose.gait is not None else 0.0
     for i, (shoulder, sign) in enumerate(zip(shoulders, (-1.0, 1.0))):
         if pose.hands is not None:
             target = np.asarray(pose.hands[i], dtype=float)
-        else:   # hanging, swinging with the gait (opposite phase left/right)
+        else:  # hanging, swinging with the gait (opposite phase left/right)
             target = shoulder - 0.54 * up + (sign * swing) * fwd + 0.12 * fwd + 0.04 * sign * left
         pole = -up * 0.6 + sign * left * 0.5 - fwd * 0.3
         elbow, wrist = two_link_ik(shoulder, target, pole)

@@ -7,8 +7,8 @@ productivity metric r (CONTRACT §4).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -17,11 +17,12 @@ from ..config import CellConfig
 from ..criterion import HumanPoints, evaluate_cycle
 from ..logs import open_recording
 
-R_MAX_DISTANCE = 0.4     # [m] the paper's filter on d_tool
+R_MAX_DISTANCE = 0.4  # [m] the paper's filter on d_tool
 
 
-def tool_metric(tool_pos: np.ndarray, tool_jac: np.ndarray, qd: np.ndarray, points: np.ndarray
-                ) -> tuple[float, float, float]:
+def tool_metric(
+    tool_pos: np.ndarray, tool_jac: np.ndarray, qd: np.ndarray, points: np.ndarray
+) -> tuple[float, float, float]:
     """(r [1/s], approach speed n . v_tool [m/s], d_tool [m]); r is nan where the paper's
     filter excludes the cycle (n . v_tool <= 0 or d_tool > 0.4 m or no points)."""
     if len(points) == 0:
@@ -47,8 +48,13 @@ def cycle_metrics(paths: Sequence[str | Path], cfg: CellConfig, model, evaluate:
     rows, first = [], None
     for cyc in rec.cycles():
         first = cyc.stamp_ns if first is None else first
-        row = {"t": (cyc.stamp_ns - first) * 1e-9, "stamp_ns": cyc.stamp_ns, "n_points": len(cyc.points),
-               "delta_applied": cyc.delta_applied, "reason": cyc.reason}
+        row = {
+            "t": (cyc.stamp_ns - first) * 1e-9,
+            "stamp_ns": cyc.stamp_ns,
+            "n_points": len(cyc.points),
+            "delta_applied": cyc.delta_applied,
+            "reason": cyc.reason,
+        }
         if cyc.reason is not None or cyc.q is None or cyc.qd_cmd is None:
             rows.append({**row, "status": "unverifiable"})
             continue
@@ -66,6 +72,14 @@ def cycle_metrics(paths: Sequence[str | Path], cfg: CellConfig, model, evaluate:
             um = evaluate_cycle(state, cyc.qd_meas, humans, ts, dmin).utilisation
             row["utilisation_measured"] = um
             u = max(u, um)
-        rows.append({**row, "status": "violation" if u > 1 + 1e-9 else "ok", "utilisation": ev.utilisation,
-                     "delta": ev.delta, "delta_ssm": ev.delta_ssm, "delta_pfl": ev.delta_pfl})
+        rows.append(
+            {
+                **row,
+                "status": "violation" if u > 1 + 1e-9 else "ok",
+                "utilisation": ev.utilisation,
+                "delta": ev.delta,
+                "delta_ssm": ev.delta_ssm,
+                "delta_pfl": ev.delta_pfl,
+            }
+        )
     return pd.DataFrame(rows)

@@ -41,23 +41,47 @@ def _definition(main: str, deps: list[str]) -> str:
     return "\n".join(parts)
 
 
-JOINT_STATE = ("sensor_msgs/msg/JointState", _definition(
-    "std_msgs/Header header\n\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n",
-    ["std_msgs/Header", "builtin_interfaces/Time"]))
-POINT_CLOUD2 = ("sensor_msgs/msg/PointCloud2", _definition(
-    "std_msgs/Header header\n\nuint32 height\nuint32 width\n\nPointField[] fields\n\n"
-    "bool    is_bigendian\nuint32  point_step\nuint32  row_step\nuint8[] data\n\nbool is_dense\n",
-    ["std_msgs/Header", "builtin_interfaces/Time", "sensor_msgs/PointField"]))
-TF_MESSAGE = ("tf2_msgs/msg/TFMessage", _definition(
-    "geometry_msgs/TransformStamped[] transforms\n",
-    ["geometry_msgs/TransformStamped", "std_msgs/Header", "builtin_interfaces/Time",
-     "geometry_msgs/Transform", "geometry_msgs/Vector3", "geometry_msgs/Quaternion"]))
+JOINT_STATE = (
+    "sensor_msgs/msg/JointState",
+    _definition(
+        "std_msgs/Header header\n\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n",
+        ["std_msgs/Header", "builtin_interfaces/Time"],
+    ),
+)
+POINT_CLOUD2 = (
+    "sensor_msgs/msg/PointCloud2",
+    _definition(
+        "std_msgs/Header header\n\nuint32 height\nuint32 width\n\nPointField[] fields\n\n"
+        "bool    is_bigendian\nuint32  point_step\nuint32  row_step\nuint8[] data\n\nbool is_dense\n",
+        ["std_msgs/Header", "builtin_interfaces/Time", "sensor_msgs/PointField"],
+    ),
+)
+TF_MESSAGE = (
+    "tf2_msgs/msg/TFMessage",
+    _definition(
+        "geometry_msgs/TransformStamped[] transforms\n",
+        [
+            "geometry_msgs/TransformStamped",
+            "std_msgs/Header",
+            "builtin_interfaces/Time",
+            "geometry_msgs/Transform",
+            "geometry_msgs/Vector3",
+            "geometry_msgs/Quaternion",
+        ],
+    ),
+)
 FLOAT64 = ("std_msgs/msg/Float64", "float64 data\n")
 
 FLOAT32, UINT8 = 7, 2
 #: The cloud's point layout: x, y, z FLOAT32 and a UINT8 label, 13 bytes per point.
-CLOUD_DTYPE = np.dtype({"names": ["x", "y", "z", "label"], "formats": ["<f4", "<f4", "<f4", "u1"],
-                        "offsets": [0, 4, 8, 12], "itemsize": 13})
+CLOUD_DTYPE = np.dtype(
+    {
+        "names": ["x", "y", "z", "label"],
+        "formats": ["<f4", "<f4", "<f4", "u1"],
+        "offsets": [0, 4, 8, 12],
+        "itemsize": 13,
+    }
+)
 
 
 def stamp(ns: int) -> dict:
@@ -72,9 +96,13 @@ def header(ns: int, frame_id: str) -> dict:
 
 def joint_state(ns: int, names: list[str], position: np.ndarray, velocity: np.ndarray) -> dict:
     """sensor_msgs/JointState [rad, rad/s] with an empty effort list."""
-    return {"header": header(ns, ""), "name": list(names),
-            "position": [float(v) for v in position], "velocity": [float(v) for v in velocity],
-            "effort": []}
+    return {
+        "header": header(ns, ""),
+        "name": list(names),
+        "position": [float(v) for v in position],
+        "velocity": [float(v) for v in velocity],
+        "effort": [],
+    }
 
 
 def point_cloud(ns: int, frame_id: str, xyz: np.ndarray, label: np.ndarray) -> dict:
@@ -82,21 +110,39 @@ def point_cloud(ns: int, frame_id: str, xyz: np.ndarray, label: np.ndarray) -> d
     data = np.zeros(len(xyz), dtype=CLOUD_DTYPE)
     data["x"], data["y"], data["z"] = xyz[:, 0], xyz[:, 1], xyz[:, 2]
     data["label"] = label
-    fields = [{"name": n, "offset": o, "datatype": FLOAT32, "count": 1}
-              for n, o in (("x", 0), ("y", 4), ("z", 8))]
+    fields = [
+        {"name": n, "offset": o, "datatype": FLOAT32, "count": 1} for n, o in (("x", 0), ("y", 4), ("z", 8))
+    ]
     fields.append({"name": "label", "offset": 12, "datatype": UINT8, "count": 1})
-    return {"header": header(ns, frame_id), "height": 1, "width": int(len(xyz)), "fields": fields,
-            "is_bigendian": False, "point_step": CLOUD_DTYPE.itemsize,
-            "row_step": CLOUD_DTYPE.itemsize * int(len(xyz)), "data": data.tobytes(), "is_dense": True}
+    return {
+        "header": header(ns, frame_id),
+        "height": 1,
+        "width": int(len(xyz)),
+        "fields": fields,
+        "is_bigendian": False,
+        "point_step": CLOUD_DTYPE.itemsize,
+        "row_step": CLOUD_DTYPE.itemsize * int(len(xyz)),
+        "data": data.tobytes(),
+        "is_dense": True,
+    }
 
 
 def tf_message(ns: int, parent: str, child: str, translation: np.ndarray, quat_xyzw: np.ndarray) -> dict:
     """tf2_msgs/TFMessage with one transform: pose of `child` in `parent` [m, quaternion]."""
     tx, ty, tz = (float(v) for v in translation)
     qx, qy, qz, qw = (float(v) for v in quat_xyzw)
-    return {"transforms": [{"header": header(ns, parent), "child_frame_id": child,
-                            "transform": {"translation": {"x": tx, "y": ty, "z": tz},
-                                          "rotation": {"x": qx, "y": qy, "z": qz, "w": qw}}}]}
+    return {
+        "transforms": [
+            {
+                "header": header(ns, parent),
+                "child_frame_id": child,
+                "transform": {
+                    "translation": {"x": tx, "y": ty, "z": tz},
+                    "rotation": {"x": qx, "y": qy, "z": qz, "w": qw},
+                },
+            }
+        ]
+    }
 
 
 def float64(value: float) -> dict:

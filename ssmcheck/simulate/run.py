@@ -5,9 +5,9 @@ Deterministic for a seed: every random draw comes from one numpy Generator seede
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 from mcap_ros2.writer import Writer
@@ -23,8 +23,8 @@ from .controller import FAULTS, POLICIES, Controller, ControllerSettings, segmen
 from .scenarios import SCENARIOS, TABLE, HumanMotion, camera
 from .tasks import held_value, make_task
 
-START_NS = 1_717_171_717_000_000_000       # stamp of the first message [ns]
-CAMERA_LATENCY = 0.025                      # cloud stamp -> recorded (log time) [s]
+START_NS = 1_717_171_717_000_000_000  # stamp of the first message [ns]
+CAMERA_LATENCY = 0.025  # cloud stamp -> recorded (log time) [s]
 
 
 @dataclass(frozen=True)
@@ -46,14 +46,22 @@ class SimSpec:
 
     def validate(self) -> None:
         """UsageError for an unknown scenario, policy, robot or fault, or bad numbers."""
-        checks = [(self.scenario in SCENARIOS, f"unknown scenario {self.scenario!r} (known: {', '.join(SCENARIOS)})"),
-                  (self.policy in POLICIES, f"unknown policy {self.policy!r} (known: {', '.join(POLICIES)})"),
-                  (self.robot in STOPPING_TIMES, f"unknown robot {self.robot!r} (known: panda, ur5)"),
-                  (self.fault is None or self.fault in FAULTS, f"unknown fault {self.fault!r} (known: {', '.join(FAULTS)})"),
-                  (0 < self.duration <= 3600, "duration must lie in (0, 3600] s"),
-                  (10 <= self.cloud_rate <= 30, "cloud rate must lie in [10, 30] Hz"),
-                  (self.state_rate >= 100, "joint state rate must be >= 100 Hz"),
-                  (self.decimation >= 1, "decimation must be >= 1")]
+        checks = [
+            (
+                self.scenario in SCENARIOS,
+                f"unknown scenario {self.scenario!r} (known: {', '.join(SCENARIOS)})",
+            ),
+            (self.policy in POLICIES, f"unknown policy {self.policy!r} (known: {', '.join(POLICIES)})"),
+            (self.robot in STOPPING_TIMES, f"unknown robot {self.robot!r} (known: panda, ur5)"),
+            (
+                self.fault is None or self.fault in FAULTS,
+                f"unknown fault {self.fault!r} (known: {', '.join(FAULTS)})",
+            ),
+            (0 < self.duration <= 3600, "duration must lie in (0, 3600] s"),
+            (10 <= self.cloud_rate <= 30, "cloud rate must lie in [10, 30] Hz"),
+            (self.state_rate >= 100, "joint state rate must be >= 100 Hz"),
+            (self.decimation >= 1, "decimation must be >= 1"),
+        ]
         for ok, msg in checks:
             if not ok:
                 raise UsageError(msg, where="simulate")
@@ -91,8 +99,9 @@ class _Recorder:
             seq: dict[str, int] = {}
             for log_ns, _, topic, kind, msg, _stamp in sorted(self.items, key=lambda x: (x[0], x[1])):
                 seq[topic] = seq.get(topic, 0) + 1
-                w.write_message(topic, schemas[kind], msg, log_time=log_ns, publish_time=log_ns,
-                                sequence=seq[topic])
+                w.write_message(
+                    topic, schemas[kind], msg, log_time=log_ns, publish_time=log_ns, sequence=seq[topic]
+                )
             w.finish()
 
 
@@ -106,19 +115,28 @@ def simulate(spec: SimSpec, out: str | Path, progress: Callable[[float], None] |
     out = Path(out)
     toml_path = out.with_suffix(".toml")
     ts = STOPPING_TIMES[spec.robot]
-    comment = (f"Cell of {out.name}, written by: ssmcheck simulate -o {out.name} --scenario {spec.scenario} "
-               f"--policy {spec.policy} --seed {spec.seed} --duration {spec.duration:g} --robot {spec.robot}"
-               + (f" --fault {spec.fault}" if spec.fault else "")
-               + f" --cloud-rate {spec.cloud_rate:g} --decimation {spec.decimation}"
-               + "\nstopping_time is the one the online controller used.")
+    comment = (
+        f"Cell of {out.name}, written by: ssmcheck simulate -o {out.name} --scenario {spec.scenario} "
+        f"--policy {spec.policy} --seed {spec.seed} --duration {spec.duration:g} --robot {spec.robot}"
+        + (f" --fault {spec.fault}" if spec.fault else "")
+        + f" --cloud-rate {spec.cloud_rate:g} --decimation {spec.decimation}"
+        + "\nstopping_time is the one the online controller used."
+    )
     write_cell(toml_path, cell_toml(spec.robot, ts, spec.d_min, spec.force_scale, comment))
     cfg = load_config(toml_path)
     model = RobotModel.from_config(cfg)
     sim = _Simulation(spec, cfg, model, ts)
     rec = sim.run(progress)
     rec.write(out)
-    return SimSummary(out, toml_path, sim.n_states, sim.n_clouds, sim.n_empty,
-                      sim.points / max(1, sim.n_clouds - sim.n_empty), sim.deltas)
+    return SimSummary(
+        out,
+        toml_path,
+        sim.n_states,
+        sim.n_clouds,
+        sim.n_empty,
+        sim.points / max(1, sim.n_clouds - sim.n_empty),
+        sim.deltas,
+    )
 
 
 class _Simulation:
@@ -134,8 +152,16 @@ class _Simulation:
         self.idx = [self.names.index(n) for n in self.task.joint_names]
         self.held = np.array([held_value(n) for n in self.names])
         self.cloud_period = 1.0 / spec.cloud_rate
-        self.ctrl = Controller(ControllerSettings(policy=spec.policy, fault=spec.fault, stopping_time=ts,
-                                                  d_min=spec.d_min, tick=1.0 / spec.state_rate), self.cloud_period)
+        self.ctrl = Controller(
+            ControllerSettings(
+                policy=spec.policy,
+                fault=spec.fault,
+                stopping_time=ts,
+                d_min=spec.d_min,
+                tick=1.0 / spec.state_rate,
+            ),
+            self.cloud_period,
+        )
         self.speed_t, self.speed = self.motion.speed_profile(spec.duration + 2 * self.ctrl.horizon())
         C, mh = cfg.region_constants()
         lut = np.array([cfg.label_region_index(i) for i in sorted(cfg.labels)])
@@ -152,12 +178,18 @@ class _Simulation:
 
     def run(self, progress: Callable[[float], None] | None) -> _Recorder:
         rec, spec = _Recorder(), self.spec
-        rec.add("/tf_static", "tf", msgs.tf_message(_ns(0.0), self.model.base_frame, "camera",
-                                                    self.cam_pos, self.cam.quaternion_xyzw()), _ns(0.0))
+        rec.add(
+            "/tf_static",
+            "tf",
+            msgs.tf_message(
+                _ns(0.0), self.model.base_frame, "camera", self.cam_pos, self.cam.quaternion_xyzw()
+            ),
+            _ns(0.0),
+        )
         dt = 1.0 / spec.state_rate
         n_ticks = int(round(spec.duration * spec.state_rate))
         sigma, last_cmd = 0.0, np.zeros(len(self.names))
-        next_cloud = 0.0137                                  # clouds are not aligned with ticks
+        next_cloud = 0.0137  # clouds are not aligned with ticks
         for i in range(n_ticks + 1):
             t = i * dt
             if self.ctrl.update(t):
@@ -187,8 +219,13 @@ class _Simulation:
         """Capture, record and (unless missed) feed one cloud to the controller."""
         caps = self.motion.capsules(t)
         pts_cam, labels = self.cam.capture(caps, self.rng, TABLE)
-        rec.add(TOPICS["human_cloud"], "pc", msgs.point_cloud(_ns(t), "camera", pts_cam.astype(np.float32), labels),
-                _ns(t), _ns(t + CAMERA_LATENCY))
+        rec.add(
+            TOPICS["human_cloud"],
+            "pc",
+            msgs.point_cloud(_ns(t), "camera", pts_cam.astype(np.float32), labels),
+            _ns(t),
+            _ns(t + CAMERA_LATENCY),
+        )
         self.n_clouds += 1
         self.n_empty += len(pts_cam) == 0
         self.points += len(pts_cam)

@@ -14,26 +14,46 @@ from .run import SimSpec, simulate
 
 COMMON = {"cloud_rate": 10.0, "decimation": 2}
 SAMPLES: list[tuple[str, dict, int, str]] = [
-    ("handover_mixed", {"scenario": "handover", "policy": "mixed", "seed": 1, "duration": 8.0}, 0,
-     "compliant: combined SSM+PFL online scaling (used by `make demo`)"),
-    ("handover_mixed_fault_sign", {"scenario": "handover", "policy": "mixed", "seed": 1, "duration": 8.0,
-                                   "fault": "sign"}, 1,
-     "the same run with a sign error in the controller's approach direction: violations"),
-    ("handover_ssm", {"scenario": "handover", "policy": "ssm", "seed": 1, "duration": 8.0}, 0,
-     "compliant: SSM-only online scaling (slower)"),
-    ("handover_pfl", {"scenario": "handover", "policy": "pfl", "seed": 1, "duration": 8.0}, 0,
-     "compliant: PFL-only online scaling (slowest)"),
-    ("ur5_intrusion_mixed", {"scenario": "intrusion", "policy": "mixed", "seed": 2, "duration": 10.0,
-                             "robot": "ur5"}, 0,
-     "compliant UR5 cell; the operator walks in and out (empty clouds while away)"),
+    (
+        "handover_mixed",
+        {"scenario": "handover", "policy": "mixed", "seed": 1, "duration": 8.0},
+        0,
+        "compliant: combined SSM+PFL online scaling (used by `make demo`)",
+    ),
+    (
+        "handover_mixed_fault_sign",
+        {"scenario": "handover", "policy": "mixed", "seed": 1, "duration": 8.0, "fault": "sign"},
+        1,
+        "the same run with a sign error in the controller's approach direction: violations",
+    ),
+    (
+        "handover_ssm",
+        {"scenario": "handover", "policy": "ssm", "seed": 1, "duration": 8.0},
+        0,
+        "compliant: SSM-only online scaling (slower)",
+    ),
+    (
+        "handover_pfl",
+        {"scenario": "handover", "policy": "pfl", "seed": 1, "duration": 8.0},
+        0,
+        "compliant: PFL-only online scaling (slowest)",
+    ),
+    (
+        "ur5_intrusion_mixed",
+        {"scenario": "intrusion", "policy": "mixed", "seed": 2, "duration": 10.0, "robot": "ur5"},
+        0,
+        "compliant UR5 cell; the operator walks in and out (empty clouds while away)",
+    ),
 ]
 
 
 def command(name: str, options: dict) -> str:
     """The exact `ssmcheck simulate` command that writes sample `name`."""
     opts = {**COMMON, **options}
-    parts = [f"ssmcheck simulate -o sample_logs/{name}.mcap --scenario {opts['scenario']}",
-             f"--policy {opts['policy']} --seed {opts['seed']} --duration {opts['duration']:g}"]
+    parts = [
+        f"ssmcheck simulate -o sample_logs/{name}.mcap --scenario {opts['scenario']}",
+        f"--policy {opts['policy']} --seed {opts['seed']} --duration {opts['duration']:g}",
+    ]
     if opts.get("robot", "panda") != "panda":
         parts.append(f"--robot {opts['robot']}")
     if opts.get("fault"):

@@ -21,7 +21,7 @@ from .human import Capsules, Pose, skeleton
 SCENARIOS = ("handover", "intrusion")
 FLOOR_Z = -0.8
 TABLE = Table(z=0.0, x=(-0.5, 0.85), y=(-0.8, 0.8))
-STATION = (1.05, 0.0)          # where the operator stands, facing the robot (-x)
+STATION = (1.05, 0.0)  # where the operator stands, facing the robot (-x)
 
 
 def camera(decimation: int = 1) -> DepthCamera:
@@ -66,7 +66,7 @@ def _right_hand(t: float, reaches: list[Reach]) -> tuple[np.ndarray, float]:
             # out 0-0.35, hold 0.35-0.6 (small hand jitter), back 0.6-1
             k = _minjerk(x / 0.35) if x < 0.35 else (1.0 if x < 0.6 else 1.0 - _minjerk((x - 0.6) / 0.4))
             pos = _REST_RIGHT + k * (r.target - _REST_RIGHT)
-            if 0.35 <= x < 0.6:   # jitter faded in and out (sin^2 window): the motion stays continuous
+            if 0.35 <= x < 0.6:  # jitter faded in and out (sin^2 window): the motion stays continuous
                 fade = np.sin(np.pi * (x - 0.35) / 0.25) ** 2
                 pos = pos + 0.015 * fade * np.array([np.sin(9 * t), np.cos(7 * t), 0.5 * np.sin(11 * t)])
             return pos, float(k)
@@ -103,7 +103,7 @@ def plan_visits(rng: np.random.Generator, duration: float) -> list[Visit]:
     return visits
 
 
-TURN_TIME, BLEND_TIME = 0.8, 0.5    # turning around [s]; pose blend at arrival / departure [s]
+TURN_TIME, BLEND_TIME = 0.8, 0.5  # turning around [s]; pose blend at arrival / departure [s]
 
 
 def _turn(x: float, start: float, end: float) -> float:
@@ -120,18 +120,18 @@ def intrusion_pose(t: float, visits: list[Visit], reaches: list[Reach]) -> Pose:
     away: at FAR_X, out of the camera's range. The capsule blends at arrival and
     departure are in `HumanMotion.capsules` (poses themselves switch there)."""
     for v in visits:
-        if v.arrive - WALK_TIME <= t < v.arrive:                 # walking in
+        if v.arrive - WALK_TIME <= t < v.arrive:  # walking in
             x = float(_minjerk((t - (v.arrive - WALK_TIME)) / WALK_TIME))
             rx = FAR_X + (STATION[0] - FAR_X) * x
             heading = _turn((t - (v.arrive - WALK_TIME)) / TURN_TIME, 0.0, np.pi)
             return _walk_pose(t, rx, STATION[1], heading)
-        if v.arrive <= t < v.arrive + v.stay:                    # at the station
+        if v.arrive <= t < v.arrive + v.stay:  # at the station
             return handover_pose(t, reaches)
-        if v.arrive + v.stay <= t < v.arrive + v.stay + WALK_TIME:   # walking out
+        if v.arrive + v.stay <= t < v.arrive + v.stay + WALK_TIME:  # walking out
             x = float(_minjerk((t - v.arrive - v.stay) / WALK_TIME))
             rx = STATION[0] + (FAR_X - STATION[0]) * x
             return _walk_pose(t, rx, STATION[1], _turn((t - v.arrive - v.stay) / TURN_TIME, np.pi, 0.0))
-    return _walk_pose(t, FAR_X, STATION[1], 0.0)                 # away: walking on the spot
+    return _walk_pose(t, FAR_X, STATION[1], 0.0)  # away: walking on the spot
 
 
 class HumanMotion:
@@ -144,9 +144,11 @@ class HumanMotion:
         self.visits = plan_visits(rng, duration) if scenario == "intrusion" else []
         first = self.visits[0].arrive + 0.3 if self.visits else 0.3
         self.reaches = plan_reaches(rng, duration, first=first)
-        if self.visits:   # one reach per visit, starting shortly after arrival
-            self.reaches = [Reach(v.arrive + 0.4, min(v.stay - 0.6, r.duration), r.target)
-                            for v, r in zip(self.visits, self.reaches)]
+        if self.visits:  # one reach per visit, starting shortly after arrival
+            self.reaches = [
+                Reach(v.arrive + 0.4, min(v.stay - 0.6, r.duration), r.target)
+                for v, r in zip(self.visits, self.reaches)
+            ]
 
     def pose(self, t: float) -> Pose:
         """Pose at time t [s]."""
@@ -178,5 +180,5 @@ class HumanMotion:
         va = np.linalg.norm(np.diff(a, axis=0), axis=2) / dt
         vb = np.linalg.norm(np.diff(b, axis=0), axis=2) / dt
         length = np.maximum(np.linalg.norm(b - a, axis=2)[:-1], 1e-3)
-        rot = np.linalg.norm(np.diff(b - a, axis=0), axis=2) / dt / length     # [rad/s] upper bound
+        rot = np.linalg.norm(np.diff(b - a, axis=0), axis=2) / dt / length  # [rad/s] upper bound
         return ts, 1.1 * np.max(np.maximum(va, vb) + r * rot, axis=1)

@@ -16,16 +16,29 @@ from scipy.interpolate import CubicSpline
 # pick (0.25, 0.45, 0.15), via (0.45, 0.25, 0.45), hand-over (0.62, -0.05, 0.28) and
 # place (0.35, -0.40, 0.35) [m] in the base frame: the hand-over point lies in the shared
 # workspace, toward the operator standing at x ~ 1 m.
-_PANDA = ("panda_joint1", "panda_joint2", "panda_joint3", "panda_joint4", "panda_joint5",
-          "panda_joint6", "panda_joint7")
+_PANDA = (
+    "panda_joint1",
+    "panda_joint2",
+    "panda_joint3",
+    "panda_joint4",
+    "panda_joint5",
+    "panda_joint6",
+    "panda_joint7",
+)
 _PANDA_WAYPOINTS = [
     [0.538, 0.309, 0.473, -2.174, 0.101, 2.227, 0.8],
     [0.237, -0.289, 0.244, -2.119, 0.069, 2.051, 0.8],
     [-0.042, 0.204, -0.038, -1.964, -0.007, 2.292, 0.8],
     [-0.408, -0.108, -0.417, -2.141, -0.11, 2.102, 0.8],
 ]
-_UR5 = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
-        "wrist_2_joint", "wrist_3_joint")
+_UR5 = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
 _UR5_WAYPOINTS = [
     [0.833, -1.231, 1.825, -1.587, -1.467, 0.0],
     [0.29, -1.549, 1.525, -1.633, -1.547, 0.0],

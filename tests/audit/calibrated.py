@@ -9,19 +9,22 @@ is target_k (utilisation is linear in a positive scaling of the velocity).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
-from mcap_ros2.writer import Writer
-
 from criterion.reference import reference_cycle
 from logs.logwriter import JOINT_STATE_DEF, POINT_CLOUD2_DEF, T0, cloud_msg, stamp
+from mcap_ros2.writer import Writer
 
 PANDA = [f"panda_joint{i}" for i in range(1, 8)]
 Q0 = np.array([0.1, -0.4, 0.05, -2.0, 0.1, 1.8, 0.6])
 QD0 = np.array([0.4, 0.5, -0.3, 0.6, 0.2, -0.3, 0.1])
-HUMAN = np.array([[0.55, 0.10, 0.45], [0.50, -0.05, 0.60], [0.62, 0.15, 0.30], [0.45, 0.25, 0.50]]).astype(np.float32).astype(float)  # as stored (FLOAT32)
+HUMAN = (
+    np.array([[0.55, 0.10, 0.45], [0.50, -0.05, 0.60], [0.62, 0.15, 0.30], [0.45, 0.25, 0.50]])
+    .astype(np.float32)
+    .astype(float)
+)  # as stored (FLOAT32)
 LABELS = np.array([3, 3, 0, 3])
 
 CELL_TOML = """
@@ -57,13 +60,21 @@ def reference_utilisation(cfg, model, q=Q0, qd=QD0, points=HUMAN, labels=LABELS)
     segments = [(st.r_a[i], st.r_b[i], st.J_a[i], st.J_b[i]) for i in range(st.n_segments)]
     C_all, mh_all = cfg.region_constants()
     idx = np.array([cfg.label_region_index(int(l)) for l in labels])
-    ref = reference_cycle(segments, st.B_inv, qd, points, C_all[idx], mh_all[idx],
-                          cfg.safety.stopping_time, cfg.safety.d_min)
+    ref = reference_cycle(
+        segments, st.B_inv, qd, points, C_all[idx], mh_all[idx], cfg.safety.stopping_time, cfg.safety.d_min
+    )
     return float(ref["u"])
 
 
-def write_calibrated_log(path: Path, targets: Sequence[float], u0: float, *, cloud_period: float = 0.1,
-                         measured_velocity: bool = False, bad_label_from: int | None = None) -> list[int]:
+def write_calibrated_log(
+    path: Path,
+    targets: Sequence[float],
+    u0: float,
+    *,
+    cloud_period: float = 0.1,
+    measured_velocity: bool = False,
+    bad_label_from: int | None = None,
+) -> list[int]:
     """Write the log; cycle k's commanded velocity has utilisation targets[k]. Returns stamps [ns]."""
     writer = Writer(str(path))
     js = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_DEF)
@@ -72,15 +83,25 @@ def write_calibrated_log(path: Path, targets: Sequence[float], u0: float, *, clo
     events = []
     for k in range(int(round(duration * 100)) + 1):
         ns = T0 + k * 10_000_000
-        msg = {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": PANDA, "position": list(Q0),
-               "velocity": list(np.zeros(7)) if measured_velocity else [], "effort": []}
+        msg = {
+            "header": {"stamp": stamp(ns), "frame_id": ""},
+            "name": PANDA,
+            "position": list(Q0),
+            "velocity": list(np.zeros(7)) if measured_velocity else [],
+            "effort": [],
+        }
         events.append((ns, 0, js, "/joint_states", msg))
     stamps = []
     for k, target in enumerate(targets):
         ns = T0 + int(round((k + 0.5) * cloud_period * 1e9))
         stamps.append(ns)
-        cmd = {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": PANDA, "position": [],
-               "velocity": list(QD0 * (target / u0)), "effort": []}
+        cmd = {
+            "header": {"stamp": stamp(ns), "frame_id": ""},
+            "name": PANDA,
+            "position": [],
+            "velocity": list(QD0 * (target / u0)),
+            "effort": [],
+        }
         events.append((ns, 1, js, "/joint_command", cmd))
         labels = LABELS if bad_label_from is None or k < bad_label_from else np.full_like(LABELS, 99)
         events.append((ns + 1, 2, pc, "/human/points", cloud_msg(ns, "panda_link0", HUMAN, labels)))

@@ -52,25 +52,43 @@ def test_single_log_status(logs, name, status):
     assert "Traceback" not in out + err
 
 
-@pytest.mark.parametrize("names, status", [
-    (("ok", "gap"), 3), (("gap", "bad"), 1), (("bad", "damaged", "ok"), 2), (("ok", "ok"), 0),
-    (("gap", "ok", "bad"), 1),
-])
+@pytest.mark.parametrize(
+    "names, status",
+    [
+        (("ok", "gap"), 3),
+        (("gap", "bad"), 1),
+        (("bad", "damaged", "ok"), 2),
+        (("ok", "ok"), 0),
+        (("gap", "ok", "bad"), 1),
+    ],
+)
 def test_several_logs_take_the_most_severe(logs, names, status, tmp_path):
     out = tmp_path / "v.json"
-    code, stdout, err = run("verify", *[str(logs[n]) for n in names], "--config", str(logs["cell"]),
-                            "--json", str(out))
+    code, stdout, err = run(
+        "verify", *[str(logs[n]) for n in names], "--config", str(logs["cell"]), "--json", str(out)
+    )
     assert code == status, stdout + err
     verdict = json.loads(out.read_text())
     assert verdict["exit_status"] == status
     assert [r["exit_status"] for r in verdict["recordings"]] == [
-        {"ok": 0, "bad": 1, "gap": 3, "damaged": 2}[n] for n in names]
+        {"ok": 0, "bad": 1, "gap": 3, "damaged": 2}[n] for n in names
+    ]
 
 
 def test_damaged_log_still_writes_outputs_and_one_stderr_line(logs, tmp_path):
     out, cycles = tmp_path / "v.json", tmp_path / "c.csv"
-    code, stdout, err = run("verify", str(logs["damaged"]), "--config", str(logs["cell"]),
-                            "--json", str(out), "--cycles", str(cycles), "--report", str(tmp_path / "rep"))
+    code, stdout, err = run(
+        "verify",
+        str(logs["damaged"]),
+        "--config",
+        str(logs["cell"]),
+        "--json",
+        str(out),
+        "--cycles",
+        str(cycles),
+        "--report",
+        str(tmp_path / "rep"),
+    )
     assert code == 2
     assert "damaged" in err and str(logs["damaged"]) in err
     verdict = json.loads(out.read_text())
@@ -109,8 +127,21 @@ def test_bad_config_is_exit_2(logs, tmp_path):
 
 def test_subprocess_exit_status_and_no_traceback(logs):
     for name, status in (("ok", 0), ("bad", 1), ("damaged", 2)):
-        proc = subprocess.run([sys.executable, "-m", "ssmcheck", "verify", str(logs[name]), "--config",
-                               str(logs["cell"]), "--quiet"], capture_output=True, text=True, timeout=300)
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "ssmcheck",
+                "verify",
+                str(logs[name]),
+                "--config",
+                str(logs["cell"]),
+                "--quiet",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert proc.returncode == status, proc.stderr
         assert "Traceback" not in proc.stderr
 

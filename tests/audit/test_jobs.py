@@ -20,8 +20,22 @@ def test_jobs_2_is_byte_identical_to_jobs_1(tmp_path):
     outputs = {}
     for jobs in (1, 2):
         j, c = tmp_path / f"v{jobs}.json", tmp_path / f"c{jobs}.csv"
-        res = CliRunner().invoke(main, ["verify", str(log), "--config", str(cell), "--jobs", str(jobs),
-                                        "--json", str(j), "--cycles", str(c), "--quiet"])
+        res = CliRunner().invoke(
+            main,
+            [
+                "verify",
+                str(log),
+                "--config",
+                str(cell),
+                "--jobs",
+                str(jobs),
+                "--json",
+                str(j),
+                "--cycles",
+                str(c),
+                "--quiet",
+            ],
+        )
         assert res.exit_code == 1, res.output
         outputs[jobs] = (j.read_bytes(), c.read_bytes())
     assert outputs[1][1] == outputs[2][1]
@@ -38,13 +52,12 @@ def test_jobs_2_is_byte_identical_to_jobs_1(tmp_path):
 # One log over several workers, window by window (issue 8): results must be those of one pass.
 
 import pytest  # noqa: E402
+from logs.test_window import write_rich_cell, write_rich_log  # noqa: E402
 
 from ssmcheck.audit import AuditOptions, _audit_windows, audit_recording, plan_windows  # noqa: E402
 from ssmcheck.logs import open_recording  # noqa: E402
 from ssmcheck.report.tables import write_cycles  # noqa: E402
 from ssmcheck.report.verdict import build_verdict, dumps  # noqa: E402
-
-from logs.test_window import write_rich_cell, write_rich_log  # noqa: E402
 
 
 def _outputs(tmp_path, name, result):

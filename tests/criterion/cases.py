@@ -35,11 +35,22 @@ class Cycle:
         si = np.repeat(np.arange(S), P)
         pj = np.tile(np.arange(P), S)
         n = self.qd.size
-        return si, pj, dict(
-            r_a=self.state.r_a[si], r_b=self.state.r_b[si], J_a=self.state.J_a[si],
-            J_b=self.state.J_b[si], B_inv=np.broadcast_to(self.state.B_inv, (si.size, n, n)),
-            qd=np.broadcast_to(self.qd, (si.size, n)), p=self.humans.points[pj],
-            C=self.humans.C[pj], mh=self.humans.mh_inv[pj], T=np.full(si.size, self.T))
+        return (
+            si,
+            pj,
+            dict(
+                r_a=self.state.r_a[si],
+                r_b=self.state.r_b[si],
+                J_a=self.state.J_a[si],
+                J_b=self.state.J_b[si],
+                B_inv=np.broadcast_to(self.state.B_inv, (si.size, n, n)),
+                qd=np.broadcast_to(self.qd, (si.size, n)),
+                p=self.humans.points[pj],
+                C=self.humans.C[pj],
+                mh=self.humans.mh_inv[pj],
+                T=np.full(si.size, self.T),
+            ),
+        )
 
 
 def random_regions(rng: np.random.Generator, P: int, contact: str, force_scale: float):
@@ -58,15 +69,15 @@ def random_points(rng: np.random.Generator, r_a, r_b, P: int, near: float, far: 
     return base + direction * rng.uniform(near, far, (P, 1))
 
 
-def random_cycle(rng: np.random.Generator, S: int, P: int, close: bool, contact: str,
-                 n: int | None = None) -> Cycle:
+def random_cycle(
+    rng: np.random.Generator, S: int, P: int, close: bool, contact: str, n: int | None = None
+) -> Cycle:
     """A cycle of S independent rigid segments (n joints, one B^-1) and P human points.
 
     close=True: d_min in [0.05, 0.3] m and some points nearer than it; else d_min = 0.
     """
     n = int(rng.integers(2, 8)) if n is None else n
-    segs = [random_rigid_segment(rng, n, length=(0.0 if rng.random() < 0.05 else None))
-            for _ in range(S)]
+    segs = [random_rigid_segment(rng, n, length=(0.0 if rng.random() < 0.05 else None)) for _ in range(S)]
     r_a, r_b, J_a, J_b = (np.stack(x) for x in zip(*segs))
     B_inv = random_inverse_inertia(rng, n) * rng.uniform(0.05, 2.0)
     qd = rng.normal(size=n) * rng.uniform(0.1, 3.0)

@@ -76,13 +76,17 @@ def sampled_max(f) -> tuple[float, float]:
     best, best_s = float(vals[best_i]), float(GRID[best_i])
     if math.isinf(best):
         return best, best_s
-    peaks = [i for i in range(len(GRID))
-             if vals[i] >= vals[max(i - 1, 0)] and vals[i] >= vals[min(i + 1, len(GRID) - 1)]]
+    peaks = [
+        i
+        for i in range(len(GRID))
+        if vals[i] >= vals[max(i - 1, 0)] and vals[i] >= vals[min(i + 1, len(GRID) - 1)]
+    ]
     peaks = sorted(peaks, key=lambda i: -vals[i])[:6]
     for i in peaks:
         lo, hi = GRID[max(i - 1, 0)], GRID[min(i + 1, len(GRID) - 1)]
-        res = minimize_scalar(lambda x: -float(f(np.array([x]))[0]), bounds=(lo, hi),
-                              method="bounded", options={"xatol": 1e-13})
+        res = minimize_scalar(
+            lambda x: -float(f(np.array([x]))[0]), bounds=(lo, hi), method="bounded", options={"xatol": 1e-13}
+        )
         if -res.fun > best:
             best, best_s = float(-res.fun), float(res.x)
     return best, best_s
@@ -168,8 +172,22 @@ def _reflected(u, J_a, J_ba, B_inv, s):
     return np.sum((Ju @ B_inv) * Ju, axis=-1)
 
 
-def batch_max(kind, r_a, r_b, J_a, J_b, B_inv, qd, p, C, mh, T, peaks: int = 2, iterations: int = 44,
-              grid: np.ndarray | None = None):
+def batch_max(
+    kind,
+    r_a,
+    r_b,
+    J_a,
+    J_b,
+    B_inv,
+    qd,
+    p,
+    C,
+    mh,
+    T,
+    peaks: int = 2,
+    iterations: int = 44,
+    grid: np.ndarray | None = None,
+):
     """Sampled max over s in [0, 1] for K pairs: (u (K,), s (K,), second (K,)).
 
     second: the best value of another local peak of the same pair (-inf if none), refined the
@@ -223,7 +241,6 @@ def _chunk_max(kind, args, peaks, iterations, G):
 
 def _golden(kind, args, i, start, iterations, G):
     """Golden-section maximisation in [G[i-1], G[i+1]] for every pair, vectorised."""
-    k = i.shape[0]
     lo = G[np.maximum(i - 1, 0)].astype(float)
     hi = G[np.minimum(i + 1, G.size - 1)].astype(float)
     best, best_s = start.copy(), G[i].astype(float)
@@ -272,8 +289,16 @@ def batch_reference(arrays: dict, d_min) -> dict:
     pfl, s_pfl, _ = batch_max("pfl", *args)
     ssm, _, _ = batch_max("ssm", *args)
     dist = batch_min_distance(a["r_a"], a["r_b"], a["p"])
-    return dict(comb=comb, s_comb=s_comb, second_comb=second, pfl=pfl, s_pfl=s_pfl, ssm=ssm,
-                close=(dist < d_min) | (dist == 0), dist=dist)
+    return dict(
+        comb=comb,
+        s_comb=s_comb,
+        second_comb=second,
+        pfl=pfl,
+        s_pfl=s_pfl,
+        ssm=ssm,
+        close=(dist < d_min) | (dist == 0),
+        dist=dist,
+    )
 
 
 def cycle_reference(ref: dict, sl: slice = slice(None), P: int = 1) -> dict:
@@ -295,6 +320,13 @@ def cycle_reference(ref: dict, sl: slice = slice(None), P: int = 1) -> dict:
     k = best % K
     kind = "combined" if best < K else "pfl"
     s = float(ref["s_comb"][sl][k] if kind == "combined" else ref["s_pfl"][sl][k])
-    return dict(u=max(u, 0.0), kind=kind, segment=k // P, point=k % P, s=s, gap=gap,
-                u_ssm=max(float(np.max(ref["ssm"][sl])), 0.0),
-                u_pfl=max(float(np.max(ref["pfl"][sl])), 0.0))
+    return dict(
+        u=max(u, 0.0),
+        kind=kind,
+        segment=k // P,
+        point=k % P,
+        s=s,
+        gap=gap,
+        u_ssm=max(float(np.max(ref["ssm"][sl])), 0.0),
+        u_pfl=max(float(np.max(ref["pfl"][sl])), 0.0),
+    )

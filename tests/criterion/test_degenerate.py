@@ -15,8 +15,14 @@ from ssmcheck.criterion import HumanPoints, RobotState, evaluate_cycle
 from ssmcheck.criterion.regions import ISO_TS_15066_TABLE, BodyRegion, region_constant, region_inverse_mass
 
 from .cases import random_cycle
-from .reference import (pair_ratio, pfl_ratio, random_inverse_inertia, random_rigid_segment, sampled_max,
-                        ssm_ratio)
+from .reference import (
+    pair_ratio,
+    pfl_ratio,
+    random_inverse_inertia,
+    random_rigid_segment,
+    sampled_max,
+    ssm_ratio,
+)
 
 T_S = 0.3
 
@@ -179,8 +185,10 @@ def _fields(ev):
 
 
 def _same(a, b) -> bool:
-    return all((x == y) or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
-               for x, y in zip(_fields(a).values(), _fields(b).values()))
+    return all(
+        (x == y) or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
+        for x, y in zip(_fields(a).values(), _fields(b).values())
+    )
 
 
 @settings(max_examples=15, deadline=None, derandomize=True, database=None)
@@ -188,8 +196,13 @@ def _same(a, b) -> bool:
 def test_culling_on_and_off_identical(seed, close, transient):
     """cull=True/False: the same utilisation, deltas, binding and margin, to the bit."""
     rng = np.random.default_rng(seed)
-    c = random_cycle(rng, int(rng.integers(1, 7)), int(rng.integers(50, 400)), close,
-                     "transient" if transient else "quasi-static")
+    c = random_cycle(
+        rng,
+        int(rng.integers(1, 7)),
+        int(rng.integers(50, 400)),
+        close,
+        "transient" if transient else "quasi-static",
+    )
     a = evaluate_cycle(c.state, c.qd, c.humans, c.T, c.d_min, cull=True)
     b = evaluate_cycle(c.state, c.qd, c.humans, c.T, c.d_min, cull=False)
     assert _same(a, b), (_fields(a), _fields(b))

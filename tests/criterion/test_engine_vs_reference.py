@@ -147,8 +147,7 @@ def test_random_cycles_match_reference(kernel):
     @settings(max_examples=CYCLE_EXAMPLES, deadline=None, derandomize=True, database=None)
     @given(seed=SEEDS)
     def one_batch(seed):
-        _run(seed, CYCLES_PER_EXAMPLE,
-             lambda rng: (int(rng.integers(1, 7)), int(rng.integers(1, 13))), tally)
+        _run(seed, CYCLES_PER_EXAMPLE, lambda rng: (int(rng.integers(1, 7)), int(rng.integers(1, 13))), tally)
 
     one_batch()
     assert tally["cycles"] >= 500, tally
@@ -171,10 +170,12 @@ def test_checker_can_fail():
         check_cycle(ev, ref, arrays, c.humans.n_points)
         if not (ev.delta < 1 and ref["gap"] > 1e-6):
             continue
-        worse = [dataclasses.replace(ev, delta=ev.delta * (1 + 1e-8)),
-                 dataclasses.replace(ev, utilisation=ev.utilisation * (1 - 1e-8)),
-                 dataclasses.replace(ev, s_star=min(ev.s_star + 0.01, 1.0) if ev.s_star < 1 else 0.99),
-                 dataclasses.replace(ev, point=(ev.point + 1) % c.humans.n_points)]
+        worse = [
+            dataclasses.replace(ev, delta=ev.delta * (1 + 1e-8)),
+            dataclasses.replace(ev, utilisation=ev.utilisation * (1 - 1e-8)),
+            dataclasses.replace(ev, s_star=min(ev.s_star + 0.01, 1.0) if ev.s_star < 1 else 0.99),
+            dataclasses.replace(ev, point=(ev.point + 1) % c.humans.n_points),
+        ]
         for w in worse:
             with pytest.raises(AssertionError):
                 check_cycle(w, ref, arrays, c.humans.n_points)

@@ -43,8 +43,8 @@ def test_fig1_allowed_speeds(d, length):
     v = 3.0  # [m/s] commanded, straight at the point (faster than every allowed speed)
     ev = evaluate_cycle(prismatic(length), np.array([v]), at(d, length), T_S, d_min=0.0)
     assert ev.delta * v == pytest.approx(2.0 * d + V_PFL, rel=1e-9)  # combined: 2 d + 0.23
-    assert ev.delta_ssm * v == pytest.approx(2.0 * d, rel=1e-9)    # SSM: 2 d
-    assert ev.delta_pfl * v == pytest.approx(V_PFL, rel=1e-9)      # PFL: 0.23
+    assert ev.delta_ssm * v == pytest.approx(2.0 * d, rel=1e-9)  # SSM: 2 d
+    assert ev.delta_pfl * v == pytest.approx(V_PFL, rel=1e-9)  # PFL: 0.23
     assert ev.allowed_speed == pytest.approx(2.0 * d + V_PFL, rel=1e-12)
     assert ev.approach_speed == pytest.approx(v, rel=1e-12)
     assert ev.margin == pytest.approx(2.0 * d + V_PFL - v, rel=1e-9)

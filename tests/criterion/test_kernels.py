@@ -12,8 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from ssmcheck.criterion import HumanPoints, RobotState, evaluate_cycle
-from ssmcheck.criterion import _kernel
+from ssmcheck.criterion import HumanPoints, RobotState, _kernel, evaluate_cycle
 from ssmcheck.criterion.regions import ISO_TS_15066_TABLE, region_constant
 
 from .reference import random_inverse_inertia, random_rigid_segment, reference_cycle
@@ -52,8 +51,7 @@ def _close(x: float, y: float, rel: float = REL, abs_: float = 1e-15) -> bool:
 def assert_same(a, b, fallback_rel: float = 1e-8):
     """Same evaluation from both kernels (looser only where a bracketing fallback ran)."""
     rel = REL if (a.n_fallback == 0 and b.n_fallback == 0) else fallback_rel
-    for name in ("utilisation", "delta", "utilisation_ssm", "delta_ssm", "utilisation_pfl",
-                 "delta_pfl"):
+    for name in ("utilisation", "delta", "utilisation_ssm", "delta_ssm", "utilisation_pfl", "delta_pfl"):
         assert _close(getattr(a, name), getattr(b, name), rel), (name, getattr(a, name), getattr(b, name))
     assert a.min_distance == b.min_distance
     assert (a.segment, a.point, a.close_range) == (b.segment, b.point, b.close_range)
@@ -67,9 +65,13 @@ def assert_same(a, b, fallback_rel: float = 1e-8):
 
 def random_state(rng, S: int, lengths=None) -> tuple[RobotState, list]:
     segs = [random_rigid_segment(rng, N_JOINTS, None if lengths is None else lengths[i]) for i in range(S)]
-    state = RobotState(np.array([s[0] for s in segs]), np.array([s[1] for s in segs]),
-                       np.array([s[2] for s in segs]), np.array([s[3] for s in segs]),
-                       random_inverse_inertia(rng, N_JOINTS))
+    state = RobotState(
+        np.array([s[0] for s in segs]),
+        np.array([s[1] for s in segs]),
+        np.array([s[2] for s in segs]),
+        np.array([s[3] for s in segs]),
+        random_inverse_inertia(rng, N_JOINTS),
+    )
     return state, segs
 
 
@@ -77,8 +79,12 @@ def random_humans(rng, P: int, transient: bool, centre=None, spread=0.6) -> Huma
     names = sorted(ISO_TS_15066_TABLE)
     region = rng.integers(0, len(names), P)
     contact = "transient" if transient else "quasi-static"
-    C = np.array([region_constant(ISO_TS_15066_TABLE[names[r]], contact, 1.0) for r in region]) if P else np.zeros(0)
-    mh = (rng.choice([0.0, 0.25, 1.0 / 3.0, 1.0 / 40.0], P) if transient else np.zeros(P))
+    C = (
+        np.array([region_constant(ISO_TS_15066_TABLE[names[r]], contact, 1.0) for r in region])
+        if P
+        else np.zeros(0)
+    )
+    mh = rng.choice([0.0, 0.25, 1.0 / 3.0, 1.0 / 40.0], P) if transient else np.zeros(P)
     centre = np.zeros(3) if centre is None else centre
     pts = centre + rng.uniform(-spread, spread, (P, 3))
     return HumanPoints(pts, C, mh, region)
@@ -183,13 +189,21 @@ def test_numba_against_brute_force(use_kernel, seed):
     mh = rng.choice([0.0, 0.3], 3)
     T = float(rng.uniform(0.1, 1.0))
     d_min = float(rng.choice([0.0, 0.05, 0.3]))
-    state = RobotState(np.array([s[0] for s in segs]), np.array([s[1] for s in segs]),
-                       np.array([s[2] for s in segs]), np.array([s[3] for s in segs]), B_inv)
+    state = RobotState(
+        np.array([s[0] for s in segs]),
+        np.array([s[1] for s in segs]),
+        np.array([s[2] for s in segs]),
+        np.array([s[3] for s in segs]),
+        B_inv,
+    )
     use_kernel("numba")
     ev = evaluate_cycle(state, qd, HumanPoints(pts, C, mh, np.zeros(3, int)), T, d_min)
     ref = reference_cycle(segs, B_inv, qd, pts, C, mh, T, d_min)
-    for got, want in ((ev.utilisation, ref["u"]), (ev.utilisation_ssm, ref["u_ssm"]),
-                      (ev.utilisation_pfl, ref["u_pfl"])):
+    for got, want in (
+        (ev.utilisation, ref["u"]),
+        (ev.utilisation_ssm, ref["u_ssm"]),
+        (ev.utilisation_pfl, ref["u_pfl"]),
+    ):
         assert got >= want * (1 - 1e-12)  # a sampled maximum can only underestimate
         assert abs(got - want) <= 1e-9 * max(abs(want), 1e-300) or want == got == 0.0
 

@@ -10,11 +10,11 @@ mdx metadata index, st statistics, sum summary offsets, rsh/rch repeated schemas
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 from mcap.writer import CompressionType, IndexType, Writer
 
-import os
 
 # shared/ lies beside the repository (in sessions and in CI's fresh clone alike)
 def _shared() -> Path:
@@ -48,13 +48,24 @@ def rebuild(path: Path, out: Path) -> tuple[Path, int]:
         return path, sum(r["type"] == "Message" for r in records)
     flags = _flags(path)
     index = IndexType.NONE
-    for flag, kind in (("mx", IndexType.MESSAGE), ("chx", IndexType.CHUNK), ("ax", IndexType.ATTACHMENT),
-                       ("mdx", IndexType.METADATA)):
+    for flag, kind in (
+        ("mx", IndexType.MESSAGE),
+        ("chx", IndexType.CHUNK),
+        ("ax", IndexType.ATTACHMENT),
+        ("mdx", IndexType.METADATA),
+    ):
         if flag in flags:
             index |= kind
-    w = Writer(str(out), compression=CompressionType.NONE, index_types=index,
-               repeat_channels="rch" in flags, repeat_schemas="rsh" in flags, use_chunking="ch" in flags,
-               use_statistics="st" in flags, use_summary_offsets="sum" in flags)
+    w = Writer(
+        str(out),
+        compression=CompressionType.NONE,
+        index_types=index,
+        repeat_channels="rch" in flags,
+        repeat_schemas="rsh" in flags,
+        use_chunking="ch" in flags,
+        use_statistics="st" in flags,
+        use_summary_offsets="sum" in flags,
+    )
     data_end = False
     n = 0
     for r in records:
@@ -72,11 +83,21 @@ def rebuild(path: Path, out: Path) -> tuple[Path, int]:
             w.register_channel(f["topic"], f["message_encoding"], int(f["schema_id"]), dict(f["metadata"]))
         elif t == "Message":
             n += 1
-            w.add_message(int(f["channel_id"]), int(f["log_time"]), bytes(int(b) for b in f["data"]),
-                          int(f["publish_time"]), int(f["sequence"]))
+            w.add_message(
+                int(f["channel_id"]),
+                int(f["log_time"]),
+                bytes(int(b) for b in f["data"]),
+                int(f["publish_time"]),
+                int(f["sequence"]),
+            )
         elif t == "Attachment":
-            w.add_attachment(int(f["create_time"]), int(f["log_time"]), f["name"], f["media_type"],
-                             bytes(int(b) for b in f["data"]))
+            w.add_attachment(
+                int(f["create_time"]),
+                int(f["log_time"]),
+                f["name"],
+                f["media_type"],
+                bytes(int(b) for b in f["data"]),
+            )
         elif t == "Metadata":
             w.add_metadata(f["name"], dict(f["metadata"]))
     w.finish()

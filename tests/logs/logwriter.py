@@ -4,35 +4,59 @@ message definitions as concatenated .msg text with rosbag2's "MSG: " separators.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
 
 import numpy as np
 from mcap_ros2.writer import Writer
 
 SEP = "=" * 80 + "\n"
-HEADER = ("MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n" + SEP
-          + "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n")
-JOINT_STATE_DEF = ("# measured joint state\nstd_msgs/Header header\n\nstring[] name\nfloat64[] position\n"
-                   "float64[] velocity\nfloat64[] effort\n" + SEP + HEADER)
-POINT_CLOUD2_DEF = ("std_msgs/Header header\nuint32 height\nuint32 width\nPointField[] fields\n"
-                    "bool    is_bigendian\nuint32  point_step\nuint32  row_step\nuint8[] data\n"
-                    "bool is_dense\n" + SEP + HEADER + SEP
-                    + "MSG: sensor_msgs/PointField\nuint8 INT8    = 1\nuint8 UINT8   = 2\nuint8 INT16   = 3\n"
-                    "uint8 UINT16  = 4\nuint8 INT32   = 5\nuint8 UINT32  = 6\nuint8 FLOAT32 = 7\n"
-                    "uint8 FLOAT64 = 8\nstring name\nuint32 offset\nuint8  datatype\nuint32 count\n")
-TF_DEF = ("geometry_msgs/TransformStamped[] transforms\n" + SEP
-          + "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\n"
-          "Transform transform\n" + SEP + HEADER + SEP
-          + "MSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation\n" + SEP
-          + "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n" + SEP
-          + "MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n")
+HEADER = (
+    "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+    + SEP
+    + "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+)
+JOINT_STATE_DEF = (
+    "# measured joint state\nstd_msgs/Header header\n\nstring[] name\nfloat64[] position\n"
+    "float64[] velocity\nfloat64[] effort\n" + SEP + HEADER
+)
+POINT_CLOUD2_DEF = (
+    "std_msgs/Header header\nuint32 height\nuint32 width\nPointField[] fields\n"
+    "bool    is_bigendian\nuint32  point_step\nuint32  row_step\nuint8[] data\n"
+    "bool is_dense\n"
+    + SEP
+    + HEADER
+    + SEP
+    + "MSG: sensor_msgs/PointField\nuint8 INT8    = 1\nuint8 UINT8   = 2\nuint8 INT16   = 3\n"
+    "uint8 UINT16  = 4\nuint8 INT32   = 5\nuint8 UINT32  = 6\nuint8 FLOAT32 = 7\n"
+    "uint8 FLOAT64 = 8\nstring name\nuint32 offset\nuint8  datatype\nuint32 count\n"
+)
+TF_DEF = (
+    "geometry_msgs/TransformStamped[] transforms\n"
+    + SEP
+    + "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\n"
+    "Transform transform\n"
+    + SEP
+    + HEADER
+    + SEP
+    + "MSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation\n"
+    + SEP
+    + "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"
+    + SEP
+    + "MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+)
 FLOAT64_DEF = "float64 data\n"
 
 PANDA = [f"panda_joint{i}" for i in range(1, 8)]
-UR5 = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
-       "wrist_2_joint", "wrist_3_joint"]
+UR5 = [
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+]
 T0 = 1_700_000_000_000_000_000  # [ns] first stamp
 
 
@@ -52,16 +76,32 @@ def stamp(ns: int) -> dict:
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
-def cloud_msg(ns: int, frame: str, xyz: np.ndarray, label: np.ndarray, *, xyz_type: int = 7,
-              label_type: int = 4, big_endian: bool = False, row_pad: int = 0, height: int = 1) -> dict:
+def cloud_msg(
+    ns: int,
+    frame: str,
+    xyz: np.ndarray,
+    label: np.ndarray,
+    *,
+    xyz_type: int = 7,
+    label_type: int = 4,
+    big_endian: bool = False,
+    row_pad: int = 0,
+    height: int = 1,
+) -> dict:
     """A PointCloud2 message dict with fields x, y, z (xyz_type) and label (label_type)."""
     fdt = {7: "f4", 8: "f8"}[xyz_type]
     ldt = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4"}[label_type]
     order = ">" if big_endian else "<"
     fsize, lsize = np.dtype(fdt).itemsize, np.dtype(ldt).itemsize
     point_step = 3 * fsize + lsize + 3  # 3 bytes of padding per point
-    dt = np.dtype({"names": ["x", "y", "z", "label"], "formats": [order + fdt] * 3 + [order + ldt],
-                   "offsets": [0, fsize, 2 * fsize, 3 * fsize], "itemsize": point_step})
+    dt = np.dtype(
+        {
+            "names": ["x", "y", "z", "label"],
+            "formats": [order + fdt] * 3 + [order + ldt],
+            "offsets": [0, fsize, 2 * fsize, 3 * fsize],
+            "itemsize": point_step,
+        }
+    )
     n = len(xyz)
     width = n // height if n else 0
     arr = np.zeros(n, dtype=dt)
@@ -69,12 +109,24 @@ def cloud_msg(ns: int, frame: str, xyz: np.ndarray, label: np.ndarray, *, xyz_ty
         arr["x"], arr["y"], arr["z"], arr["label"] = xyz[:, 0], xyz[:, 1], xyz[:, 2], label
     rows = arr.tobytes()
     row_bytes = width * point_step
-    data = b"".join(rows[r * row_bytes:(r + 1) * row_bytes] + b"\xee" * row_pad for r in range(height)) if n else b""
+    data = (
+        b"".join(rows[r * row_bytes : (r + 1) * row_bytes] + b"\xee" * row_pad for r in range(height))
+        if n
+        else b""
+    )
     fields = [{"name": a, "offset": i * fsize, "datatype": xyz_type, "count": 1} for i, a in enumerate("xyz")]
     fields.append({"name": "label", "offset": 3 * fsize, "datatype": label_type, "count": 1})
-    return {"header": {"stamp": stamp(ns), "frame_id": frame}, "height": height if n else 1, "width": width,
-            "fields": fields, "is_bigendian": big_endian, "point_step": point_step,
-            "row_step": row_bytes + row_pad, "data": data, "is_dense": False}
+    return {
+        "header": {"stamp": stamp(ns), "frame_id": frame},
+        "height": height if n else 1,
+        "width": width,
+        "fields": fields,
+        "is_bigendian": big_endian,
+        "point_step": point_step,
+        "row_step": row_bytes + row_pad,
+        "data": data,
+        "is_dense": False,
+    }
 
 
 def quat_about_y(angle: float) -> tuple[float, float, float, float]:
@@ -82,10 +134,18 @@ def quat_about_y(angle: float) -> tuple[float, float, float, float]:
 
 
 def tf_msg(parent: str, child: str, translation: Sequence[float], quat: Sequence[float]) -> dict:
-    return {"transforms": [{
-        "header": {"stamp": stamp(0), "frame_id": parent}, "child_frame_id": child,
-        "transform": {"translation": dict(zip("xyz", map(float, translation))),
-                      "rotation": dict(zip("xyzw", map(float, quat)))}}]}
+    return {
+        "transforms": [
+            {
+                "header": {"stamp": stamp(0), "frame_id": parent},
+                "child_frame_id": child,
+                "transform": {
+                    "translation": dict(zip("xyz", map(float, translation))),
+                    "rotation": dict(zip("xyzw", map(float, quat))),
+                },
+            }
+        ]
+    }
 
 
 def human_points(t: float, k: int = 40) -> tuple[np.ndarray, np.ndarray]:
@@ -128,8 +188,13 @@ def to_frame(xyz: np.ndarray, translation, quat) -> np.ndarray:
     return (xyz - m[:3, 3]) @ m[:3, :3]
 
 
-def write_log(path: Path | str, spec: Spec, writer: Writer | None = None,
-              window: tuple[float, float] | None = None, compression: str = "zstd") -> Path:
+def write_log(
+    path: Path | str,
+    spec: Spec,
+    writer: Writer | None = None,
+    window: tuple[float, float] | None = None,
+    compression: str = "zstd",
+) -> Path:
     """Write the spec's messages (those with stamps inside `window`, default all) to `path`."""
     path = Path(path)
     own = writer is None
@@ -143,8 +208,12 @@ def write_log(path: Path | str, spec: Spec, writer: Writer | None = None,
     lo, hi = window if window else (-1.0, spec.duration + 1)
     n = len(spec.names)
     if spec.camera_frame:
-        writer.write_message("/tf_static", tf, tf_msg(spec.base, spec.camera_frame, spec.cam_translation,
-                                                      spec.cam_quat), log_time=T0 + int(lo * 1e9) if lo > 0 else T0)
+        writer.write_message(
+            "/tf_static",
+            tf,
+            tf_msg(spec.base, spec.camera_frame, spec.cam_translation, spec.cam_quat),
+            log_time=T0 + int(lo * 1e9) if lo > 0 else T0,
+        )
     events: list[tuple[int, Callable[[], None]]] = []
     for k in range(int(spec.duration * spec.state_rate) + 1):
         t = k / spec.state_rate
@@ -157,13 +226,33 @@ def write_log(path: Path | str, spec: Spec, writer: Writer | None = None,
             q = q.copy()
             q[2] = math.nan
         ns = T0 + round(t * 1e9)
-        msg = {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": spec.names, "position": list(q),
-               "velocity": list(traj_d(t, n)) if spec.velocity else [], "effort": []}
-        events.append((ns + 1_000_000, lambda m=msg, ln=ns + 1_000_000: writer.write_message("/joint_states", js, m, log_time=ln)))
+        msg = {
+            "header": {"stamp": stamp(ns), "frame_id": ""},
+            "name": spec.names,
+            "position": list(q),
+            "velocity": list(traj_d(t, n)) if spec.velocity else [],
+            "effort": [],
+        }
+        events.append(
+            (
+                ns + 1_000_000,
+                lambda m=msg, ln=ns + 1_000_000: writer.write_message("/joint_states", js, m, log_time=ln),
+            )
+        )
         if spec.command and (spec.command_stop is None or t < spec.command_stop):
-            cmd = {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": spec.names, "position": [],
-                   "velocity": list(traj_d(t, n)), "effort": []}
-            events.append((ns + 500_000, lambda m=cmd, ln=ns + 500_000: writer.write_message("/joint_command", js, m, log_time=ln)))
+            cmd = {
+                "header": {"stamp": stamp(ns), "frame_id": ""},
+                "name": spec.names,
+                "position": [],
+                "velocity": list(traj_d(t, n)),
+                "effort": [],
+            }
+            events.append(
+                (
+                    ns + 500_000,
+                    lambda m=cmd, ln=ns + 500_000: writer.write_message("/joint_command", js, m, log_time=ln),
+                )
+            )
     for k in range(int(spec.duration * spec.cloud_rate) + 1):
         t = k / spec.cloud_rate
         if spec.cloud_gap and spec.cloud_gap[0] < t < spec.cloud_gap[1]:
@@ -190,8 +279,15 @@ def write_log(path: Path | str, spec: Spec, writer: Writer | None = None,
     return path
 
 
-def cell(tmp: Path | None = None, *, command: bool = True, names: Sequence[str] = PANDA, base: str = "panda_link0",
-         extra: dict | None = None, safety: dict | None = None):
+def cell(
+    tmp: Path | None = None,
+    *,
+    command: bool = True,
+    names: Sequence[str] = PANDA,
+    base: str = "panda_link0",
+    extra: dict | None = None,
+    safety: dict | None = None,
+):
     """A CellConfig for the test logs."""
     from ssmcheck.config import parse_config
 

@@ -131,14 +131,23 @@ def test_camera_frame_identical_to_1e9_with_float64(tmp_path):
 
 
 def test_fixed_config_transform(tmp_path):
-    from .logwriter import quat_about_y, to_frame, write_log, human_points
+    from .logwriter import human_points, write_log
 
     spec = Spec(camera_frame="cam", cloud_kwargs={"xyz_type": 8})
     path = write_log(tmp_path / "cam.mcap", spec)
     # remove /tf_static knowledge by using a config transform for a differently named frame
-    cfg = cell(extra={"cloud": {"transform": {"parent": "panda_link0", "child": "cam",
-                                              "translation": list(spec.cam_translation),
-                                              "rotation_xyzw": list(spec.cam_quat)}}})
+    cfg = cell(
+        extra={
+            "cloud": {
+                "transform": {
+                    "parent": "panda_link0",
+                    "child": "cam",
+                    "translation": list(spec.cam_translation),
+                    "rotation_xyzw": list(spec.cam_quat),
+                }
+            }
+        }
+    )
     _, cycles = read(path, cfg)
     xyz, _ = human_points(0.0)
     assert np.abs(cycles[0].points - xyz).max() < 1e-9

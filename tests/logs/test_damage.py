@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import shutil
-
+import pytest
 import yaml
-from mcap_ros2.writer import Writer
 
 from ssmcheck.logs import open_recording
 from ssmcheck.logs.source import McapFile
@@ -33,9 +31,6 @@ def test_truncated_log_yields_cycles_before_cut(tmp_path):
     assert any(g.reason.startswith("log damaged") for g in rec.info.gaps)
 
 
-import pytest
-
-
 @pytest.mark.parametrize("compression", ["none", "zstd"])
 def test_bit_flip_in_chunk_detected(tmp_path, compression):
     full = write_log(tmp_path / "full.mcap", Spec(duration=4.0), compression=compression)
@@ -51,12 +46,15 @@ def test_bit_flip_in_chunk_detected(tmp_path, compression):
     if compression == "none":  # only the chunk CRC can see it
         assert "CRC check failed" in rec.info.damage[0]
     gap = [g for g in rec.info.gaps if g.reason.startswith("log damaged")]
-    assert gap and gap[0].start_ns <= ci.message_start_time and gap[0].end_ns >= ci.message_end_time - 1_000_000
+    assert (
+        gap and gap[0].start_ns <= ci.message_start_time and gap[0].end_ns >= ci.message_end_time - 1_000_000
+    )
     _, good = read(full)
     assert 0 < len(cycles) < len(good)
     kept = {c.stamp_ns for c in cycles}
-    assert all(c.stamp_ns in kept or ci.message_start_time - 10**9 <= c.stamp_ns <= ci.message_end_time
-               for c in good)
+    assert all(
+        c.stamp_ns in kept or ci.message_start_time - 10**9 <= c.stamp_ns <= ci.message_end_time for c in good
+    )
 
 
 def test_crc_validation_matters(tmp_path):
@@ -73,8 +71,13 @@ def test_split_bag_reads_as_one_timeline(tmp_path):
     spec = Spec(duration=4.0, camera_frame="cam")
     write_log(bag / "bag_0.mcap", spec, window=(-1.0, 2.0))
     write_log(bag / "bag_1.mcap", spec, window=(2.0, 9.0))
-    meta = {"rosbag2_bagfile_information": {"version": 5, "storage_identifier": "mcap",
-                                            "relative_file_paths": ["bag_0.mcap", "bag_1.mcap"]}}
+    meta = {
+        "rosbag2_bagfile_information": {
+            "version": 5,
+            "storage_identifier": "mcap",
+            "relative_file_paths": ["bag_0.mcap", "bag_1.mcap"],
+        }
+    }
     (bag / "metadata.yaml").write_text(yaml.safe_dump(meta))
     rec = open_recording([bag], cell(), PANDA, [False] * 7)
     cycles = list(rec.cycles())

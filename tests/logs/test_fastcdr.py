@@ -37,8 +37,13 @@ from .logwriter import FLOAT64_DEF, HEADER, JOINT_STATE_DEF, POINT_CLOUD2_DEF, S
 JS, PC2, F64 = "sensor_msgs/msg/JointState", "sensor_msgs/msg/PointCloud2", "std_msgs/msg/Float64"
 DEFS = {JS: JOINT_STATE_DEF, PC2: POINT_CLOUD2_DEF, F64: FLOAT64_DEF}
 TOPIC = {JS: "/joint_states", PC2: "/human/points", F64: "/safety/scaling"}
-PROP = settings(max_examples=40, derandomize=True, deadline=None, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+PROP = settings(
+    max_examples=40,
+    derandomize=True,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 # ------------------------------------------------------------------------------ strategies
 
@@ -50,9 +55,13 @@ headers = st.fixed_dictionaries({"stamp": stamps, "frame_id": texts})
 
 @st.composite
 def joint_states(draw) -> dict:
-    return {"header": draw(headers), "name": draw(st.lists(texts, max_size=9)),
-            "position": draw(st.lists(floats, max_size=9)), "velocity": draw(st.lists(floats, max_size=9)),
-            "effort": draw(st.lists(floats, max_size=3))}
+    return {
+        "header": draw(headers),
+        "name": draw(st.lists(texts, max_size=9)),
+        "position": draw(st.lists(floats, max_size=9)),
+        "velocity": draw(st.lists(floats, max_size=9)),
+        "effort": draw(st.lists(floats, max_size=3)),
+    }
 
 
 @st.composite
@@ -65,14 +74,27 @@ def joint_state_runs(draw) -> list[dict]:
     return out
 
 
-point_fields = st.fixed_dictionaries({"name": st.sampled_from(["x", "y", "z", "label", "rgb", ""]) | texts,
-                                      "offset": st.integers(0, 2**32 - 1), "datatype": st.integers(0, 255),
-                                      "count": st.integers(0, 2**32 - 1)})
-clouds = st.fixed_dictionaries({
-    "header": headers, "height": st.integers(0, 2**32 - 1), "width": st.integers(0, 2**32 - 1),
-    "fields": st.lists(point_fields, max_size=5), "is_bigendian": st.booleans(),
-    "point_step": st.integers(0, 2**32 - 1), "row_step": st.integers(0, 2**32 - 1),
-    "data": st.binary(max_size=300), "is_dense": st.booleans()})
+point_fields = st.fixed_dictionaries(
+    {
+        "name": st.sampled_from(["x", "y", "z", "label", "rgb", ""]) | texts,
+        "offset": st.integers(0, 2**32 - 1),
+        "datatype": st.integers(0, 255),
+        "count": st.integers(0, 2**32 - 1),
+    }
+)
+clouds = st.fixed_dictionaries(
+    {
+        "header": headers,
+        "height": st.integers(0, 2**32 - 1),
+        "width": st.integers(0, 2**32 - 1),
+        "fields": st.lists(point_fields, max_size=5),
+        "is_bigendian": st.booleans(),
+        "point_step": st.integers(0, 2**32 - 1),
+        "row_step": st.integers(0, 2**32 - 1),
+        "data": st.binary(max_size=300),
+        "is_dense": st.booleans(),
+    }
+)
 float64s = st.fixed_dictionaries({"data": floats})
 MESSAGES = {JS: joint_states(), PC2: clouds, F64: float64s}
 
@@ -88,8 +110,10 @@ def written(schema_name: str, messages: list[dict], definition: str | None = Non
         w.write_message(TOPIC[schema_name], schema, m, log_time=i + 1, publish_time=i + 1)
     w.finish()
     buf.seek(0)
-    return [RawMessage(m.log_time, ch, sch, m.data, 0)
-            for sch, ch, m in make_reader(buf, validate_crcs=True).iter_messages()]
+    return [
+        RawMessage(m.log_time, ch, sch, m.data, 0)
+        for sch, ch, m in make_reader(buf, validate_crcs=True).iter_messages()
+    ]
 
 
 def big_endian(schema_name: str, message: dict) -> bytes:
@@ -115,15 +139,21 @@ def bits(values) -> bytes:
 
 def assert_same(fast, slow, schema_name: str) -> None:
     """Every field the dynamic decoder gives, bit for bit (floats compared as bytes: NaN, -0.0)."""
-    assert (fast.header.stamp.sec, fast.header.stamp.nanosec, fast.header.frame_id) == (
-        slow.header.stamp.sec, slow.header.stamp.nanosec, slow.header.frame_id) if schema_name != F64 else True
+    assert (
+        (fast.header.stamp.sec, fast.header.stamp.nanosec, fast.header.frame_id)
+        == (slow.header.stamp.sec, slow.header.stamp.nanosec, slow.header.frame_id)
+        if schema_name != F64
+        else True
+    )
     if schema_name == JS:
         assert list(fast.name) == slow.name
         for key in ("position", "velocity", "effort"):
             assert getattr(fast, key).dtype == np.float64
             assert bits(getattr(fast, key)) == bits(getattr(slow, key))
     elif schema_name == PC2:
-        assert [tuple(f) for f in fast.fields] == [(f.name, f.offset, f.datatype, f.count) for f in slow.fields]
+        assert [tuple(f) for f in fast.fields] == [
+            (f.name, f.offset, f.datatype, f.count) for f in slow.fields
+        ]
         for key in ("height", "width", "is_bigendian", "point_step", "row_step", "is_dense"):
             assert getattr(fast, key) == getattr(slow, key), key
         assert isinstance(fast.data, memoryview) and bytes(fast.data) == slow.data
@@ -189,8 +219,13 @@ def test_big_endian_exactly_as_dynamic_decoder(data, schema_name):
 def test_cdr_alignment_of_float64_arrays_is_relative_to_the_payload():
     """frame_id 'abcdef' ends at byte 24, no names: the position count sits at byte 28, and its
     values are padded to byte 36 (8-aligned from the payload start at byte 4, not from byte 0)."""
-    m = {"header": {"stamp": {"sec": 1, "nanosec": 2}, "frame_id": "abcdef"}, "name": [],
-         "position": [1.5], "velocity": [], "effort": [-2.0]}
+    m = {
+        "header": {"stamp": {"sec": 1, "nanosec": 2}, "frame_id": "abcdef"},
+        "name": [],
+        "position": [1.5],
+        "velocity": [],
+        "effort": [-2.0],
+    }
     (msg,) = written(JS, [m])
     assert struct.unpack_from("<I", msg.data, 28)[0] == 1 and struct.unpack_from("<d", msg.data, 36)[0] == 1.5
     fast = Decoders(["f.mcap"]).cdr(msg)
@@ -221,29 +256,42 @@ def test_corrupted_payloads_raise_input_error_or_decode_exactly(data, schema_nam
         pos = data.draw(st.integers(4, len(raw) - 1))
         if data.draw(st.booleans()):  # a huge length / count where a uint32 sits
             pos -= (pos - 4) % 4
-            raw[pos:pos + 4] = struct.pack("<I", data.draw(st.sampled_from([2**32 - 1, 2**31, 10**6, 255])))
-            del raw[len(msg.data):]
+            raw[pos : pos + 4] = struct.pack("<I", data.draw(st.sampled_from([2**32 - 1, 2**31, 10**6, 255])))
+            del raw[len(msg.data) :]
         else:
             raw[pos] ^= 1 << data.draw(st.integers(0, 7))
     decode_checked(with_payload(msg, bytes(raw)))
 
 
 def joint_payload(names: list[str]) -> RawMessage:
-    (msg,) = written(JS, [{"header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": "f"}, "name": names,
-                           "position": [0.0] * len(names), "velocity": [], "effort": []}])
+    (msg,) = written(
+        JS,
+        [
+            {
+                "header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": "f"},
+                "name": names,
+                "position": [0.0] * len(names),
+                "velocity": [],
+                "effort": [],
+            }
+        ],
+    )
     return msg
 
 
-@pytest.mark.parametrize("offset,value,cause", [
-    (20, 2**32 - 1, "name claims 4294967295 elements"),      # names count
-    (24, 2**31, "name needs 2147483648 bytes"),              # first name's length
-    (24, 1, "no NUL terminator"),                            # 'j1' cut to 1 byte: its 'j' is no NUL
-    (40, 2**29, "position claims 536870912 float64"),        # position count
-])
+@pytest.mark.parametrize(
+    "offset,value,cause",
+    [
+        (20, 2**32 - 1, "name claims 4294967295 elements"),  # names count
+        (24, 2**31, "name needs 2147483648 bytes"),  # first name's length
+        (24, 1, "no NUL terminator"),  # 'j1' cut to 1 byte: its 'j' is no NUL
+        (40, 2**29, "position claims 536870912 float64"),  # position count
+    ],
+)
 def test_absurd_lengths_raise_before_allocating(offset, value, cause):
     msg = joint_payload(["j1", "j2"])
     raw = bytearray(msg.data)
-    raw[offset:offset + 4] = struct.pack("<I", value)
+    raw[offset : offset + 4] = struct.pack("<I", value)
     with pytest.raises(InputError, match=cause) as err:
         Decoders(["f.mcap"]).cdr(with_payload(msg, bytes(raw)))
     assert err.value.file == "f.mcap" and err.value.where == "/joint_states"
@@ -260,9 +308,22 @@ def test_string_without_nul_is_rejected_although_the_dynamic_decoder_takes_it():
 
 
 def test_huge_cloud_data_length_and_field_count():
-    (msg,) = written(PC2, [{"header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": ""}, "height": 1,
-                            "width": 1, "fields": [], "is_bigendian": False, "point_step": 1, "row_step": 1,
-                            "data": b"\x07", "is_dense": True}])
+    (msg,) = written(
+        PC2,
+        [
+            {
+                "header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": ""},
+                "height": 1,
+                "width": 1,
+                "fields": [],
+                "is_bigendian": False,
+                "point_step": 1,
+                "row_step": 1,
+                "data": b"\x07",
+                "is_dense": True,
+            }
+        ],
+    )
     raw = bytearray(msg.data)
     raw[28:32] = struct.pack("<I", 2**32 - 1)  # fields count (after header, height, width)
     with pytest.raises(InputError, match="fields claims"):
@@ -283,8 +344,14 @@ NO_TIME_DEF = JOINT_STATE_DEF.replace(SEP + "MSG: builtin_interfaces/Time\nint32
 
 @pytest.mark.parametrize("definition", [EXTRA_FIELD_DEF, BOUNDED_DEF], ids=["extra-field", "bounded-array"])
 def test_non_standard_joint_state_definition_falls_back(definition):
-    m = {"header": {"stamp": {"sec": 3, "nanosec": 4}, "frame_id": "w"}, "name": ["a", "b"],
-         "position": [1.0, 2.0], "velocity": [], "effort": [], "extra": [9.0]}
+    m = {
+        "header": {"stamp": {"sec": 3, "nanosec": 4}, "frame_id": "w"},
+        "name": ["a", "b"],
+        "position": [1.0, 2.0],
+        "velocity": [],
+        "effort": [],
+        "extra": [9.0],
+    }
     (msg,) = written(JS, [m], definition)
     assert fastcdr.decoder_for(JS, definition) is None
     dec = Decoders(["f.mcap"])
@@ -299,8 +366,13 @@ def test_non_standard_joint_state_definition_falls_back(definition):
 def test_definition_without_time_section_reads_sec_as_the_dynamic_decoder_does():
     """Without a builtin_interfaces/Time section mcap-ros2-support reads sec as uint32: so does fastcdr."""
     assert HEADER in JOINT_STATE_DEF and "int32 sec" not in NO_TIME_DEF
-    m = {"header": {"stamp": {"sec": 2**31 + 5, "nanosec": 1}, "frame_id": ""}, "name": [], "position": [],
-         "velocity": [], "effort": []}
+    m = {
+        "header": {"stamp": {"sec": 2**31 + 5, "nanosec": 1}, "frame_id": ""},
+        "name": [],
+        "position": [],
+        "velocity": [],
+        "effort": [],
+    }
     (msg,) = written(JS, [m], NO_TIME_DEF)
     fast = Decoders(["f.mcap"]).cdr(msg)
     assert isinstance(fast, fastcdr.JointState) and fast.header.stamp.sec == 2**31 + 5
@@ -359,7 +431,9 @@ def test_cloud_processor_equals_the_np_unique_version(n, seed, moved, big):
         cloud = CloudData(5, "cam" if moved else base, xyz, label)
         got = proc.process(cloud, 7, "f.mcap")
         want_xyz, want_regions, nonfinite = reference_process(cfg, m, cloud)
-        assert got.points.flags.c_contiguous and got.points.tobytes() == np.ascontiguousarray(want_xyz).tobytes()
+        assert (
+            got.points.flags.c_contiguous and got.points.tobytes() == np.ascontiguousarray(want_xyz).tobytes()
+        )
         assert got.region.dtype == np.int64 and got.region.tolist() == want_regions.tolist()
         assert (got.n_raw, got.n_nonfinite, got.n_dropped) == (n, nonfinite, n - len(want_xyz))
 

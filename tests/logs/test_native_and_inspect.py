@@ -58,7 +58,10 @@ def test_inspect_cli_ok_and_json(tmp_path):
     assert r.exit_code == 0, r.output
     rep = json.loads(r.output)
     topics = {t["topic"]: t for t in rep["topics"]}
-    assert topics["/joint_states"]["count"] == 282 and topics["/human/points"]["schema"] == "sensor_msgs/msg/PointCloud2"
+    assert (
+        topics["/joint_states"]["count"] == 282
+        and topics["/human/points"]["schema"] == "sensor_msgs/msg/PointCloud2"
+    )
     assert abs(topics["/human/points"]["rate_hz"] - 10) < 1e-6
     assert rep["joint_names"]["/joint_states"] == [PANDA]
     assert rep["labels"]["/human/points"] == {"0": 31 * 19, "3": 31 * 19}
@@ -90,11 +93,20 @@ def test_inspect_with_config_unmapped_label(tmp_path):
 
     path = write_log(tmp_path / "a.mcap", Spec(label_override=5))
     cfg = tmp_path / "cell.toml"
-    cfg.write_text(tomli_w.dumps({
-        "robot": {"builtin": "panda", "base_frame": "panda_link0"},
-        "topics": {"joint_states": "/joint_states", "human_cloud": "/human/points",
-                   "joint_command": "/joint_command"},
-        "safety": {"stopping_time": 0.25}, "labels": {"0": "hand"}}))
+    cfg.write_text(
+        tomli_w.dumps(
+            {
+                "robot": {"builtin": "panda", "base_frame": "panda_link0"},
+                "topics": {
+                    "joint_states": "/joint_states",
+                    "human_cloud": "/human/points",
+                    "joint_command": "/joint_command",
+                },
+                "safety": {"stopping_time": 0.25},
+                "labels": {"0": "hand"},
+            }
+        )
+    )
     r = CliRunner().invoke(main, ["inspect", str(path), "--config", str(cfg), "--json"])
     assert r.exit_code == 2, r.output
     assert any("unmapped label 5" in p for p in json.loads(r.output)["problems"])

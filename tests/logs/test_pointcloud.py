@@ -17,11 +17,22 @@ def first_points(tmp_path, **cloud_kwargs):
     return list(rec.cycles())[0]
 
 
-@pytest.mark.parametrize("kw", [
-    {"xyz_type": 7}, {"xyz_type": 8}, {"big_endian": True}, {"big_endian": True, "xyz_type": 8},
-    {"row_pad": 5, "height": 4}, {"label_type": 1}, {"label_type": 2}, {"label_type": 3},
-    {"label_type": 5}, {"label_type": 6}, {"row_pad": 3, "height": 2, "big_endian": True},
-])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"xyz_type": 7},
+        {"xyz_type": 8},
+        {"big_endian": True},
+        {"big_endian": True, "xyz_type": 8},
+        {"row_pad": 5, "height": 4},
+        {"label_type": 1},
+        {"label_type": 2},
+        {"label_type": 3},
+        {"label_type": 5},
+        {"label_type": 6},
+        {"row_pad": 3, "height": 2, "big_endian": True},
+    ],
+)
 def test_layouts_decode_to_same_points(tmp_path, kw):
     c = first_points(tmp_path, **kw)
     xyz, label = human_points(0.0)
@@ -34,7 +45,8 @@ def test_layouts_decode_to_same_points(tmp_path, kw):
 def _mutated_log(tmp_path, mutate):
     """A log whose first cloud message is altered by mutate(msg dict)."""
     import mcap_ros2.writer as w2
-    from .logwriter import POINT_CLOUD2_DEF, cloud_msg, T0
+
+    from .logwriter import POINT_CLOUD2_DEF, T0, cloud_msg
 
     path = tmp_path / "m.mcap"
     xyz, label = human_points(0.0)
@@ -43,26 +55,39 @@ def _mutated_log(tmp_path, mutate):
     wr = w2.Writer(str(path))
     pc = wr.register_msgdef("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)
     from .logwriter import JOINT_STATE_DEF
+
     js = wr.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_DEF)
-    wr.write_message("/joint_states", js, {"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
-                                           "name": PANDA, "position": [0.0] * 7, "velocity": [], "effort": []},
-                     log_time=T0)
+    wr.write_message(
+        "/joint_states",
+        js,
+        {
+            "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
+            "name": PANDA,
+            "position": [0.0] * 7,
+            "velocity": [],
+            "effort": [],
+        },
+        log_time=T0,
+    )
     wr.write_message("/human/points", pc, msg, log_time=T0)
     wr.finish()
     return path
 
 
-@pytest.mark.parametrize("mutate,match", [
-    (lambda m: m.update(data=m["data"][:-1]), "cloud data has .* bytes, its layout needs"),
-    (lambda m: m.update(width=10**8, row_step=17 * 10**8), "its layout needs"),
-    (lambda m: m["fields"][0].update(count=3), "count 3"),
-    (lambda m: m["fields"][3].update(datatype=7), "'label' must be an integer"),
-    (lambda m: m["fields"][0].update(datatype=5), "'x' must be a float"),
-    (lambda m: m.update(fields=m["fields"][:3]), "no 'label' field"),
-    (lambda m: m.update(fields=m["fields"][1:]), "no field"),
-    (lambda m: m["fields"][2].update(offset=100), "does not fit point_step"),
-    (lambda m: m.update(row_step=3), "row_step"),
-])
+@pytest.mark.parametrize(
+    "mutate,match",
+    [
+        (lambda m: m.update(data=m["data"][:-1]), "cloud data has .* bytes, its layout needs"),
+        (lambda m: m.update(width=10**8, row_step=17 * 10**8), "its layout needs"),
+        (lambda m: m["fields"][0].update(count=3), "count 3"),
+        (lambda m: m["fields"][3].update(datatype=7), "'label' must be an integer"),
+        (lambda m: m["fields"][0].update(datatype=5), "'x' must be a float"),
+        (lambda m: m.update(fields=m["fields"][:3]), "no 'label' field"),
+        (lambda m: m.update(fields=m["fields"][1:]), "no field"),
+        (lambda m: m["fields"][2].update(offset=100), "does not fit point_step"),
+        (lambda m: m.update(row_step=3), "row_step"),
+    ],
+)
 def test_bad_layouts_rejected(tmp_path, mutate, match):
     path = _mutated_log(tmp_path, mutate)
     rec = open_recording([path], cell(command=False), PANDA, [False] * 7)
@@ -73,6 +98,7 @@ def test_bad_layouts_rejected(tmp_path, mutate, match):
 def test_empty_cloud_is_normal_cycle(tmp_path):
     def empty(m):
         m.update(width=0, data=b"")
+
     path = _mutated_log(tmp_path, empty)
     rec = open_recording([path], cell(command=False), PANDA, [False] * 7)
     cycles = list(rec.cycles())

@@ -20,8 +20,19 @@ from mcap_ros2.writer import Writer
 from ssmcheck.logs import open_recording
 from ssmcheck.logs.recording import merge_windows
 
-from .logwriter import (FLOAT64_DEF, JOINT_STATE_DEF, PANDA, POINT_CLOUD2_DEF, T0, cell, cloud_msg,
-                        human_points, stamp, traj, traj_d)
+from .logwriter import (
+    FLOAT64_DEF,
+    JOINT_STATE_DEF,
+    PANDA,
+    POINT_CLOUD2_DEF,
+    T0,
+    cell,
+    cloud_msg,
+    human_points,
+    stamp,
+    traj,
+    traj_d,
+)
 
 DURATION = 12.0  # [s]
 COMMAND_STOP = 7.0  # [s] commands stop: later cycles are unverifiable (command too old)
@@ -55,8 +66,13 @@ def ns(t: float) -> int:
 
 
 def _joint(t: float, q: np.ndarray, v: np.ndarray) -> dict:
-    return {"header": {"stamp": stamp(ns(t)), "frame_id": ""}, "name": PANDA, "position": list(q),
-            "velocity": list(v), "effort": []}
+    return {
+        "header": {"stamp": stamp(ns(t)), "frame_id": ""},
+        "name": PANDA,
+        "position": list(q),
+        "velocity": list(v),
+        "effort": [],
+    }
 
 
 def _state_events(js) -> list[tuple]:
@@ -140,9 +156,18 @@ def same_cycle(a, b) -> bool:
             return x is None and y is None
         return np.array_equal(np.asarray(x), np.asarray(y), equal_nan=True)
 
-    return (a.stamp_ns == b.stamp_ns and a.reason == b.reason and a.n_dropped == b.n_dropped
-            and a.frame_id == b.frame_id and eq(a.q, b.q) and eq(a.qd_cmd, b.qd_cmd) and eq(a.qd_meas, b.qd_meas)
-            and eq(a.points, b.points) and eq(a.region, b.region) and eq(a.delta_applied, b.delta_applied))
+    return (
+        a.stamp_ns == b.stamp_ns
+        and a.reason == b.reason
+        and a.n_dropped == b.n_dropped
+        and a.frame_id == b.frame_id
+        and eq(a.q, b.q)
+        and eq(a.qd_cmd, b.qd_cmd)
+        and eq(a.qd_meas, b.qd_meas)
+        and eq(a.points, b.points)
+        and eq(a.region, b.region)
+        and eq(a.delta_applied, b.delta_applied)
+    )
 
 
 @pytest.fixture(scope="module")
@@ -174,8 +199,17 @@ def test_windows_reproduce_the_single_pass(rich, window_s):
     assert len(windows) >= 4 and all(chain)
     assert [c.stamp_ns for c in got] == [c.stamp_ns for c in cycles]
     assert all(same_cycle(a, b) for a, b in zip(got, cycles))
-    for key in ("first_ns", "last_ns", "gaps", "notes", "topics", "has_measured_velocity", "damage",
-                "velocity_source", "has_scaling"):
+    for key in (
+        "first_ns",
+        "last_ns",
+        "gaps",
+        "notes",
+        "topics",
+        "has_measured_velocity",
+        "damage",
+        "velocity_source",
+        "has_scaling",
+    ):
         assert getattr(merged, key) == getattr(info, key), key
     assert sum(r.n_cycles for r in reports) == len(cycles)
 
@@ -185,7 +219,11 @@ def test_a_dropout_across_an_edge_is_reported_once(rich):
     _, merged, chain, windows, _ = read_windows(path, cfg, 0.9)
     inside = [w for w in windows[1:] if ns(DROPOUT[0]) < w[0] < ns(DROPOUT[1])]
     assert inside and all(chain)  # an edge falls inside the dropout
-    assert sum("camera dropout" in g.reason for g in merged.gaps) == sum("camera dropout" in g.reason for g in info.gaps) == 1
+    assert (
+        sum("camera dropout" in g.reason for g in merged.gaps)
+        == sum("camera dropout" in g.reason for g in info.gaps)
+        == 1
+    )
 
 
 def test_history_of_a_stopped_stream_comes_from_the_chunk_before(rich):
@@ -216,5 +254,10 @@ def test_a_linear_only_file_is_not_windowable(tmp_path):
     rec = open_recording([cut], cell(extra={"topics": {"scaling": "/scaling"}}), PANDA, [False] * 7)
     assert not rec.windowable()
     with pytest.raises(ValueError):
-        open_recording([cut], cell(extra={"topics": {"scaling": "/scaling"}}), PANDA, [False] * 7,
-                       window=(None, T0 + 10**9))
+        open_recording(
+            [cut],
+            cell(extra={"topics": {"scaling": "/scaling"}}),
+            PANDA,
+            [False] * 7,
+            window=(None, T0 + 10**9),
+        )

@@ -14,19 +14,15 @@ from __future__ import annotations
 import math
 import struct
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 if __name__ == "__main__":  # run as a script: the repository root and tests/ on sys.path
     _HERE = Path(__file__).resolve()
     sys.path[:0] = [str(_HERE.parents[2]), str(_HERE.parents[1])]
 
 import numpy as np
-from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
-from mcap_ros2.writer import Writer
-
 from logs.logwriter import (
     JOINT_STATE_DEF,
     PANDA,
@@ -41,6 +37,9 @@ from logs.logwriter import (
     traj_d,
     write_log,
 )
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+from mcap_ros2.writer import Writer
 
 #: The cell every log case is verified with (unless the case brings its own).
 CELL = """\
@@ -79,6 +78,7 @@ class Inputs:
 
 # --------------------------------------------------------------------------- writing helpers
 
+
 def write_spec(path: Path, spec: Spec, compression: str = "zstd", chunk: int = CHUNK) -> Path:
     """A log of the spec with small chunks (several chunks per second)."""
     w = Writer(str(path), chunk_size=chunk, compression=CompressionType[compression.upper()])
@@ -97,24 +97,51 @@ class RosLog:
         self.pc = self.w.register_msgdef("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)
         self.tf = self.w.register_msgdef("tf2_msgs/msg/TFMessage", TF_DEF)
 
-    def state(self, ns: int, *, names=PANDA, q=None, qd=None, log_ns: int | None = None,
-              topic: str = "/joint_states") -> None:
+    def state(
+        self,
+        ns: int,
+        *,
+        names=PANDA,
+        q=None,
+        qd=None,
+        log_ns: int | None = None,
+        topic: str = "/joint_states",
+    ) -> None:
         t = (ns - T0) / 1e9
         q = traj(t, len(names)) if q is None else q
         qd = traj_d(t, len(names)) if qd is None else qd
-        msg = {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": list(names),
-               "position": [float(x) for x in q], "velocity": [float(x) for x in qd], "effort": []}
+        msg = {
+            "header": {"stamp": stamp(ns), "frame_id": ""},
+            "name": list(names),
+            "position": [float(x) for x in q],
+            "velocity": [float(x) for x in qd],
+            "effort": [],
+        }
         self.w.write_message(topic, self.js, msg, log_time=log_ns or ns + 1_000_000)
 
     def command(self, ns: int, *, names=PANDA, qd=None, log_ns: int | None = None) -> None:
         t = (ns - T0) / 1e9
         qd = traj_d(t, len(names)) if qd is None else qd
-        msg = {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": list(names), "position": [],
-               "velocity": [float(x) for x in qd], "effort": []}
+        msg = {
+            "header": {"stamp": stamp(ns), "frame_id": ""},
+            "name": list(names),
+            "position": [],
+            "velocity": [float(x) for x in qd],
+            "effort": [],
+        }
         self.w.write_message("/joint_command", self.js, msg, log_time=log_ns or ns + 500_000)
 
-    def cloud(self, ns: int, msg: dict | None = None, *, frame: str = "panda_link0", xyz=None,
-              label=None, log_ns: int | None = None, topic: str = "/human/points") -> None:
+    def cloud(
+        self,
+        ns: int,
+        msg: dict | None = None,
+        *,
+        frame: str = "panda_link0",
+        xyz=None,
+        label=None,
+        log_ns: int | None = None,
+        topic: str = "/human/points",
+    ) -> None:
         if msg is None:
             xyz = np.array([[0.6, 0.1, 0.5], [0.55, -0.1, 0.6]]) if xyz is None else xyz
             label = np.array([3] * len(xyz)) if label is None else label
@@ -122,32 +149,43 @@ class RosLog:
         self.w.write_message(topic, self.pc, msg, log_time=log_ns or ns + 2_000_000)
 
     def static_tf(self, parent: str, child: str) -> None:
-        self.w.write_message("/tf_static", self.tf, tf_msg(parent, child, (1.0, 0.0, 1.0), (0, 0, 0, 1)),
-                             log_time=T0)
+        self.w.write_message(
+            "/tf_static", self.tf, tf_msg(parent, child, (1.0, 0.0, 1.0), (0, 0, 0, 1)), log_time=T0
+        )
 
     def finish(self) -> Path:
         self.w.finish()
         return self.path
 
 
-def regular_log(path: Path, duration: float = 1.0, *, cloud: Callable[[RosLog, int, int], None] | None = None,
-                state: Callable[[RosLog, int, int], None] | None = None) -> Path:
+def regular_log(
+    path: Path,
+    duration: float = 1.0,
+    *,
+    cloud: Callable[[RosLog, int, int], None] | None = None,
+    state: Callable[[RosLog, int, int], None] | None = None,
+) -> Path:
     """100 Hz states and commands, 10 Hz clouds; `cloud(log, k, ns)` / `state(log, k, ns)` override."""
     log = RosLog(path)
     events = []
     for k in range(int(duration * 100) + 1):
         ns = T0 + k * 10_000_000
         events.append((ns + 500_000, lambda k=k, ns=ns: log.command(ns)))
-        events.append((ns + 1_000_000, lambda k=k, ns=ns: (state or (lambda lg, k, ns: lg.state(ns)))(log, k, ns)))
+        events.append(
+            (ns + 1_000_000, lambda k=k, ns=ns: (state or (lambda lg, k, ns: lg.state(ns)))(log, k, ns))
+        )
     for k in range(int(duration * 10) + 1):
         ns = T0 + k * 100_000_000
-        events.append((ns + 2_000_000, lambda k=k, ns=ns: (cloud or (lambda lg, k, ns: lg.cloud(ns)))(log, k, ns)))
+        events.append(
+            (ns + 2_000_000, lambda k=k, ns=ns: (cloud or (lambda lg, k, ns: lg.cloud(ns)))(log, k, ns))
+        )
     for _, write in sorted(events, key=lambda e: e[0]):
         write()
     return log.finish()
 
 
 # --------------------------------------------------------------------------- byte-level structure
+
 
 def mcap_layout(data: bytes) -> dict:
     """Offsets of the records of an MCAP file: chunks (start, end), summary start, footer start."""
@@ -169,6 +207,7 @@ def flip(data: bytes, pos: int, bit: int = 4) -> bytes:
 
 
 # --------------------------------------------------------------------------- the corpus
+
 
 def make_corpus(out: Path) -> dict[str, Inputs]:
     """Write every case into `out`; returns {name: Inputs}."""
@@ -198,6 +237,7 @@ def make_corpus(out: Path) -> dict[str, Inputs]:
 def _violations(out: Path, cell: Path, log_case) -> None:
     """Violations must still be reported beside unverifiable stretches and damage."""
     from audit.calibrated import reference_utilisation, write_calibrated_log
+
     from ssmcheck.config import load_config
     from ssmcheck.robot import RobotModel
 
@@ -218,9 +258,16 @@ def _damaged(out: Path, base: Path, plain: Path, log_case) -> None:
     data = base.read_bytes()
     lay = mcap_layout(data)
     ch = lay["chunks"]
-    cuts = {"magic": 3, "after_magic": 8, "in_header": 20, "chunk0_head": ch[0][0] + 5,
-            "summary_in": lay["summary"] + 1, "summary_mid": (lay["summary"] + lay["footer"]) // 2,
-            "footer": lay["footer"] + 4, "closing_magic": lay["size"] - 1}
+    cuts = {
+        "magic": 3,
+        "after_magic": 8,
+        "in_header": 20,
+        "chunk0_head": ch[0][0] + 5,
+        "summary_in": lay["summary"] + 1,
+        "summary_mid": (lay["summary"] + lay["footer"]) // 2,
+        "footer": lay["footer"] + 4,
+        "closing_magic": lay["size"] - 1,
+    }
     spread = N_TRUNCATIONS - len(cuts)
     for i in range(spread):  # inside chunks, spread over the data section (chunk 1 .. the last)
         k = 1 + (len(ch) - 2) * i // max(1, spread - 1)
@@ -234,22 +281,24 @@ def _damaged(out: Path, base: Path, plain: Path, log_case) -> None:
     pch = play["chunks"]
     k = len(pch) // 2
     mid = (pch[k][0] + pch[k][1]) // 2
-    for name, pos, src in (("flip_chunk_data_plain", mid, pdata),
-                           ("flip_chunk_crc_plain", pch[k][0] + 9 + 24, pdata),  # uncompressed_crc
-                           ("flip_chunk_start_time", pch[k][0] + 9 + 2, pdata),  # message_start_time
-                           ("flip_chunk_length", pch[k][0] + 3, pdata),          # record length field
-                           ("flip_chunk_zstd", (ch[k][0] + ch[k][1]) // 2, data),
-                           ("flip_last_chunk_zstd", ch[-1][1] - 20, data),
-                           ("flip_summary_schema", play["summary"] + 20, pdata),
-                           ("flip_summary_end", play["footer"] - 3, pdata),
-                           ("flip_footer_offset", play["footer"] + 9 + 2, pdata),
-                           ("flip_closing_magic", len(pdata) - 2, pdata)):
+    for name, pos, src in (
+        ("flip_chunk_data_plain", mid, pdata),
+        ("flip_chunk_crc_plain", pch[k][0] + 9 + 24, pdata),  # uncompressed_crc
+        ("flip_chunk_start_time", pch[k][0] + 9 + 2, pdata),  # message_start_time
+        ("flip_chunk_length", pch[k][0] + 3, pdata),  # record length field
+        ("flip_chunk_zstd", (ch[k][0] + ch[k][1]) // 2, data),
+        ("flip_last_chunk_zstd", ch[-1][1] - 20, data),
+        ("flip_summary_schema", play["summary"] + 20, pdata),
+        ("flip_summary_end", play["footer"] - 3, pdata),
+        ("flip_footer_offset", play["footer"] + 9 + 2, pdata),
+        ("flip_closing_magic", len(pdata) - 2, pdata),
+    ):
         p = out / f"{name}.mcap"
         p.write_bytes(flip(src, pos))
         log_case(name, p)
     # the summary gone: the data section of a file whose writer died before finish()
     p = out / "no_summary.mcap"
-    p.write_bytes(pdata[:play["summary"]])
+    p.write_bytes(pdata[: play["summary"]])
     log_case("no_summary", p, salvage=True)
 
 
@@ -259,9 +308,11 @@ def _not_mcap(out: Path, log_case) -> None:
         "zero_length": b"",
         "text_file": b"this is not a log\n" * 20,
         "random_bytes": rng.integers(0, 256, 4096, dtype=np.uint8).tobytes(),
-        "lfs_pointer": (b"version https://git-lfs.github.com/spec/v1\n"
-                        b"oid sha256:4d7a214614ab2935c943f9e0ff69d22eadbb8f32b1258daaa5e2ca24d17e2393\n"
-                        b"size 12345\n"),
+        "lfs_pointer": (
+            b"version https://git-lfs.github.com/spec/v1\n"
+            b"oid sha256:4d7a214614ab2935c943f9e0ff69d22eadbb8f32b1258daaa5e2ca24d17e2393\n"
+            b"size 12345\n"
+        ),
         "magic_only": bytes([137, 77, 67, 65, 80, 48, 13, 10]),
         "magic_then_garbage": bytes([137, 77, 67, 65, 80, 48, 13, 10]) + b"\xff" * 64,
     }
@@ -274,8 +325,9 @@ def _not_mcap(out: Path, log_case) -> None:
     log_case("empty_directory", empty_dir)
     bag = out / "bag_missing_split"
     bag.mkdir(exist_ok=True)
-    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information:\n  storage_identifier: mcap\n"
-                                       "  relative_file_paths: [bag_0.mcap]\n")
+    (bag / "metadata.yaml").write_text(
+        "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths: [bag_0.mcap]\n"
+    )
     log_case("bag_missing_split", bag)
     bag = out / "bag_bad_metadata"
     bag.mkdir(exist_ok=True)
@@ -292,7 +344,9 @@ def _raw_log(path: Path, topic_kinds: dict[str, tuple[str, str, str]]) -> Path:
             sid = w.register_schema(name, senc, b"float64 data\n") if name else 0
             cid = w.register_channel(topic, menc, sid)
             for k in range(5):
-                w.add_message(cid, T0 + k * 10_000_000, b"\x00\x01\x00\x00" + b"\x00" * 8, T0 + k * 10_000_000)
+                w.add_message(
+                    cid, T0 + k * 10_000_000, b"\x00\x01\x00\x00" + b"\x00" * 8, T0 + k * 10_000_000
+                )
         w.finish()
     return path
 
@@ -301,14 +355,26 @@ def _encodings(out: Path, log_case) -> None:
     ok_js = ("sensor_msgs/msg/JointState", "ros2msg", "cdr")
     ok_pc = ("sensor_msgs/msg/PointCloud2", "ros2msg", "cdr")
     kinds = {
-        "cloud_ros1": {"/joint_states": ok_js, "/joint_command": ok_js,
-                       "/human/points": ("sensor_msgs/PointCloud2", "ros1msg", "ros1")},
-        "cloud_wrong_type": {"/joint_states": ok_js, "/joint_command": ok_js,
-                             "/human/points": ("sensor_msgs/msg/Image", "ros2msg", "cdr")},
-        "states_unknown_encoding": {"/joint_states": ("sensor_msgs/msg/JointState", "ros2msg", "flatbuffer"),
-                                    "/joint_command": ok_js, "/human/points": ok_pc},
-        "cdr_schema_not_ros2msg": {"/joint_states": ("sensor_msgs/msg/JointState", "omgidl", "cdr"),
-                                   "/joint_command": ok_js, "/human/points": ok_pc},
+        "cloud_ros1": {
+            "/joint_states": ok_js,
+            "/joint_command": ok_js,
+            "/human/points": ("sensor_msgs/PointCloud2", "ros1msg", "ros1"),
+        },
+        "cloud_wrong_type": {
+            "/joint_states": ok_js,
+            "/joint_command": ok_js,
+            "/human/points": ("sensor_msgs/msg/Image", "ros2msg", "cdr"),
+        },
+        "states_unknown_encoding": {
+            "/joint_states": ("sensor_msgs/msg/JointState", "ros2msg", "flatbuffer"),
+            "/joint_command": ok_js,
+            "/human/points": ok_pc,
+        },
+        "cdr_schema_not_ros2msg": {
+            "/joint_states": ("sensor_msgs/msg/JointState", "omgidl", "cdr"),
+            "/joint_command": ok_js,
+            "/human/points": ok_pc,
+        },
     }
     for name, topics in kinds.items():
         log_case(name, _raw_log(out / f"{name}.mcap", topics))
@@ -317,7 +383,9 @@ def _encodings(out: Path, log_case) -> None:
     with open(p, "wb") as f:
         mw = McapWriter(f)
         mw.start("ros2", "corpus")
-        bad = mw.register_schema("sensor_msgs/msg/JointState", "ros2msg", b"std_msgs/Header header\nstring[ name\n%%%\n")
+        bad = mw.register_schema(
+            "sensor_msgs/msg/JointState", "ros2msg", b"std_msgs/Header header\nstring[ name\n%%%\n"
+        )
         good = mw.register_schema("sensor_msgs/msg/JointState", "ros2msg", JOINT_STATE_DEF.encode())
         pid = mw.register_schema("sensor_msgs/msg/PointCloud2", "ros2msg", POINT_CLOUD2_DEF.encode())
         cs = mw.register_channel("/joint_states", "cdr", bad)
@@ -344,8 +412,12 @@ def _encodings(out: Path, log_case) -> None:
 
 def _cloud_variant(out: Path, name: str, edit: Callable[[dict], dict], log_case, **notes) -> None:
     def cloud(log: RosLog, k: int, ns: int) -> None:
-        msg = cloud_msg(ns, "panda_link0", np.array([[0.6, 0.1, 0.5], [0.55, -0.1, 0.6], [0.5, 0.0, 0.4]]),
-                        np.array([3, 3, 0]))
+        msg = cloud_msg(
+            ns,
+            "panda_link0",
+            np.array([[0.6, 0.1, 0.5], [0.55, -0.1, 0.6], [0.5, 0.0, 0.4]]),
+            np.array([3, 3, 0]),
+        )
         log.cloud(ns, edit(msg) if k >= 3 else msg)  # the first clouds are good, then the bad one
 
     log_case(name, regular_log(out / f"{name}.mcap", 1.0, cloud=cloud), **notes)
@@ -361,7 +433,9 @@ def _fields(msg: dict, **changes) -> dict:
 
 def _clouds(out: Path, log_case) -> None:
     variants: dict[str, Callable[[dict], dict]] = {
-        "cloud_width_too_big": lambda m: dict(m, width=m["width"] + 1, row_step=m["row_step"] + m["point_step"]),
+        "cloud_width_too_big": lambda m: dict(
+            m, width=m["width"] + 1, row_step=m["row_step"] + m["point_step"]
+        ),
         "cloud_height_too_big": lambda m: dict(m, height=2),
         "cloud_claims_1e9_points": lambda m: dict(m, width=10**9, row_step=2**32 - 1),
         "cloud_1e9_grid": lambda m: dict(m, width=31_623, height=31_623, row_step=31_623 * m["point_step"]),
@@ -392,7 +466,9 @@ def _clouds(out: Path, log_case) -> None:
 def _relabel(msg: dict, label: int) -> dict:
     n = msg["width"] * msg["height"]
     xyz = np.array([[0.6, 0.1, 0.5]] * n)
-    return cloud_msg(0, msg["header"]["frame_id"], xyz, np.full(n, label), label_type=5) | {"header": msg["header"]}
+    return cloud_msg(0, msg["header"]["frame_id"], xyz, np.full(n, label), label_type=5) | {
+        "header": msg["header"]
+    }
 
 
 def _nan_points(msg: dict, all_points: bool, value: float = math.nan) -> dict:
@@ -414,18 +490,30 @@ def _states(out: Path, log_case) -> None:
             if k == 50:
                 (q if field_name == "position" else qd)[3] = value
             log.state(ns, q=q, qd=qd)
+
         return state
 
     _state_variant(out, "state_nan_position", nan_at(math.nan, "position"), log_case)
     _state_variant(out, "state_inf_position", nan_at(math.inf, "position"), log_case)
     _state_variant(out, "state_nan_velocity", nan_at(math.nan, "velocity"), log_case)
-    _state_variant(out, "state_duplicate_names",
-                   lambda log, k, ns: log.state(ns, names=PANDA[:6] + [PANDA[0]]) if k == 40 else log.state(ns),
-                   log_case)
-    _state_variant(out, "state_missing_joint",
-                   lambda log, k, ns: log.state(ns, names=PANDA[:6]) if k >= 30 else log.state(ns), log_case)
-    _state_variant(out, "state_names_positions_mismatch",
-                   lambda log, k, ns: log.state(ns, q=np.zeros(5)) if k == 30 else log.state(ns), log_case)
+    _state_variant(
+        out,
+        "state_duplicate_names",
+        lambda log, k, ns: log.state(ns, names=PANDA[:6] + [PANDA[0]]) if k == 40 else log.state(ns),
+        log_case,
+    )
+    _state_variant(
+        out,
+        "state_missing_joint",
+        lambda log, k, ns: log.state(ns, names=PANDA[:6]) if k >= 30 else log.state(ns),
+        log_case,
+    )
+    _state_variant(
+        out,
+        "state_names_positions_mismatch",
+        lambda log, k, ns: log.state(ns, q=np.zeros(5)) if k == 30 else log.state(ns),
+        log_case,
+    )
     # commands with NaN / Inf velocity
     p = out / "command_inf_velocity.mcap"
     log = RosLog(p)
@@ -466,10 +554,16 @@ def _stamps(out: Path, log_case) -> None:
 
 
 def _frames_and_gaps(out: Path, log_case) -> None:
-    log_case("cloud_unknown_frame", regular_log(
-        out / "cloud_unknown_frame.mcap", 1.0, cloud=lambda lg, k, ns: lg.cloud(ns, frame="camera_9")))
-    log_case("cloud_empty_frame", regular_log(
-        out / "cloud_empty_frame.mcap", 1.0, cloud=lambda lg, k, ns: lg.cloud(ns, frame="")))
+    log_case(
+        "cloud_unknown_frame",
+        regular_log(
+            out / "cloud_unknown_frame.mcap", 1.0, cloud=lambda lg, k, ns: lg.cloud(ns, frame="camera_9")
+        ),
+    )
+    log_case(
+        "cloud_empty_frame",
+        regular_log(out / "cloud_empty_frame.mcap", 1.0, cloud=lambda lg, k, ns: lg.cloud(ns, frame="")),
+    )
     specs = {
         "camera_dropout": Spec(duration=2.0, cloud_gap=(0.5, 1.5)),
         "stale_state": Spec(duration=2.0, state_gap=(0.8, 1.2)),
@@ -503,9 +597,13 @@ def _drop_topic_messages(path: Path, topic: str, states: bool) -> None:
         enc = serialize_dynamic("sensor_msgs/msg/JointState", JOINT_STATE_DEF)["sensor_msgs/msg/JointState"]
         for k in range(101 if states else 0):
             ns = T0 + k * 10_000_000
-            msg = {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": PANDA,
-                   "position": [float(x) for x in traj(k / 100, 7)],
-                   "velocity": [float(x) for x in traj_d(k / 100, 7)], "effort": []}
+            msg = {
+                "header": {"stamp": stamp(ns), "frame_id": ""},
+                "name": PANDA,
+                "position": [float(x) for x in traj(k / 100, 7)],
+                "velocity": [float(x) for x in traj_d(k / 100, 7)],
+                "effort": [],
+            }
             mw.add_message(cs, ns, enc(msg), ns)
             mw.add_message(cc, ns, enc(dict(msg, position=[])), ns)
         mw.finish()
@@ -531,24 +629,38 @@ CONFIG_EDITS: dict[str, tuple[str, str]] = {
     "cfg_label_not_int": ('3 = "upper_arm"', '"three" = "upper_arm"'),
     "cfg_label_region_not_string": ('3 = "upper_arm"', "3 = 7"),
     "cfg_missing_labels": ('[labels]\n0 = "skull_forehead"\n3 = "upper_arm"\n', ""),
-    "cfg_labels_only_ignore": ('[labels]\n0 = "skull_forehead"\n3 = "upper_arm"\n', "[labels]\nignore = [0, 3]\n"),
+    "cfg_labels_only_ignore": (
+        '[labels]\n0 = "skull_forehead"\n3 = "upper_arm"\n',
+        "[labels]\nignore = [0, 3]\n",
+    ),
     "cfg_unknown_key": ("d_min = 0.05", "d_min = 0.05\nstoping_time = 0.3"),
     "cfg_unknown_table": ("[topics]", "[topic]"),
     "cfg_unknown_base_frame": ('base_frame = "panda_link0"', 'base_frame = "panda_link99"'),
-    "cfg_unknown_segment_frame": ('base_frame = "panda_link0"',
-                                  'base_frame = "panda_link0"\nsegments = [["panda_link2", "nowhere"]]'),
-    "cfg_unknown_tool_frame": ('base_frame = "panda_link0"', 'base_frame = "panda_link0"\ntool_frame = "tcp_x"'),
+    "cfg_unknown_segment_frame": (
+        'base_frame = "panda_link0"',
+        'base_frame = "panda_link0"\nsegments = [["panda_link2", "nowhere"]]',
+    ),
+    "cfg_unknown_tool_frame": (
+        'base_frame = "panda_link0"',
+        'base_frame = "panda_link0"\ntool_frame = "tcp_x"',
+    ),
     "cfg_unknown_builtin": ('builtin = "panda"', 'builtin = "r2d2"'),
     "cfg_missing_urdf": ('builtin = "panda"', 'urdf = "no_such_robot.urdf"'),
     "cfg_region_override_bad": ("[labels]", "[body_regions.upper_arm]\nmax_force = -5\n\n[labels]"),
     "cfg_new_region_incomplete": ("[labels]", "[body_regions.elbow]\nmax_force = 100\n\n[labels]"),
-    "cfg_fixed_joint_unknown": ("panda_finger_joint1 = 0.02", "panda_finger_joint1 = 0.02, no_such_joint = 0.1"),
+    "cfg_fixed_joint_unknown": (
+        "panda_finger_joint1 = 0.02",
+        "panda_finger_joint1 = 0.02, no_such_joint = 0.1",
+    ),
     "cfg_joint_map_wrong_type": ('base_frame = "panda_link0"', 'base_frame = "panda_link0"\njoint_map = 3'),
     "cfg_invalid_toml": ("[safety]", "[safety"),
     "cfg_topic_missing_in_log": ('human_cloud = "/human/points"', 'human_cloud = "/people"'),
     "cfg_same_topic_twice": ('joint_command = "/joint_command"', 'joint_command = "/joint_states"'),
-    "cfg_transform_zero_quat": ("[labels]", '[cloud]\ntransform = { parent = "panda_link0", child = "cam", '
-                                "translation = [0, 0, 0], rotation_xyzw = [0, 0, 0, 0] }\n\n[labels]"),
+    "cfg_transform_zero_quat": (
+        "[labels]",
+        '[cloud]\ntransform = { parent = "panda_link0", child = "cam", '
+        "translation = [0, 0, 0], rotation_xyzw = [0, 0, 0, 0] }\n\n[labels]",
+    ),
 }
 
 

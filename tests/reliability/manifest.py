@@ -40,16 +40,18 @@ CASES: dict[str, Expect] = {
     "trunc_after_magic": Expect(2, ("{log}", "/joint_states", "topic not found", "file is damaged")),
     "trunc_in_header": Expect(2, ("{log}", "topic not found", "file truncated")),
     "trunc_chunk0_head": Expect(2, ("{log}", "topic not found", "file truncated")),
-    **{f"trunc_mid_{i:02d}": Expect(2, DAMAGED + ("file truncated",), salvage=True,
-                                    subprocess=i == 6)
-       for i in range(N_TRUNCATIONS - 8)},
+    **{
+        f"trunc_mid_{i:02d}": Expect(2, DAMAGED + ("file truncated",), salvage=True, subprocess=i == 6)
+        for i in range(N_TRUNCATIONS - 8)
+    },
     "trunc_summary_in": Expect(2, DAMAGED + ("no valid summary/footer",), salvage=True),
     "trunc_summary_mid": Expect(2, DAMAGED + ("no valid summary/footer",), salvage=True),
     "trunc_footer": Expect(2, DAMAGED + ("no valid summary/footer",), salvage=True),
     "trunc_closing_magic": Expect(2, DAMAGED + ("no closing magic",), salvage=True),
     # ---- bit flips (plain = uncompressed chunks: only the CRC can see a flip in the data)
-    "flip_chunk_data_plain": Expect(2, DAMAGED + ("chunk at byte", "CRC check failed"), salvage=True,
-                                    subprocess=True),
+    "flip_chunk_data_plain": Expect(
+        2, DAMAGED + ("chunk at byte", "CRC check failed"), salvage=True, subprocess=True
+    ),
     "flip_chunk_crc_plain": Expect(2, DAMAGED + ("chunk at byte", "CRC check failed"), salvage=True),
     "flip_chunk_start_time": Expect(2, DAMAGED + ("chunk at byte", "does not match its index"), salvage=True),
     "flip_chunk_length": Expect(2, DAMAGED + ("chunk at byte", "does not match its index"), salvage=True),
@@ -73,12 +75,16 @@ CASES: dict[str, Expect] = {
     # ---- unknown schema / message encodings, undecodable messages
     "cloud_ros1": Expect(2, ("{log}", "/human/points", "unsupported message type", "'ros1'")),
     "cloud_wrong_type": Expect(2, ("{log}", "/human/points", "unsupported message type", "Image")),
-    "states_unknown_encoding": Expect(2, ("{log}", "/joint_states", "unsupported message type", "flatbuffer")),
+    "states_unknown_encoding": Expect(
+        2, ("{log}", "/joint_states", "unsupported message type", "flatbuffer")
+    ),
     "cdr_schema_not_ros2msg": Expect(2, ("{log}", "/joint_states", "no ros2msg schema")),
     "bad_msgdef": Expect(2, ("{log}", "/joint_states", "cannot parse the message definition")),
     "cdr_truncated_payload": Expect(2, ("{log}", "/joint_command", "cannot decode CDR message")),
     # ---- PointCloud2 layouts that do not add up (checked before anything is allocated)
-    "cloud_width_too_big": Expect(2, ("{log}", "/human/points", "cloud data has 51 bytes, its layout needs 68")),
+    "cloud_width_too_big": Expect(
+        2, ("{log}", "/human/points", "cloud data has 51 bytes, its layout needs 68")
+    ),
     "cloud_height_too_big": Expect(2, ("{log}", "/human/points", "its layout needs 102")),
     "cloud_claims_1e9_points": Expect(2, ("{log}", "/human/points", "width 1000000000"), subprocess=True),
     "cloud_1e9_grid": Expect(2, ("{log}", "/human/points", "its layout needs 17000240193")),
@@ -113,10 +119,15 @@ CASES: dict[str, Expect] = {
     "state_missing_joint": Expect(2, ("{log}", "/joint_states", "no value for model joint(s) panda_joint7")),
     "state_names_positions_mismatch": Expect(2, ("{log}", "/joint_states", "7 joint names but 5 positions")),
     # ---- stamps
-    "state_stamps_backwards": Expect(3, ("non-monotonic stamps on /joint_states", "stamp went back by 0.290 s")),
-    "state_duplicate_stamp_conflict": Expect(3, ("non-monotonic stamps on /joint_states",
-                                                 "repeated with different values")),
-    "cloud_stamp_backwards": Expect(3, ("cloud stamp not after the previous cloud's", "went back by 0.150 s")),
+    "state_stamps_backwards": Expect(
+        3, ("non-monotonic stamps on /joint_states", "stamp went back by 0.290 s")
+    ),
+    "state_duplicate_stamp_conflict": Expect(
+        3, ("non-monotonic stamps on /joint_states", "repeated with different values")
+    ),
+    "cloud_stamp_backwards": Expect(
+        3, ("cloud stamp not after the previous cloud's", "went back by 0.150 s")
+    ),
     "cloud_stamp_duplicate": Expect(3, ("cloud stamp not after the previous cloud's", "same stamp twice")),
     # ---- frames
     "cloud_unknown_frame": Expect(2, ("{log}", "/human/points", "no transform from cloud frame 'camera_9'")),

@@ -37,8 +37,9 @@ def verify_args(inputs: Inputs, json_path: Path) -> list[str]:
     return ["verify", *map(str, inputs.logs), "--config", str(inputs.config), "--json", str(json_path)]
 
 
-def check_outcome(name: str, expect: Expect, inputs: Inputs, code: int, out: str, err: str,
-                  json_path: Path) -> None:
+def check_outcome(
+    name: str, expect: Expect, inputs: Inputs, code: int, out: str, err: str, json_path: Path
+) -> None:
     """Exit status, message fragments, one stderr line on exit 2, salvage, violations."""
     assert "Traceback" not in out + err, f"{name}: traceback\n{err}"
     assert code == expect.exit, f"{name}: exit {code}, expected {expect.exit}\n{err}\n{out}"
@@ -94,8 +95,13 @@ def _spawn(inputs: Inputs, json_path: Path, folder: Path) -> tuple[subprocess.Po
     out, err = folder / "stdout.txt", folder / "stderr.txt"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     with open(out, "w") as fo, open(err, "w") as fe:
-        proc = subprocess.Popen([sys.executable, "-m", "ssmcheck", *verify_args(inputs, json_path)],
-                                stdout=fo, stderr=fe, env=env, cwd=str(ROOT))
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "ssmcheck", *verify_args(inputs, json_path)],
+            stdout=fo,
+            stderr=fe,
+            env=env,
+            cwd=str(ROOT),
+        )
     return proc, out, err
 
 
@@ -103,7 +109,7 @@ def test_subprocess_cases_time_and_peak_rss(corpus, tmp_path):
     """The flagged cases as real processes (two at a time): status, message, < 60 s, < 2 GiB."""
     names = sorted(n for n, e in CASES.items() if e.subprocess)
     assert 4 <= len(names) <= 8
-    for pair in (names[i:i + 2] for i in range(0, len(names), 2)):
+    for pair in (names[i : i + 2] for i in range(0, len(names), 2)):
         running = {}
         for name in pair:
             folder = tmp_path / name
@@ -113,7 +119,14 @@ def test_subprocess_cases_time_and_peak_rss(corpus, tmp_path):
             _, status, usage = os.wait4(proc.pid, 0)
             proc.returncode = os.waitstatus_to_exitcode(status)
             elapsed = time.perf_counter() - start
-            check_outcome(name, CASES[name], corpus[name], proc.returncode, out.read_text(),
-                          err.read_text(), tmp_path / name / "verdict.json")
+            check_outcome(
+                name,
+                CASES[name],
+                corpus[name],
+                proc.returncode,
+                out.read_text(),
+                err.read_text(),
+                tmp_path / name / "verdict.json",
+            )
             assert elapsed < TIME_LIMIT, f"{name}: {elapsed:.1f} s"
             assert usage.ru_maxrss * 1024 < MEMORY_LIMIT, f"{name}: peak RSS {usage.ru_maxrss} KiB"

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-
 from logs.logwriter import Spec
+
 from ssmcheck.cli import main
 
 from .make_corpus import CELL, write_spec
@@ -33,11 +33,35 @@ def inputs(tmp_path_factory):
 def run(cell: Path, logs: list[Path], out: Path, *extra: str) -> dict[str, bytes]:
     shutil.rmtree(out, ignore_errors=True)
     out.mkdir()
-    res = CliRunner().invoke(main, ["verify", *map(str, logs), "--config", str(cell), "--quiet",
-                                    "--json", str(out / "v.json"), "--cycles", str(out / "c.csv"), *extra])
+    res = CliRunner().invoke(
+        main,
+        [
+            "verify",
+            *map(str, logs),
+            "--config",
+            str(cell),
+            "--quiet",
+            "--json",
+            str(out / "v.json"),
+            "--cycles",
+            str(out / "c.csv"),
+            *extra,
+        ],
+    )
     assert res.exit_code in (0, 3), res.stderr
-    res2 = CliRunner().invoke(main, ["verify", *map(str, logs), "--config", str(cell), "--quiet",
-                                     "--cycles", str(out / "c.parquet"), *extra])
+    res2 = CliRunner().invoke(
+        main,
+        [
+            "verify",
+            *map(str, logs),
+            "--config",
+            str(cell),
+            "--quiet",
+            "--cycles",
+            str(out / "c.parquet"),
+            *extra,
+        ],
+    )
     assert res2.exit_code == res.exit_code
     return {name: (out / name).read_bytes() for name in ("v.json", "c.csv", "c.parquet")}
 

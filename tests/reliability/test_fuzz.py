@@ -30,10 +30,10 @@ import pytest
 from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from logs.logwriter import JOINT_STATE_DEF, POINT_CLOUD2_DEF, Spec
 from mcap.records import Channel, Schema
 from mcap_ros2._dynamic import serialize_dynamic
 
-from logs.logwriter import JOINT_STATE_DEF, POINT_CLOUD2_DEF, Spec
 from ssmcheck.cli import main
 from ssmcheck.errors import InputError
 from ssmcheck.logs.decode import Decoders
@@ -43,12 +43,21 @@ from ssmcheck.logs.source import RawMessage
 from .make_corpus import CELL, write_spec
 
 FUZZ_EXAMPLES = int(os.environ.get("SSMCHECK_FUZZ_EXAMPLES", "60"))
-FUZZ = settings(max_examples=FUZZ_EXAMPLES, derandomize=True, deadline=None, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                       HealthCheck.function_scoped_fixture])
+FUZZ = settings(
+    max_examples=FUZZ_EXAMPLES,
+    derandomize=True,
+    deadline=None,
+    database=None,
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+        HealthCheck.function_scoped_fixture,
+    ],
+)
 
 
 # --------------------------------------------------------------------------- the MCAP reading path
+
 
 @pytest.fixture(scope="module")
 def small_log(tmp_path_factory):
@@ -66,8 +75,9 @@ def run_verify(log: Path, cell: Path) -> tuple[int, str, bytes]:
     """(exit status, stderr, cycles CSV bytes) of `verify log` in-process."""
     with tempfile.TemporaryDirectory() as tmp:
         csv = Path(tmp) / "cycles.csv"
-        res = CliRunner().invoke(main, ["verify", str(log), "--config", str(cell), "--cycles", str(csv),
-                                        "--quiet"])
+        res = CliRunner().invoke(
+            main, ["verify", str(log), "--config", str(cell), "--cycles", str(csv), "--quiet"]
+        )
         if res.exception is not None and not isinstance(res.exception, SystemExit):
             raise AssertionError("exception escaped the CLI") from res.exception
         assert "Traceback" not in res.stdout + res.stderr, res.stderr
@@ -98,11 +108,11 @@ def mutate(data: bytes, edits) -> bytes:
             del out[at:]
         elif kind == "copy":
             src, n = min(e[2], len(out)), e[3]
-            out[at:at + n] = out[src:src + n]
+            out[at : at + n] = out[src : src + n]
         elif kind == "insert":
             out[at:at] = e[2]
         elif kind == "delete":
-            del out[at:at + e[2]]
+            del out[at : at + e[2]]
     return bytes(out)
 
 
@@ -139,7 +149,9 @@ def test_mutated_logs_never_pass_with_different_numbers(small_log, tmp_path_fact
 
 # --------------------------------------------------------------------------- PointCloud2 layouts
 
-CLOUD_ENCODE = serialize_dynamic("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)["sensor_msgs/msg/PointCloud2"]
+CLOUD_ENCODE = serialize_dynamic("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)[
+    "sensor_msgs/msg/PointCloud2"
+]
 JS_ENCODE = serialize_dynamic("sensor_msgs/msg/JointState", JOINT_STATE_DEF)["sensor_msgs/msg/JointState"]
 
 
@@ -152,17 +164,32 @@ def raw(topic: str, schema_name: str, text: str, data: bytes) -> RawMessage:
 @st.composite
 def cloud_layouts(draw):
     names = draw(st.lists(st.sampled_from(["x", "y", "z", "label", "rgb"]), min_size=2, max_size=6))
-    fields = [{"name": n, "offset": draw(st.integers(0, 40)), "datatype": draw(st.integers(0, 9)),
-               "count": draw(st.sampled_from([1, 1, 1, 0, 3]))} for n in names]
+    fields = [
+        {
+            "name": n,
+            "offset": draw(st.integers(0, 40)),
+            "datatype": draw(st.integers(0, 9)),
+            "count": draw(st.sampled_from([1, 1, 1, 0, 3])),
+        }
+        for n in names
+    ]
     point_step = draw(st.integers(0, 48))
     width, height = draw(st.integers(0, 6)), draw(st.integers(0, 3))
     row_step = draw(st.one_of(st.just(width * point_step), st.integers(0, 400)))
     need = max(0, (height - 1) * row_step + width * point_step) if width * height else 0
     length = draw(st.one_of(st.just(need), st.integers(0, need + 64)))
     data = draw(st.binary(min_size=length, max_size=length))
-    return {"header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": "base"}, "height": height,
-            "width": width, "fields": fields, "is_bigendian": draw(st.booleans()),
-            "point_step": point_step, "row_step": row_step, "data": data, "is_dense": False}
+    return {
+        "header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": "base"},
+        "height": height,
+        "width": width,
+        "fields": fields,
+        "is_bigendian": draw(st.booleans()),
+        "point_step": point_step,
+        "row_step": row_step,
+        "data": data,
+        "is_dense": False,
+    }
 
 
 def reference_points(m: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -173,10 +200,19 @@ def reference_points(m: dict) -> tuple[np.ndarray, np.ndarray]:
     for r in range(m["height"]):
         for c in range(m["width"]):
             base = r * m["row_step"] + c * m["point_step"]
-            out.append([struct.unpack_from(order + ROS_TYPES[f[a]["datatype"]], m["data"], base + f[a]["offset"])[0]
-                        for a in "xyz"])
-            labels.append(struct.unpack_from(order + ROS_TYPES[f["label"]["datatype"]], m["data"],
-                                             base + f["label"]["offset"])[0])
+            out.append(
+                [
+                    struct.unpack_from(order + ROS_TYPES[f[a]["datatype"]], m["data"], base + f[a]["offset"])[
+                        0
+                    ]
+                    for a in "xyz"
+                ]
+            )
+            labels.append(
+                struct.unpack_from(
+                    order + ROS_TYPES[f["label"]["datatype"]], m["data"], base + f["label"]["offset"]
+                )[0]
+            )
     return np.array(out, dtype=float).reshape(-1, 3), np.array(labels, dtype=np.int64)
 
 
@@ -217,9 +253,15 @@ def test_random_cdr_joint_states_fail_cleanly(data, prefix):
 @FUZZ
 @given(n=st.integers(0, 5), cut=st.integers(0, 400), pos=st.integers(0, 400), bit=st.integers(0, 7))
 def test_mutated_valid_joint_state_payloads(n, cut, pos, bit):
-    good = JS_ENCODE({"header": {"stamp": {"sec": 1, "nanosec": 5}, "frame_id": ""},
-                      "name": [f"j{i}" for i in range(n)], "position": [0.1 * i for i in range(n)],
-                      "velocity": [0.0] * n, "effort": []})
+    good = JS_ENCODE(
+        {
+            "header": {"stamp": {"sec": 1, "nanosec": 5}, "frame_id": ""},
+            "name": [f"j{i}" for i in range(n)],
+            "position": [0.1 * i for i in range(n)],
+            "velocity": [0.0] * n,
+            "effort": [],
+        }
+    )
     data = bytearray(good[:cut])
     if data:
         data[pos % len(data)] ^= 1 << bit

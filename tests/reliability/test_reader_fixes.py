@@ -42,6 +42,7 @@ def test_cloud_with_repeated_or_backward_stamp_is_unverifiable():
 
 def test_exact_duplicate_states_still_verify(tmp_path):
     """A republished joint state (same stamp, same values) is not a fault: the log still passes."""
+
     def state(log: RosLog, k: int, ns: int) -> None:
         log.state(ns)
         if k == 50:

@@ -26,10 +26,17 @@ PFL = 0.32  # [m/s] C sqrt(m_R^-1) used to build the synthetic allowed speed
 def make_config(tmp: Path, topic: str = "/human/points"):
     """A real CellConfig (built-in panda) written next to the logs."""
     data = {
-        "robot": {"builtin": "panda", "base_frame": "panda_link0",
-                  "segments": [["panda_link2", "panda_link3"], ["panda_link3", "panda_link4"]]},
-        "topics": {"joint_states": "/joint_states", "joint_command": "/joint_command",
-                   "human_cloud": topic, "scaling": "/safety/scaling"},
+        "robot": {
+            "builtin": "panda",
+            "base_frame": "panda_link0",
+            "segments": [["panda_link2", "panda_link3"], ["panda_link3", "panda_link4"]],
+        },
+        "topics": {
+            "joint_states": "/joint_states",
+            "joint_command": "/joint_command",
+            "human_cloud": topic,
+            "scaling": "/safety/scaling",
+        },
         "safety": {"stopping_time": TS, "d_min": 0.05, "force_scale": 1.0},
         "labels": {"0": "skull_forehead", "3": "upper_arm", "5": "strictest"},
         "body_regions": {"upper_arm": {"max_force": 140}},
@@ -47,18 +54,46 @@ def _intervals(df: pd.DataFrame, mask: np.ndarray, kind: str):
         if kind == "violation":
             u = g["utilisation"].to_numpy(float)
             k = int(np.argmax(u))
-            out.append(ViolationInterval(float(g.t.iloc[0]), float(g.t.iloc[-1]), int(g.stamp_ns.iloc[0]),
-                                         int(g.stamp_ns.iloc[-1]), len(g), float(u[k]), float(g.t.iloc[k]),
-                                         str(g.segment.iloc[k]), str(g.body_region.iloc[k])))
+            out.append(
+                ViolationInterval(
+                    float(g.t.iloc[0]),
+                    float(g.t.iloc[-1]),
+                    int(g.stamp_ns.iloc[0]),
+                    int(g.stamp_ns.iloc[-1]),
+                    len(g),
+                    float(u[k]),
+                    float(g.t.iloc[k]),
+                    str(g.segment.iloc[k]),
+                    str(g.body_region.iloc[k]),
+                )
+            )
         else:
-            out.append(UnverifiableInterval(float(g.t.iloc[0]), float(g.t.iloc[-1]), int(g.stamp_ns.iloc[0]),
-                                            int(g.stamp_ns.iloc[-1]), len(g), str(g.reason.iloc[0])))
+            out.append(
+                UnverifiableInterval(
+                    float(g.t.iloc[0]),
+                    float(g.t.iloc[-1]),
+                    int(g.stamp_ns.iloc[0]),
+                    int(g.stamp_ns.iloc[-1]),
+                    len(g),
+                    str(g.reason.iloc[0]),
+                )
+            )
     return out
 
 
-def make_result(tmp: Path, name: str = "run.mcap", *, n: int = 300, violate=(), unverifiable=(),
-                inf_at=None, hostile: bool = True, damage: bool = False, seed: int = 0,
-                scaling: bool = True) -> RecordingResult:
+def make_result(
+    tmp: Path,
+    name: str = "run.mcap",
+    *,
+    n: int = 300,
+    violate=(),
+    unverifiable=(),
+    inf_at=None,
+    hostile: bool = True,
+    damage: bool = False,
+    seed: int = 0,
+    scaling: bool = True,
+) -> RecordingResult:
     """A recording of `n` cycles at 30 Hz; `violate` / `unverifiable` are cycle index ranges."""
     rng = np.random.default_rng(seed)
     cycle = np.arange(n)
@@ -89,55 +124,119 @@ def make_result(tmp: Path, name: str = "run.mcap", *, n: int = 300, violate=(), 
     tool_d = np.clip(d + 0.1, 0.05, None)
     tool_v = 0.4 * np.sin(t * 2.3) + 0.05
     r = np.where((tool_v > 0) & (tool_d <= 0.4), tool_v / tool_d, np.nan)
-    seg = np.where(cycle % 3 == 0, HOSTILE_SEGMENT if hostile else "panda_link3->panda_link4",
-                   "panda_link2->panda_link3")
+    seg = np.where(
+        cycle % 3 == 0, HOSTILE_SEGMENT if hostile else "panda_link3->panda_link4", "panda_link2->panda_link3"
+    )
     region = np.where(cycle % 4 == 0, HOSTILE_REGION if hostile else "upper_arm", "skull_forehead")
-    df = pd.DataFrame({
-        "log": name, "cycle": cycle, "t": t, "stamp_ns": stamp, "status": status,
-        "delta": np.minimum(1, 1 / util), "utilisation": util, "margin": allowed_out - v,
-        "min_distance": d, "segment": seg, "body_region": region,
-        "delta_ssm": np.minimum(1, 1 / u_ssm), "delta_pfl": np.minimum(1, 1 / u_pfl),
-        "utilisation_ssm": u_ssm, "utilisation_pfl": u_pfl,
-        "utilisation_measured": util * 0.98, "delta_measured": np.minimum(1, 1 / (util * 0.98)),
-        "delta_applied": np.where(scaling, np.clip(0.7 + 0.2 * np.sin(t), 0, 1), np.nan),
-        "delta_nominal": np.where(scaling, np.clip(0.8 + 0.2 * np.sin(t), 0, 1.3), np.nan),
-        "r": r, "tool_speed": tool_v, "tool_distance": tool_d, "n_points": n_points,
-        "n_dropped": rng.integers(0, 3, n), "approach_speed": v, "allowed_speed": allowed_out,
-        "binding_distance": d, "pfl_speed": np.maximum(allowed_out - d / 0.25, 0.0),
-        "s_star": rng.random(n), "close_range": d < 0.05, "checked_velocity": "command",
-        "reason": np.where(unv, HOSTILE_REASON if hostile else "stale joint state", None),
-    })
+    df = pd.DataFrame(
+        {
+            "log": name,
+            "cycle": cycle,
+            "t": t,
+            "stamp_ns": stamp,
+            "status": status,
+            "delta": np.minimum(1, 1 / util),
+            "utilisation": util,
+            "margin": allowed_out - v,
+            "min_distance": d,
+            "segment": seg,
+            "body_region": region,
+            "delta_ssm": np.minimum(1, 1 / u_ssm),
+            "delta_pfl": np.minimum(1, 1 / u_pfl),
+            "utilisation_ssm": u_ssm,
+            "utilisation_pfl": u_pfl,
+            "utilisation_measured": util * 0.98,
+            "delta_measured": np.minimum(1, 1 / (util * 0.98)),
+            "delta_applied": np.where(scaling, np.clip(0.7 + 0.2 * np.sin(t), 0, 1), np.nan),
+            "delta_nominal": np.where(scaling, np.clip(0.8 + 0.2 * np.sin(t), 0, 1.3), np.nan),
+            "r": r,
+            "tool_speed": tool_v,
+            "tool_distance": tool_d,
+            "n_points": n_points,
+            "n_dropped": rng.integers(0, 3, n),
+            "approach_speed": v,
+            "allowed_speed": allowed_out,
+            "binding_distance": d,
+            "pfl_speed": np.maximum(allowed_out - d / 0.25, 0.0),
+            "s_star": rng.random(n),
+            "close_range": d < 0.05,
+            "checked_velocity": "command",
+            "reason": np.where(unv, HOSTILE_REASON if hostile else "stale joint state", None),
+        }
+    )
     no_human = df.n_points == 0
-    for col in ("delta", "utilisation", "margin", "delta_ssm", "delta_pfl", "utilisation_ssm",
-                "utilisation_pfl", "approach_speed", "allowed_speed", "s_star"):
-        df.loc[no_human & ~unv, col] = 1.0 if col.startswith("delta") else (0.0 if col.startswith("util") else np.nan)
-    check_cols = [c for c in df.columns if c not in ("log", "cycle", "t", "stamp_ns", "status", "reason",
-                                                     "n_points", "n_dropped", "checked_velocity",
-                                                     "segment", "body_region", "close_range")]
+    for col in (
+        "delta",
+        "utilisation",
+        "margin",
+        "delta_ssm",
+        "delta_pfl",
+        "utilisation_ssm",
+        "utilisation_pfl",
+        "approach_speed",
+        "allowed_speed",
+        "s_star",
+    ):
+        df.loc[no_human & ~unv, col] = (
+            1.0 if col.startswith("delta") else (0.0 if col.startswith("util") else np.nan)
+        )
+    check_cols = [
+        c
+        for c in df.columns
+        if c
+        not in (
+            "log",
+            "cycle",
+            "t",
+            "stamp_ns",
+            "status",
+            "reason",
+            "n_points",
+            "n_dropped",
+            "checked_velocity",
+            "segment",
+            "body_region",
+            "close_range",
+        )
+    ]
     df["close_range"] = df["close_range"].astype(object)
     df.loc[unv, "close_range"] = None
     df.loc[unv, check_cols] = np.nan
     df.loc[unv, ["segment", "body_region"]] = ""
     df = df[list(CYCLE_COLUMNS)]
     files = [FileInfo(tmp / f"{name}", 123456, hashlib.sha256(name.encode()).hexdigest())]
-    info = RecordingInfo(name=name, files=files, first_ns=int(stamp[0]) if n else None, last_ns=int(stamp[-1]) if n else None,
-                         velocity_source="command", has_measured_velocity=True, has_scaling=scaling,
-                         damage=[f"truncated after record 4711 {SCRIPT}"] if damage else [],
-                         notes=[f"topic {HOSTILE_TOPIC if hostile else '/x'}: 12 points dropped"])
+    info = RecordingInfo(
+        name=name,
+        files=files,
+        first_ns=int(stamp[0]) if n else None,
+        last_ns=int(stamp[-1]) if n else None,
+        velocity_source="command",
+        has_measured_velocity=True,
+        has_scaling=scaling,
+        damage=[f"truncated after record 4711 {SCRIPT}"] if damage else [],
+        notes=[f"topic {HOSTILE_TOPIC if hostile else '/x'}: 12 points dropped"],
+    )
     cfg = make_config(tmp, HOSTILE_TOPIC if hostile else "/human/points")
     violations = _intervals(df, status == "violation", "violation")
     unverif = _intervals(df, status == "unverifiable", "unverifiable")
     counts_status = 2 if damage else 1 if violations else 3 if unverif else 0
     return RecordingResult(
-        name=name, info=info, config=cfg, model_sha256=hashlib.sha256(b"panda").hexdigest(),
+        name=name,
+        info=info,
+        config=cfg,
+        model_sha256=hashlib.sha256(b"panda").hexdigest(),
         model_summary={"name": "panda", "joints": 7, "segments": ["panda_link2->panda_link3"]},
-        cycles=df, violations=violations, unverifiable=unverif,
+        cycles=df,
+        violations=violations,
+        unverifiable=unverif,
         assumptions=["URDF inertia without armature: m_R^-1 overstated (permissive)"],
-        exit_status=counts_status)
+        exit_status=counts_status,
+    )
 
 
 @pytest.fixture
 def result_factory(tmp_path):
     def factory(*args, **kw):
         return make_result(tmp_path, *args, **kw)
+
     return factory

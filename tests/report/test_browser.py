@@ -14,25 +14,42 @@ from ssmcheck.report import verdict as V
 from ssmcheck.report.html import write_report
 
 CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
-pytestmark = [pytest.mark.browser,
-              pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed "
-                                 "(apt-get install chromium); .ci/run installs it")]
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--hide-scrollbars"]
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(
+        CHROMIUM is None, reason="chromium is not installed (apt-get install chromium); .ci/run installs it"
+    ),
+]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+]
 #: Banner colours of the stylesheet (RGB).
-BANNER = {"VIOLATIONS FOUND": (0xb7, 0x1c, 0x1c), "COMPLIANT": (0x1b, 0x5e, 0x20)}
+BANNER = {"VIOLATIONS FOUND": (0xB7, 0x1C, 0x1C), "COMPLIANT": (0x1B, 0x5E, 0x20)}
 
 
 def _chromium(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
     profile = tmp_path / "profile"
     profile.mkdir(exist_ok=True)
-    return subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args],
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args], capture_output=True, text=True, timeout=120
+    )
 
 
-@pytest.mark.parametrize("kw,word", [({"violate": [(40, 46)], "unverifiable": [(90, 99)]}, "VIOLATIONS FOUND"),
-                                     ({"hostile": False}, "COMPLIANT")])
+@pytest.mark.parametrize(
+    "kw,word",
+    [
+        ({"violate": [(40, 46)], "unverifiable": [(90, 99)]}, "VIOLATIONS FOUND"),
+        ({"hostile": False}, "COMPLIANT"),
+    ],
+)
 def test_verdict_is_visible_in_chromium(result_factory, tmp_path, kw, word):
     results = [result_factory(**kw)]
     index = write_report(tmp_path / "rep", results, V.build_verdict(results))
@@ -50,10 +67,10 @@ def test_verdict_is_visible_in_chromium(result_factory, tmp_path, kw, word):
     img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
     top = img[:300]
     colour = np.array(BANNER[word])
-    banner = (np.abs(top - colour).sum(axis=2) < 12)
+    banner = np.abs(top - colour).sum(axis=2) < 12
     assert banner.mean() > 0.15, f"verdict banner not visible ({banner.mean():.3f} of the top area)"
     rows = np.flatnonzero(banner.mean(axis=1) > 0.3)
     cols = np.flatnonzero(banner.mean(axis=0) > 0.3)
-    inside = img[rows[0] + 10:rows[-1] - 10, cols[0] + 10:cols[-1] - 10]
+    inside = img[rows[0] + 10 : rows[-1] - 10, cols[0] + 10 : cols[-1] - 10]
     white = (inside > 230).all(axis=2).mean()
     assert 0.03 < white < 0.6, f"no verdict text drawn on the banner ({white:.3f} white)"

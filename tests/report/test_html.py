@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import base64
 from html.parser import HTMLParser
-from pathlib import Path
 
 import pytest
 
@@ -13,9 +12,37 @@ from ssmcheck.report.html import write_report
 
 from .conftest import HOSTILE_REASON, HOSTILE_REGION, HOSTILE_SEGMENT, HOSTILE_TOPIC, IMG, SCRIPT
 
-ALLOWED_TAGS = {"html", "head", "meta", "title", "style", "body", "h1", "h2", "h3", "section",
-                "div", "span", "b", "i", "p", "table", "tr", "th", "td", "ul", "li", "nav", "a",
-                "figure", "img", "figcaption", "sub", "sup", "br"}
+ALLOWED_TAGS = {
+    "html",
+    "head",
+    "meta",
+    "title",
+    "style",
+    "body",
+    "h1",
+    "h2",
+    "h3",
+    "section",
+    "div",
+    "span",
+    "b",
+    "i",
+    "p",
+    "table",
+    "tr",
+    "th",
+    "td",
+    "ul",
+    "li",
+    "nav",
+    "a",
+    "figure",
+    "img",
+    "figcaption",
+    "sub",
+    "sup",
+    "br",
+}
 
 
 class _Audit(HTMLParser):
@@ -108,21 +135,40 @@ def test_contents(result_factory, tmp_path):
     rec = verdict["recordings"][0]
     assert text.index("VIOLATIONS FOUND") < text.index("Cell parameters")
     assert "exit status 1" in text
-    for needle in (rec["files"][0]["sha256"], rec["config_sha256"], rec["model"]["sha256"],
-                   "stopping time", "0.25 s", "Violations", "Not verifiable", "SSM only", "PFL only",
-                   "Mann-Whitney", "Table I", "Pressure limits",
-                   "Human motion during the stopping time", "Link thickness", "ISO/TS 15066",
-                   "Lucci", "numpy", "pinocchio", "URDF inertia without armature"):
+    for needle in (
+        rec["files"][0]["sha256"],
+        rec["config_sha256"],
+        rec["model"]["sha256"],
+        "stopping time",
+        "0.25 s",
+        "Violations",
+        "Not verifiable",
+        "SSM only",
+        "PFL only",
+        "Mann-Whitney",
+        "Table I",
+        "Pressure limits",
+        "Human motion during the stopping time",
+        "Link thickness",
+        "ISO/TS 15066",
+        "Lucci",
+        "numpy",
+        "pinocchio",
+        "URDF inertia without armature",
+    ):
         assert needle in text, needle
     assert text.count("panda_link2->panda_link3") >= 2
 
 
-@pytest.mark.parametrize("kw,word", [
-    ({"hostile": False}, "COMPLIANT"),
-    ({"violate": [(3, 5)]}, "VIOLATIONS FOUND"),
-    ({"unverifiable": [(3, 5)]}, "NOT VERIFIABLE"),
-    ({"damage": True}, "INPUT DAMAGED"),
-])
+@pytest.mark.parametrize(
+    "kw,word",
+    [
+        ({"hostile": False}, "COMPLIANT"),
+        ({"violate": [(3, 5)]}, "VIOLATIONS FOUND"),
+        ({"unverifiable": [(3, 5)]}, "NOT VERIFIABLE"),
+        ({"damage": True}, "INPUT DAMAGED"),
+    ],
+)
 def test_verdict_word_for_each_status(result_factory, tmp_path, kw, word):
     index, verdict = _report(result_factory, tmp_path, [result_factory(**kw)])
     html = index.read_text(encoding="utf-8")
@@ -133,8 +179,10 @@ def test_verdict_word_for_each_status(result_factory, tmp_path, kw, word):
 
 
 def test_several_recordings(result_factory, tmp_path):
-    results = [result_factory("a/../evil.mcap", violate=[(3, 5)]),
-               result_factory("b.mcap", hostile=False, seed=5)]
+    results = [
+        result_factory("a/../evil.mcap", violate=[(3, 5)]),
+        result_factory("b.mcap", hostile=False, seed=5),
+    ]
     index, verdict = _report(result_factory, tmp_path, results)
     top = index.read_text(encoding="utf-8")
     subs = sorted(p for p in index.parent.iterdir() if p.is_dir())
@@ -155,7 +203,9 @@ def test_report_is_deterministic(result_factory, tmp_path):
     b, _ = _report(result_factory, tmp_path, [result_factory(violate=[(3, 5)], seed=7)], "b")
     assert a.read_bytes() == b.read_bytes()
     for f in ("timeline", "speed_distance", "breakdown", "comparison"):
-        assert (a.parent / "figures" / f"{f}.png").read_bytes() == (b.parent / "figures" / f"{f}.png").read_bytes()
+        assert (a.parent / "figures" / f"{f}.png").read_bytes() == (
+            b.parent / "figures" / f"{f}.png"
+        ).read_bytes()
 
 
 def test_recording_without_cycles(result_factory, tmp_path):

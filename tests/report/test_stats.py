@@ -68,4 +68,8 @@ def test_comparison_scales_by_each_delta(result_factory):
     assert comp["deltas"].loc["combined", "n"] == len(checked)
     assert len(comp["tests"]) == 4
     assert {(t["metric"], t["than"]) for t in comp["tests"]} == {
-        ("r", "SSM only"), ("r", "PFL only"), ("tool_speed", "SSM only"), ("tool_speed", "PFL only")}
+        ("r", "SSM only"),
+        ("r", "PFL only"),
+        ("tool_speed", "SSM only"),
+        ("tool_speed", "PFL only"),
+    }

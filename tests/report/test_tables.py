@@ -12,8 +12,10 @@ from ssmcheck.report.tables import CONTRACT_COLUMNS, cycles_table, write_cycles
 
 
 def _two(result_factory):
-    return [result_factory("a.mcap", violate=[(10, 14)], unverifiable=[(40, 50)], inf_at=70),
-            result_factory("b.mcap", n=120, seed=2, hostile=False, scaling=False)]
+    return [
+        result_factory("a.mcap", violate=[(10, 14)], unverifiable=[(40, 50)], inf_at=70),
+        result_factory("b.mcap", n=120, seed=2, hostile=False, scaling=False),
+    ]
 
 
 def test_csv_round_trip(result_factory, tmp_path):
@@ -21,7 +23,7 @@ def test_csv_round_trip(result_factory, tmp_path):
     path = tmp_path / "cycles.csv"
     write_cycles(path, results)
     back = pd.read_csv(path, keep_default_na=True)
-    assert list(back.columns[:len(CONTRACT_COLUMNS)]) == list(CONTRACT_COLUMNS)
+    assert list(back.columns[: len(CONTRACT_COLUMNS)]) == list(CONTRACT_COLUMNS)
     assert set(back.columns) == set(CYCLE_COLUMNS)
     assert len(back) == 420 and list(back["log"].unique()) == ["a.mcap", "b.mcap"]
     src = pd.concat([r.cycles for r in results], ignore_index=True)
@@ -52,7 +54,7 @@ def test_parquet_round_trip(result_factory, tmp_path):
     path = tmp_path / "cycles.parquet"
     write_cycles(path, results)
     back = pd.read_parquet(path)
-    assert list(back.columns[:len(CONTRACT_COLUMNS)]) == list(CONTRACT_COLUMNS)
+    assert list(back.columns[: len(CONTRACT_COLUMNS)]) == list(CONTRACT_COLUMNS)
     table = cycles_table(results)
     pd.testing.assert_frame_equal(back, table)
     assert np.isinf(back["utilisation"].to_numpy(float)).sum() == 1

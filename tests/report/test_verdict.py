@@ -44,8 +44,16 @@ def test_verdict_validates_and_carries_the_evidence(result_factory):
     assert rec["unverifiable"][0]["reason"].startswith("stale joint state")
     assert rec["assumptions"] == r.assumptions
     assert v["exit_status"] == rec["exit_status"] == 1 and v["verdict"] == "VIOLATIONS FOUND"
-    for key in ("ssmcheck", "numpy", "pinocchio", "mcap", "mcap-ros2-support", "rerun-sdk",
-                "pandas", "scipy"):
+    for key in (
+        "ssmcheck",
+        "numpy",
+        "pinocchio",
+        "mcap",
+        "mcap-ros2-support",
+        "rerun-sdk",
+        "pandas",
+        "scipy",
+    ):
         assert v["dependencies"][key], key
     assert "generated_at" not in v
 
@@ -61,13 +69,22 @@ def test_json_has_no_nan_and_writes_inf_as_string(result_factory, tmp_path):
     _validator().validate(data)
 
 
-@pytest.mark.parametrize("path", [
-    ("exit_status",), ("dependencies",), ("recordings", 0, "files", 0, "sha256"),
-    ("recordings", 0, "counts", "ok"), ("recordings", 0, "config_sha256"),
-    ("recordings", 0, "model", "sha256"), ("recordings", 0, "violations", 0, "peak_utilisation"),
-    ("recordings", 0, "unverifiable", 0, "reason"), ("recordings", 0, "exit_status"),
-    ("recordings", 0, "assumptions"), ("tool", "version"),
-])
+@pytest.mark.parametrize(
+    "path",
+    [
+        ("exit_status",),
+        ("dependencies",),
+        ("recordings", 0, "files", 0, "sha256"),
+        ("recordings", 0, "counts", "ok"),
+        ("recordings", 0, "config_sha256"),
+        ("recordings", 0, "model", "sha256"),
+        ("recordings", 0, "violations", 0, "peak_utilisation"),
+        ("recordings", 0, "unverifiable", 0, "reason"),
+        ("recordings", 0, "exit_status"),
+        ("recordings", 0, "assumptions"),
+        ("tool", "version"),
+    ],
+)
 def test_a_verdict_with_a_field_removed_is_invalid(result_factory, path):
     v = json.loads(V.dumps(V.build_verdict([result_factory(violate=[(5, 9)], unverifiable=[(50, 60)])])))
     _validator().validate(v)
@@ -103,8 +120,9 @@ def test_byte_identical_for_identical_input(result_factory, tmp_path):
     b = V.dumps(V.build_verdict([result_factory(violate=[(5, 9)], seed=3)], command=["x"]))
     assert a == b
     V.write_verdict(tmp_path / "a.json", json.loads(a))
-    V.write_verdict(tmp_path / "b.json", V.build_verdict([result_factory(violate=[(5, 9)], seed=3)],
-                                                         command=["x"]))
+    V.write_verdict(
+        tmp_path / "b.json", V.build_verdict([result_factory(violate=[(5, 9)], seed=3)], command=["x"])
+    )
     assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
     keys = list(json.loads(a))
     assert keys == sorted(keys)
@@ -164,4 +182,7 @@ def test_productivity_summary(result_factory):
     rec = V.build_verdict([result_factory(hostile=False)])["recordings"][0]
     p = rec["productivity"]
     assert p["cycles"] == 300 and 0 < p["mean_speed_given_away"] <= 0.2 + 1e-9
-    assert V.build_verdict([result_factory(hostile=False, scaling=False)])["recordings"][0]["productivity"] is None
+    assert (
+        V.build_verdict([result_factory(hostile=False, scaling=False)])["recordings"][0]["productivity"]
+        is None
+    )

@@ -6,11 +6,10 @@ from pathlib import Path
 
 import pytest
 import rerun as rr
+from rr_fakelog import CELL
 
 from ssmcheck.config import parse_config
 from ssmcheck.robot import RobotModel
-
-from rr_fakelog import CELL
 
 
 @pytest.fixture(autouse=True)

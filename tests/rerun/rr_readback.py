@@ -48,5 +48,7 @@ def read_rrd(path: Path) -> dict[str, Entity]:
 
 def stamps_ns(values: list[Any]) -> np.ndarray:
     """pandas/py datetimes from arrow timestamp[ns] -> int64 ns."""
-    return np.array([np.datetime64(v, "ns").astype(np.int64) if not hasattr(v, "value") else v.value
-                     for v in values], dtype=np.int64)
+    return np.array(
+        [np.datetime64(v, "ns").astype(np.int64) if not hasattr(v, "value") else v.value for v in values],
+        dtype=np.int64,
+    )

@@ -23,6 +23,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 def demo_recording(path: Path) -> None:
     from rr_fakelog import CELL, feed, make_log  # noqa: E402
+
     from ssmcheck.config import parse_config
     from ssmcheck.rerun_rec import RerunSink
     from ssmcheck.robot import RobotModel
@@ -53,9 +54,23 @@ def main() -> None:
     if a.png:
         rbl = a.rrd.with_suffix(".rbl")
         paused_blueprint(rbl)
-        subprocess.run([sys.executable, "-m", "rerun", str(a.rrd), str(rbl), "--renderer", "vulkan",
-                        "--window-size", "1600x1000", "--screenshot-to", str(a.png)], check=True,
-                       timeout=300)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "rerun",
+                str(a.rrd),
+                str(rbl),
+                "--renderer",
+                "vulkan",
+                "--window-size",
+                "1600x1000",
+                "--screenshot-to",
+                str(a.png),
+            ],
+            check=True,
+            timeout=300,
+        )
 
 
 if __name__ == "__main__":

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
-
 from audit.calibrated import HUMAN, reference_utilisation, write_calibrated_log, write_cell
+from click.testing import CliRunner
+from rr_readback import read_rrd, stamps_ns
+
 from ssmcheck.cli import main
 from ssmcheck.config import load_config
 from ssmcheck.robot import RobotModel
-
-from rr_readback import read_rrd, stamps_ns
 
 TARGETS = [0.4, 1.2, 1.3, 0.6, 0.3, 1.1, 0.5, 0.2]  # two violation intervals
 
@@ -56,8 +55,10 @@ def test_violating_log_recording(logs, tmp_path):
     assert [r["cycle"] for r in ents["/world/violation"].rows_with("Arrows3D:origins")] == [1, 2, 5]
     assert any("Asset3D:blob" in e.static for p, e in ents.items() if "/visual_geometries/" in p)
     # the binding arrow ends on one of the logged human points
-    tips = [np.add(r["Arrows3D:origins"][0], r["Arrows3D:vectors"][0])
-            for r in ents["/world/binding"].rows_with("Arrows3D:origins")]
+    tips = [
+        np.add(r["Arrows3D:origins"][0], r["Arrows3D:vectors"][0])
+        for r in ents["/world/binding"].rows_with("Arrows3D:origins")
+    ]
     assert len(tips) == len(TARGETS)
     for tip in tips:
         assert np.min(np.linalg.norm(HUMAN - tip, axis=1)) < 1e-5
@@ -67,24 +68,36 @@ def test_compliant_log_exits_0_and_spawn_without_display_says_why(logs, tmp_path
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     out = tmp_path / "ok.rrd"
-    code, stdout, stderr = run("view", str(logs["ok"]), "--config", str(logs["cell"]), "-o", str(out),
-                               "--spawn")
+    code, stdout, stderr = run(
+        "view", str(logs["ok"]), "--config", str(logs["cell"]), "-o", str(out), "--spawn"
+    )
     assert code == 0, stderr
     assert out.stat().st_size > 0
     assert "could not start the Rerun viewer (no display" in stderr
 
 
 def test_unwritable_output_is_exit_2_one_line(logs, tmp_path):
-    code, _, stderr = run("view", str(logs["ok"]), "--config", str(logs["cell"]),
-                          "-o", str(tmp_path / "missing" / "x.rrd"))
+    code, _, stderr = run(
+        "view", str(logs["ok"]), "--config", str(logs["cell"]), "-o", str(tmp_path / "missing" / "x.rrd")
+    )
     assert code == 2
     assert stderr.count("\n") == 1 and "Traceback" not in stderr and "missing" in stderr
 
 
 def test_decimation_options(logs, tmp_path):
     out = tmp_path / "dec.rrd"
-    code, _, stderr = run("view", str(logs["ok"]), "--config", str(logs["cell"]), "-o", str(out),
-                          "--cloud-every", "2", "--max-points", "2")
+    code, _, stderr = run(
+        "view",
+        str(logs["ok"]),
+        "--config",
+        str(logs["cell"]),
+        "-o",
+        str(out),
+        "--cloud-every",
+        "2",
+        "--max-points",
+        "2",
+    )
     assert code == 0, stderr
     human = read_rrd(out)["/world/human"]
     sizes = {r["cycle"]: len(r["Points3D:positions"]) for r in human.rows_with("Points3D:positions")}

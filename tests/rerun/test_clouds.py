@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rr_fakelog import PERIOD, feed, make_log
+from rr_readback import read_rrd
 
 from ssmcheck.rerun_rec import RerunSink
 from ssmcheck.rerun_rec.clouds import AUTO_EVERY, AUTO_FULL_CYCLES, CloudSelector, subsample
-
-from rr_fakelog import PERIOD, feed, make_log
-from rr_readback import read_rrd
 
 MS = 1_000_000
 

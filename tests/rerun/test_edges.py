@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from rr_fakelog import feed, make_log
+from rr_readback import read_rrd
 
 from ssmcheck.errors import UsageError
 from ssmcheck.rerun_rec import RerunSink
 from ssmcheck.rerun_rec.series import UTILISATION_PLOT_CAP
-
-from rr_fakelog import feed, make_log
-from rr_readback import read_rrd
 
 
 def test_missing_directory_is_a_usage_error(tmp_path, cfg, model):

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from rr_fakelog import PERIOD, T0, feed, make_log
+from rr_readback import read_rrd, stamps_ns
 
 from ssmcheck.rerun_rec import RerunSink
 from ssmcheck.rerun_rec.series import SERIES
-
-from rr_fakelog import PERIOD, T0, feed, make_log
-from rr_readback import read_rrd, stamps_ns
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +39,9 @@ def test_one_labelled_cloud_per_cycle(recorded, cfg):
         np.testing.assert_allclose(pos, cycle.points, atol=1e-6)  # float32 on disk
         assert (row["Points3D:class_ids"] or []) == cycle.region.tolist()
     assert len(clouds[25]["Points3D:positions"]) == 0  # empty cloud: logged, no human shown
-    assert set(clouds[0]["Points3D:class_ids"]) == {cfg.region_names().index(n)
-                                                    for n in ("upper_arm", "hand", "chest")}
+    assert set(clouds[0]["Points3D:class_ids"]) == {
+        cfg.region_names().index(n) for n in ("upper_arm", "hand", "chest")
+    }
     assert human.static["CoordinateFrame:frame"] == ["panda_link0"]
 
 

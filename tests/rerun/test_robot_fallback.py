@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from ssmcheck.rerun_rec import RerunSink
-from ssmcheck.robot import RobotModel
-
 from rr_fakelog import feed, make_log
 from rr_readback import read_rrd
+
+from ssmcheck.rerun_rec import RerunSink
+from ssmcheck.robot import RobotModel
 
 
 def test_unresolvable_package_uris_are_reported(tmp_path, cfg, model):
@@ -28,10 +28,15 @@ def test_unresolvable_package_uris_are_reported(tmp_path, cfg, model):
 
 
 def test_without_urdf_the_segments_remain(tmp_path, cfg, model):
-    stub = SimpleNamespace(urdf_path=None, package_dirs=[], base_frame=model.base_frame,
-                           segment_labels=model.segment_labels,
-                           urdf_joint_values=model.urdf_joint_values, state=model.state,
-                           joint_names=model.joint_names)
+    stub = SimpleNamespace(
+        urdf_path=None,
+        package_dirs=[],
+        base_frame=model.base_frame,
+        segment_labels=model.segment_labels,
+        urdf_joint_values=model.urdf_joint_values,
+        state=model.state,
+        joint_names=model.joint_names,
+    )
     log = make_log(model, cfg, n=4, violating=())
     sink = RerunSink(tmp_path / "nourdf.rrd", cfg, stub)
     feed(sink, log)

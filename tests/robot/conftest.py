@@ -16,8 +16,12 @@ PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
 
 def cell(robot: dict, path: Path | None = None):
     """A CellConfig around a [robot] table (minimal topics, safety, labels)."""
-    data = {"robot": robot, "topics": {"joint_states": "/joint_states", "human_cloud": "/human/points"},
-            "safety": {"stopping_time": 0.25}, "labels": {"0": "upper_arm"}}
+    data = {
+        "robot": robot,
+        "topics": {"joint_states": "/joint_states", "human_cloud": "/human/points"},
+        "safety": {"stopping_time": 0.25},
+        "labels": {"0": "upper_arm"},
+    }
     return parse_config(data, path)
 
 
@@ -118,8 +122,10 @@ def pendulum_urdf(mass: float, com: float, izz: float, tip: float) -> str:
 @pytest.fixture()
 def write_urdf(tmp_path: Path):
     """Write URDF text to a file in tmp_path and return its path."""
+
     def write(text: str, name: str = "robot.urdf") -> Path:
         p = tmp_path / name
         p.write_text(text)
         return p
+
     return write

@@ -22,8 +22,10 @@ def test_builtin_and_by_path_give_the_same_model(name, tmp_path):
     assert urdf.is_file() and "example-robot-data/robots" in str(urdf)
     by_name = RobotModel.from_config(cell({"builtin": name}))
     toml = tmp_path / "cell.toml"
-    toml.write_text(f'[robot]\nurdf = "{urdf}"\n[topics]\njoint_states = "/js"\nhuman_cloud = "/h"\n'
-                    '[safety]\nstopping_time = 0.25\n[labels]\n0 = "hand"\n')
+    toml.write_text(
+        f'[robot]\nurdf = "{urdf}"\n[topics]\njoint_states = "/js"\nhuman_cloud = "/h"\n'
+        '[safety]\nstopping_time = 0.25\n[labels]\n0 = "hand"\n'
+    )
     by_path = RobotModel.from_config(load_config(toml))
     assert by_name.joint_names == by_path.joint_names
     assert by_name.segments == by_path.segments
@@ -40,10 +42,12 @@ def test_urdf_relative_to_config_file_and_meshes_resolve(tmp_path):
     shutil.copytree(share / "robots" / "panda_description", dest / "panda_description")
     (tmp_path / "cells").mkdir()
     toml = tmp_path / "cells" / "cell.toml"
-    toml.write_text('[robot]\nurdf = "../pkgs/example-robot-data/robots/panda_description/urdf/panda.urdf"\n'
-                    'fixed_joints = { panda_finger_joint1 = 0.0 }\n'
-                    '[topics]\njoint_states = "/js"\nhuman_cloud = "/h"\n[safety]\nstopping_time = 0.25\n'
-                    '[labels]\n0 = "hand"\n')
+    toml.write_text(
+        '[robot]\nurdf = "../pkgs/example-robot-data/robots/panda_description/urdf/panda.urdf"\n'
+        "fixed_joints = { panda_finger_joint1 = 0.0 }\n"
+        '[topics]\njoint_states = "/js"\nhuman_cloud = "/h"\n[safety]\nstopping_time = 0.25\n'
+        '[labels]\n0 = "hand"\n'
+    )
     m = RobotModel.from_config(load_config(toml))
     assert m.joint_names == PANDA_ARM
     assert m.package_dirs == [tmp_path / "pkgs"]
@@ -62,8 +66,12 @@ def test_every_builtin_loads():
 
 def test_summary_is_json_and_lists_segments(panda_locked):
     s = json.loads(json.dumps(panda_locked.summary()))
-    assert s["segments"][0] == {"frame_a": "panda_link2", "frame_b": "panda_link3",
-                                "label": "panda_link2->panda_link3", "derived": True}
+    assert s["segments"][0] == {
+        "frame_a": "panda_link2",
+        "frame_b": "panda_link3",
+        "label": "panda_link2->panda_link3",
+        "derived": True,
+    }
     assert s["base_frame"] == "panda_link0" and s["tool_frame"] == "panda_hand_tcp"
     assert s["sha256"] == panda_locked.sha256 and len(s["sha256"]) == 64
     assert s["example_robot_data_version"]
@@ -78,6 +86,7 @@ def test_hash_is_stable_and_follows_the_options(panda_urdf):
 
 
 # ----------------------------------------------------------------------------- errors
+
 
 def test_armature_length_mismatch(panda_urdf):
     with pytest.raises(ConfigError, match="expected 8 rotor inertias") as err:
@@ -110,13 +119,19 @@ def test_fixed_joint_errors(panda_urdf):
         RobotModel.from_urdf(panda_urdf, fixed_joints={"panda_finger_joint2": 0.0})
 
 
-@pytest.mark.parametrize("text, cause", [
-    ("<robot name='x'><link", "not valid XML"),
-    ("<sdf version='1.6'/>", "not a URDF"),
-    ("<robot name='x'><link name='a'/><link name='b'/></robot>", "exactly one root link"),
-    ("<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/>"
-     "<child link='zz'/><axis xyz='0 0 1'/></joint></robot>", "pinocchio cannot parse"),
-])
+@pytest.mark.parametrize(
+    "text, cause",
+    [
+        ("<robot name='x'><link", "not valid XML"),
+        ("<sdf version='1.6'/>", "not a URDF"),
+        ("<robot name='x'><link name='a'/><link name='b'/></robot>", "exactly one root link"),
+        (
+            "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/>"
+            "<child link='zz'/><axis xyz='0 0 1'/></joint></robot>",
+            "pinocchio cannot parse",
+        ),
+    ],
+)
 def test_unreadable_urdf_is_a_model_error(write_urdf, text, cause):
     path = write_urdf(text)
     with pytest.raises(ModelError, match=cause) as err:
@@ -136,6 +151,7 @@ def test_floating_joint_is_rejected(write_urdf):
 
 
 # ----------------------------------------------------------------------------- joint mapping
+
 
 def test_joint_mapping_by_name_and_extras(panda_locked):
     log = ["panda_finger_joint1", "panda_finger_joint2", "extra"] + list(reversed(PANDA_ARM))

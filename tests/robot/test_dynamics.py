@@ -48,8 +48,10 @@ def test_reflected_mass_of_a_panda_link_point_matches_independent_computation(pa
         for k, (a, b) in enumerate(m.segments):
             u = rng.normal(size=3)
             u /= np.linalg.norm(u)
-            point = lambda x: ((1 - s) * fk_positions(m, [a], panda_qfull(x))[0]
-                               + s * fk_positions(m, [b], panda_qfull(x))[0])
+            point = lambda x: (
+                (1 - s) * fk_positions(m, [a], panda_qfull(x))[0]
+                + s * fk_positions(m, [b], panda_qfull(x))[0]
+            )
             J_ind = fd_jacobian(point, q)
             w = J_ind.T @ u
             ref = w @ np.linalg.solve(B, w)
@@ -93,7 +95,7 @@ def tip_inverse_mass(model: RobotModel, q: float = 0.7) -> float:
 def test_pendulum_reflected_mass_by_hand(write_urdf):
     m = pendulum(write_urdf)
     assert m.segments == (("arm", "tip"),) and m.joint_names == ("hinge",)
-    inertia = IZZ + MASS * COM**2                     # about the hinge axis [kg m^2]
+    inertia = IZZ + MASS * COM**2  # about the hinge axis [kg m^2]
     assert tip_inverse_mass(m) == pytest.approx(TIP**2 / inertia, rel=1e-12)
     assert NO_ARMATURE in m.assumptions
 
@@ -125,5 +127,6 @@ def test_payload_com_off_axis_by_hand(write_urdf):
 
 def test_massless_joint_is_a_model_error(write_urdf):
     from ssmcheck.errors import ModelError
+
     with pytest.raises(ModelError, match="not positive definite"):
         RobotModel.from_urdf(write_urdf(pendulum_urdf(0.0, COM, 0.0, TIP)))

@@ -55,8 +55,9 @@ def test_panda_jacobians_match_pinocchio_frame_jacobian(panda_locked):
     data = m.model.createData()
     for k, (a, b) in enumerate(m.segments):
         for frame, J in ((a, st.J_a[k]), (b, st.J_b[k])):
-            ref = pin.computeFrameJacobian(m.model, data, panda_qfull(q), m.model.getFrameId(frame),
-                                           pin.LOCAL_WORLD_ALIGNED)[:3, :7]
+            ref = pin.computeFrameJacobian(
+                m.model, data, panda_qfull(q), m.model.getFrameId(frame), pin.LOCAL_WORLD_ALIGNED
+            )[:3, :7]
             np.testing.assert_allclose(J, ref, atol=1e-12)
 
 
@@ -88,7 +89,9 @@ def test_tool_point(panda_locked):
     q = panda_configs(1)[0]
     p, J = panda_locked.tool(q)
     assert panda_locked.tool_frame == "panda_hand_tcp"
-    np.testing.assert_allclose(p, fk_positions(panda_locked, ["panda_hand_tcp"], panda_qfull(q))[0], atol=1e-12)
+    np.testing.assert_allclose(
+        p, fk_positions(panda_locked, ["panda_hand_tcp"], panda_qfull(q))[0], atol=1e-12
+    )
     Jfd = fd_jacobian(lambda x: fk_positions(panda_locked, ["panda_hand_tcp"], panda_qfull(x))[0], q)
     np.testing.assert_allclose(J, Jfd, atol=1e-9)
     np.testing.assert_allclose(panda_locked.frame_position("panda_hand_tcp", q), p, atol=1e-12)
@@ -106,6 +109,7 @@ def test_mimic_finger_follows_leader(panda_free):
 
 
 # ----------------------------------------------------------------------------- continuous joints
+
 
 def two_link_qfull(q: np.ndarray) -> np.ndarray:
     """shoulder angle, then the continuous joint as (cos, sin)."""
@@ -151,6 +155,7 @@ def test_kinova_continuous_joints_against_finite_differences():
 
 # ----------------------------------------------------------------------------- base frame
 
+
 def test_base_frame_other_than_root():
     root = RobotModel.from_builtin("ur5")
     assert root.base_frame == "world"
@@ -172,6 +177,7 @@ def fk_pose(m: RobotModel, frame: str, q: np.ndarray) -> pin.SE3:
 
 def test_non_finite_or_misshaped_q_is_refused(panda_locked):
     from ssmcheck.errors import InputError
+
     q = np.zeros(7)
     q[3] = np.nan
     with pytest.raises(InputError, match="panda_joint4"):

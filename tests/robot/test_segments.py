@@ -43,9 +43,13 @@ def test_unknown_frame_is_rejected(panda_urdf):
 def test_panda_zero_length_segments_are_dropped_when_derived(panda_locked):
     m = panda_locked
     assert m.segments_derived
-    assert m.segments == (("panda_link2", "panda_link3"), ("panda_link3", "panda_link4"),
-                          ("panda_link4", "panda_link5"), ("panda_link6", "panda_link7"),
-                          ("panda_link7", "panda_hand_tcp"))
+    assert m.segments == (
+        ("panda_link2", "panda_link3"),
+        ("panda_link3", "panda_link4"),
+        ("panda_link4", "panda_link5"),
+        ("panda_link6", "panda_link7"),
+        ("panda_link7", "panda_hand_tcp"),
+    )
     notes = " | ".join(m.notes)
     assert "panda_link5->panda_link6 dropped: zero length" in notes
     assert "panda_link1->panda_link2 dropped: zero length" in notes
@@ -85,7 +89,8 @@ def test_derived_ur5_segments():
 
 def test_prismatic_chain_cannot_be_derived(write_urdf):
     text = TWO_LINK_URDF.replace('type="continuous"', 'type="prismatic"').replace(
-        '<axis xyz="1 0 1"/>', '<axis xyz="1 0 0"/><limit lower="0" upper="0.2" effort="1" velocity="1"/>')
+        '<axis xyz="1 0 1"/>', '<axis xyz="1 0 0"/><limit lower="0" upper="0.2" effort="1" velocity="1"/>'
+    )
     with pytest.raises(ConfigError, match="prismatic") as err:
         RobotModel.from_urdf(write_urdf(text))
     assert err.value.where == "robot.segments"

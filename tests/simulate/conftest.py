@@ -19,4 +19,6 @@ def sim_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def short_run(sim_dir):
     """A 2 s full-density mixed handover (the CLI defaults) and its summary."""
-    return simulate(SimSpec(scenario="handover", policy="mixed", seed=3, duration=2.0), sim_dir / "short.mcap")
+    return simulate(
+        SimSpec(scenario="handover", policy="mixed", seed=3, duration=2.0), sim_dir / "short.mcap"
+    )

@@ -30,9 +30,26 @@ COMBOS = [  # scenario, policy, robot, cloud rate [Hz], seed, duration [s]
 @pytest.mark.parametrize("scenario,policy,robot,rate,seed,duration", COMBOS)
 def test_no_fault_log_is_compliant(sim_dir, scenario, policy, robot, rate, seed, duration):
     out = sim_dir / f"ok_{scenario}_{policy}_{robot}_{rate}_{seed}.mcap"
-    args = ["simulate", "-o", str(out), "--scenario", scenario, "--policy", policy, "--seed", str(seed),
-            "--duration", str(duration), "--robot", robot, "--cloud-rate", str(rate), "--decimation", "3",
-            "--quiet"]
+    args = [
+        "simulate",
+        "-o",
+        str(out),
+        "--scenario",
+        scenario,
+        "--policy",
+        policy,
+        "--seed",
+        str(seed),
+        "--duration",
+        str(duration),
+        "--robot",
+        robot,
+        "--cloud-rate",
+        str(rate),
+        "--decimation",
+        "3",
+        "--quiet",
+    ]
     res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
     res = CliRunner().invoke(main, ["verify", str(out), "--config", str(out.with_suffix(".toml"))])

@@ -13,8 +13,10 @@ from ssmcheck.simulate import SimSpec, simulate
 def _messages(path):
     with open(path, "rb") as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory()], validate_crcs=True)
-        return [(ch.topic, sch.name, sch.data.decode(), m, msg)
-                for sch, ch, m, msg in reader.iter_decoded_messages(log_time_order=True)]
+        return [
+            (ch.topic, sch.name, sch.data.decode(), m, msg)
+            for sch, ch, m, msg in reader.iter_decoded_messages(log_time_order=True)
+        ]
 
 
 def test_topics_types_rates_and_frames(short_run):
@@ -22,7 +24,13 @@ def test_topics_types_rates_and_frames(short_run):
     by_topic: dict[str, list] = {}
     for topic, schema, text, raw, msg in msgs:
         by_topic.setdefault(topic, []).append((schema, text, raw, msg))
-    assert set(by_topic) == {"/joint_states", "/joint_command", "/human/points", "/tf_static", "/safety/scaling"}
+    assert set(by_topic) == {
+        "/joint_states",
+        "/joint_command",
+        "/human/points",
+        "/tf_static",
+        "/safety/scaling",
+    }
     assert msgs[0][0] == "/tf_static" and len(by_topic["/tf_static"]) == 1
     tf = by_topic["/tf_static"][0][3].transforms[0]
     assert tf.header.frame_id == "panda_link0" and tf.child_frame_id == "camera"
@@ -52,15 +60,20 @@ def test_cloud_density_labels_and_cell(short_run):
     labels = set()
     for topic, _, _, _, msg in _messages(short_run.mcap):
         if topic == "/human/points":
-            dt = np.dtype({"names": ["label"], "formats": ["u1"], "offsets": [12], "itemsize": msg.point_step})
+            dt = np.dtype(
+                {"names": ["label"], "formats": ["u1"], "offsets": [12], "itemsize": msg.point_step}
+            )
             labels |= set(np.unique(np.frombuffer(msg.data, dtype=dt)["label"]).tolist())
-    assert labels <= set(cfg.labels) and {"hand", "chest", "face", "lower_arm"} <= {cfg.labels[i] for i in labels}
+    assert labels <= set(cfg.labels) and {"hand", "chest", "face", "lower_arm"} <= {
+        cfg.labels[i] for i in labels
+    }
 
 
 def test_deterministic_for_a_seed(sim_dir):
     spec = SimSpec(scenario="intrusion", seed=5, duration=1.0, cloud_rate=10.0, decimation=4)
     a = simulate(spec, sim_dir / "a.mcap").mcap.read_bytes()
     b = simulate(spec, sim_dir / "b.mcap").mcap.read_bytes()
-    c = simulate(SimSpec(scenario="intrusion", seed=6, duration=1.0, cloud_rate=10.0, decimation=4),
-                 sim_dir / "c.mcap").mcap.read_bytes()
+    c = simulate(
+        SimSpec(scenario="intrusion", seed=6, duration=1.0, cloud_rate=10.0, decimation=4), sim_dir / "c.mcap"
+    ).mcap.read_bytes()
     assert a == b and a != c

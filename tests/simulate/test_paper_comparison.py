@@ -19,7 +19,9 @@ from ssmcheck.simulate.metrics import tool_metric
 def runs(sim_dir):
     out = {}
     for policy, name in (("ssm", "SSM"), ("pfl", "PFL"), ("mixed", "Mixed")):
-        spec = SimSpec(scenario="handover", policy=policy, seed=1, duration=30.0, cloud_rate=25.0, decimation=3)
+        spec = SimSpec(
+            scenario="handover", policy=policy, seed=1, duration=30.0, cloud_rate=25.0, decimation=3
+        )
         out[name] = simulate(spec, sim_dir / f"cmp_{policy}.mcap")
     return out
 
@@ -39,8 +41,16 @@ def test_mixed_beats_ssm_beats_pfl(runs):
 
 
 def test_compare_cli(runs, tmp_path):
-    args = ["compare", str(runs["SSM"].mcap), str(runs["PFL"].mcap), str(runs["Mixed"].mcap),
-            "--config", str(runs["Mixed"].toml), "--json", str(tmp_path / "c.json")]
+    args = [
+        "compare",
+        str(runs["SSM"].mcap),
+        str(runs["PFL"].mcap),
+        str(runs["Mixed"].mcap),
+        "--config",
+        str(runs["Mixed"].toml),
+        "--json",
+        str(tmp_path / "c.json"),
+    ]
     res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
     assert "Mixed > SSM" in res.output and (tmp_path / "c.json").exists()
@@ -51,5 +61,5 @@ def test_tool_metric_filter():
     pts = np.array([[0.2, 0.0, 0.0], [1.0, 1.0, 1.0]])
     r, v, d = tool_metric(pos, jac, np.array([0.5, 0.3, 0.0]), pts)
     assert d == pytest.approx(0.2) and v == pytest.approx(0.5) and r == pytest.approx(2.5)
-    assert np.isnan(tool_metric(pos, jac, np.array([-0.5, 0, 0]), pts)[0])          # receding
+    assert np.isnan(tool_metric(pos, jac, np.array([-0.5, 0, 0]), pts)[0])  # receding
     assert np.isnan(tool_metric(pos, jac, np.array([0.5, 0, 0]), pts + [0.3, 0, 0])[0])  # d > 0.4 m

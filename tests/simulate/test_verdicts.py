@@ -47,8 +47,24 @@ def test_sample_log_verdict_matches_readme(name):
 def test_each_fault_is_caught_by_verify(sim_dir, fault):
     """The same 8 s mixed handover: compliant without a fault, exit 1 with each fault."""
     out = sim_dir / f"fault_{fault or 'none'}.mcap"
-    args = ["simulate", "-o", str(out), "--scenario", "handover", "--policy", "mixed", "--seed", "4",
-            "--duration", "8", "--cloud-rate", "10", "--decimation", "2", "--quiet"]
+    args = [
+        "simulate",
+        "-o",
+        str(out),
+        "--scenario",
+        "handover",
+        "--policy",
+        "mixed",
+        "--seed",
+        "4",
+        "--duration",
+        "8",
+        "--cloud-rate",
+        "10",
+        "--decimation",
+        "2",
+        "--quiet",
+    ]
     if fault:
         args += ["--fault", fault]
     res = CliRunner().invoke(main, args)
