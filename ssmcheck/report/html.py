@@ -19,7 +19,7 @@ import markupsafe
 import numpy as np
 import pandas as pd
 
-from ..audit_types import RecordingResult
+from ..audit.result import RecordingResult
 from ..errors import UsageError
 from . import plots, stats
 from .tables import write_cycles

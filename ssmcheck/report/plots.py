@@ -20,7 +20,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from ..audit_types import UnverifiableInterval, ViolationInterval  # noqa: E402
+from ..audit.result import UnverifiableInterval, ViolationInterval  # noqa: E402
 
 DPI = 110
 RC = {

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..audit_types import CYCLE_COLUMNS, RecordingResult
+from ..audit.result import CYCLE_COLUMNS, RecordingResult
 from ..errors import UsageError
 
 #: CONTRACT §5 columns, in the contract's order; they come first in every table.

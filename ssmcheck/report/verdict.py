@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..audit_types import RecordingResult, UnverifiableInterval, ViolationInterval, worst_cycle
+from ..audit.result import RecordingResult, UnverifiableInterval, ViolationInterval, worst_cycle
 
 #: Identifies the layout of the verdict document; bump on incompatible changes.
 FORMAT = "ssmcheck-verdict/1"

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
-from ..audit_types import RecordingResult
+from ..audit.result import RecordingResult
 from ..config import CellConfig
 from ..criterion.types import RobotState
 from ..errors import UsageError

@@ -54,7 +54,8 @@ def test_jobs_2_is_byte_identical_to_jobs_1(tmp_path):
 import pytest  # noqa: E402
 from logs.test_window import write_rich_cell, write_rich_log  # noqa: E402
 
-from ssmcheck.audit import AuditOptions, _audit_windows, audit_recording, plan_windows  # noqa: E402
+from ssmcheck.audit import AuditOptions, audit_recording, plan_windows  # noqa: E402
+from ssmcheck.audit.windows import audit_windows  # noqa: E402
 from ssmcheck.logs import open_recording  # noqa: E402
 from ssmcheck.report.tables import write_cycles  # noqa: E402
 from ssmcheck.report.verdict import build_verdict, dumps  # noqa: E402
@@ -85,7 +86,7 @@ def test_windows_give_the_one_pass_outputs(tmp_path, rich_cell, jobs, window_s):
     opts = AuditOptions(jobs=jobs, window_s=window_s)
     rec = open_recording([log], cfg, model.joint_names, model.continuous, hash_files=False)
     assert len(plan_windows(rec, cfg, opts)) >= 4
-    windowed = _audit_windows([log], rec, cfg, model, opts, None)
+    windowed = audit_windows([log], rec, cfg, model, opts, None)
     assert windowed is not None  # the window path itself, not the one-pass fallback
     assert _outputs(tmp_path, "w", windowed) == _outputs(tmp_path, "one", one)
 
@@ -118,6 +119,6 @@ def test_calibrated_long_log_takes_the_window_path(tmp_path):
     rec = open_recording([log], cfg, model.joint_names, model.continuous, hash_files=False)
     opts = AuditOptions(jobs=2)
     assert len(plan_windows(rec, cfg, opts)) == 2  # the CLI test above runs the window path
-    windowed = _audit_windows([log], rec, cfg, model, opts, None)
+    windowed = audit_windows([log], rec, cfg, model, opts, None)
     assert windowed is not None
     assert _outputs(tmp_path, "w", windowed) == _outputs(tmp_path, "one", audit_recording(log, cfg, model))

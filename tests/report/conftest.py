@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ssmcheck.audit_types import CYCLE_COLUMNS, RecordingResult, UnverifiableInterval, ViolationInterval
+from ssmcheck.audit.result import CYCLE_COLUMNS, RecordingResult, UnverifiableInterval, ViolationInterval
 from ssmcheck.config import parse_config
 from ssmcheck.logs.types import FileInfo, RecordingInfo
 

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ssmcheck.audit_types import CYCLE_COLUMNS
+from ssmcheck.audit.result import CYCLE_COLUMNS
 from ssmcheck.errors import UsageError
 from ssmcheck.report.tables import CONTRACT_COLUMNS, cycles_table, write_cycles
 

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ssmcheck.audit_types import CYCLE_COLUMNS, RecordingResult, UnverifiableInterval, ViolationInterval
+from ssmcheck.audit.result import CYCLE_COLUMNS, RecordingResult, UnverifiableInterval, ViolationInterval
 from ssmcheck.criterion.types import RobotState
 from ssmcheck.logs.types import Cycle, RecordingInfo
 

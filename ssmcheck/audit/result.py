@@ -1,4 +1,8 @@
-"""Results of auditing one recording (consumed by report/, rerun_rec.py and the CLI)."""
+"""The audit's result types: the per-cycle table's columns, intervals, RecordingResult, CycleSink.
+
+Consumed by report/, rerun_rec/ and the CLI (they import this module, nothing else of the
+audit). Values only: nothing here reads a log or formats text.
+"""
 
 from __future__ import annotations
 
@@ -8,9 +12,10 @@ from typing import Any, Protocol
 import numpy as np
 import pandas as pd
 
-from .config import CellConfig
-from .criterion.types import RobotState
-from .logs.types import Cycle, RecordingInfo
+from ..config import CellConfig
+from ..criterion.types import RobotState
+from ..logs.types import Cycle, RecordingInfo
+from ..status import ExitStatus
 
 #: Columns of the per-cycle table, in order (CONTRACT §5 plus evidence columns).
 CYCLE_COLUMNS = (
@@ -93,7 +98,7 @@ class RecordingResult:
     violations: list[ViolationInterval] = field(default_factory=list)
     unverifiable: list[UnverifiableInterval] = field(default_factory=list)
     assumptions: list[str] = field(default_factory=list)
-    exit_status: int = 0
+    exit_status: int = ExitStatus.COMPLIANT
     error: str | None = None
 
     def counts(self) -> dict[str, int]:

@@ -1,0 +1,130 @@
+"""Per-cycle evaluation: one CycleInput -> the criterion's evaluation(s) of its velocities.
+
+The engine work of a cycle is a picklable CycleTask (it may run in a worker process that has
+no robot model: numpy and the criterion only); its outcome is an EngineOutcome. A cycle is a
+violation when its utilisation exceeds 1 by more than VIOLATION_TOLERANCE (CONTRACT §4).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from ..criterion import HumanPoints, evaluate_cycle
+from ..criterion.terms import NonRigidSegmentError
+from ..criterion.types import CycleEvaluation, RobotState
+from .timeline import CycleInput
+
+#: A cycle is a violation when its utilisation exceeds 1 by more than this (CONTRACT §4).
+VIOLATION_TOLERANCE = 1e-9
+
+
+def is_violation(utilisation: float) -> bool:
+    """CONTRACT §4: utilisation > 1 + 1e-9 (inf included)."""
+    return bool(utilisation > 1.0 + VIOLATION_TOLERANCE)
+
+
+@dataclass(frozen=True)
+class EngineConstants:
+    """What every task of one cell shares: region tables (C [m/s], m_H^-1 [1/kg]), T_s [s],
+    d_min [m], and whether the engine culls (results identical either way)."""
+
+    C_table: np.ndarray
+    mh_table: np.ndarray
+    stopping_time: float
+    d_min: float
+    cull: bool
+
+
+@dataclass(frozen=True)
+class CycleTask:
+    """The engine work of one cycle (picklable): the state, the checked and (optionally) the
+    measured joint velocity, the human points [m] with their region indices, the tool point [m]
+    and its velocity [m/s] under the checked velocity (None without a tool pose)."""
+
+    state: RobotState
+    checked: np.ndarray
+    measured: np.ndarray | None
+    points: np.ndarray
+    region: np.ndarray
+    constants: EngineConstants
+    tool_position: np.ndarray | None
+    tool_velocity: np.ndarray | None
+
+
+class ToolMetric(NamedTuple):
+    """Distance d_tool [m] from the tool to the nearest human point, and n . v_tool [m/s]."""
+
+    distance: float
+    speed: float
+
+
+@dataclass(frozen=True)
+class EngineOutcome:
+    """The evaluations of the checked and the measured velocity, or the error that stopped
+    them (then both None), and the tool metric (None without a tool pose or points)."""
+
+    checked: CycleEvaluation | None
+    measured: CycleEvaluation | None
+    error: str | None
+    tool: ToolMetric | None
+
+
+def cycle_task(inp: CycleInput, constants: EngineConstants) -> CycleTask | None:
+    """The engine task of a checkable input (None for an unverifiable one)."""
+    if inp.reason is not None or inp.state is None or inp.checked is None or inp.humans is None:
+        return None
+    tool_position, tool_velocity = (None, None)
+    if inp.tool is not None:
+        tool_position, tool_velocity = inp.tool.position, inp.tool.jacobian @ inp.checked
+    return CycleTask(
+        inp.state,
+        inp.checked,
+        inp.measured,
+        inp.humans.points,
+        inp.humans.region,
+        constants,
+        tool_position,
+        tool_velocity,
+    )
+
+
+def tool_metric(
+    points: np.ndarray, tool_position: np.ndarray | None, tool_velocity: np.ndarray | None
+) -> ToolMetric | None:
+    """d_tool [m] and n . v_tool [m/s] to the human point nearest the tool (CONTRACT §4, r)."""
+    if tool_position is None or tool_velocity is None or len(points) == 0:
+        return None
+    diff = np.asarray(points, dtype=float) - tool_position
+    dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+    i = int(np.argmin(dist))
+    d_tool = float(dist[i])
+    if not d_tool > 0:
+        return ToolMetric(d_tool, math.nan)
+    return ToolMetric(d_tool, float((diff[i] / d_tool) @ tool_velocity))
+
+
+def evaluate_task(task: CycleTask) -> EngineOutcome:
+    """The criterion on the checked (and measured) velocity of one cycle."""
+    k = task.constants
+    humans = HumanPoints(
+        points=task.points, C=k.C_table[task.region], mh_inv=k.mh_table[task.region], region=task.region
+    )
+    tool = tool_metric(task.points, task.tool_position, task.tool_velocity)
+    try:
+        ev = evaluate_cycle(task.state, task.checked, humans, k.stopping_time, k.d_min, cull=k.cull)
+        ev_meas = None
+        if task.measured is not None:
+            ev_meas = evaluate_cycle(task.state, task.measured, humans, k.stopping_time, k.d_min, cull=k.cull)
+    except (NonRigidSegmentError, FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
+        return EngineOutcome(None, None, f"engine could not evaluate: {exc}", None)
+    return EngineOutcome(ev, ev_meas, None, tool)
+
+
+def evaluate_batch(tasks: Sequence[CycleTask]) -> list[EngineOutcome]:
+    """evaluate_task over a batch (the unit of work sent to an engine worker)."""
+    return [evaluate_task(t) for t in tasks]

@@ -1,0 +1,208 @@
+"""The per-cycle table: one row (CYCLE_COLUMNS) per cycle from its input and engine outcome.
+
+A row is a plain mapping column -> value (the table's row, as the CycleSinks receive it); rows
+are kept compactly in a RowStore and typed into the cycles DataFrame by cycles_frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+import pandas as pd
+
+from ..criterion.engine import delta_from_utilisation
+from ..criterion.types import CycleEvaluation, RobotState
+from ..logs.types import Cycle
+from .evaluate import EngineOutcome, ToolMetric, is_violation
+from .result import CYCLE_COLUMNS
+from .timeline import CycleInput
+
+#: r is only defined for cycles with the tool within this distance of the human [m].
+R_MAX_DISTANCE = 0.4
+#: Columns kept beside CYCLE_COLUMNS in the table (not written to the cycles file).
+EXTRA_COLUMNS = ("binding_velocity", "binding_point")
+#: Row entries for the sinks only (3-vectors [m]), dropped before the row is stored.
+SINK_ONLY = ("binding_link_xyz", "binding_point_xyz")
+
+Row = dict[str, Any]
+
+
+@dataclass(frozen=True)
+class RowLabels:
+    """What turns engine indices into the table's words: segment labels, region names; and T_s [s]."""
+
+    segment_labels: Sequence[str]
+    region_names: Sequence[str]
+    stopping_time: float
+
+
+class BindingGeometry(NamedTuple):
+    """The binding pair in space: link point and human point (3,) [m], their distance [m], and
+    the PFL part of the allowed speed [m/s] (allowed - d/T_s away from close range)."""
+
+    link_xyz: np.ndarray
+    point_xyz: np.ndarray
+    distance: float
+    pfl_speed: float
+
+
+def binding_geometry(
+    state: RobotState, points: np.ndarray, ref: CycleEvaluation, stopping_time: float
+) -> BindingGeometry:
+    """The binding pair's distance, d/T_s and PFL speed, recomputed from the evaluation's pair.
+
+    One place for this recomputation, so that it can be swapped for the criterion's own terms.
+    """
+    r_a, L = state.r_a[ref.segment], state.r_b[ref.segment] - state.r_a[ref.segment]
+    link = r_a + ref.s_star * L
+    point = np.array(points[ref.point], dtype=float)  # a copy: a view would pin the cloud
+    distance = float(np.linalg.norm(point - link))
+    pfl = ref.allowed_speed if ref.close_range else ref.allowed_speed - distance / stopping_time
+    return BindingGeometry(link, point, distance, pfl)
+
+
+def empty_row(name: str, c: Cycle, first_ns: int) -> Row:
+    """A row with every column, NaN / empty where not (yet) known."""
+    row: Row = {col: math.nan for col in CYCLE_COLUMNS}
+    row.update(
+        log=name,
+        cycle=c.index,
+        stamp_ns=int(c.stamp_ns),
+        t=(c.stamp_ns - first_ns) / 1e9,
+        status="",
+        segment="",
+        body_region="",
+        reason="",
+        checked_velocity="",
+        n_points=int(len(c.points)),
+        n_dropped=int(c.n_dropped),
+        close_range=False,
+        binding_velocity="",
+        binding_point=-1,
+        binding_link_xyz=None,
+        binding_point_xyz=None,
+    )
+    return row
+
+
+def fill_row(row: Row, inp: CycleInput, outcome: EngineOutcome, labels: RowLabels) -> None:
+    """Write the evaluation of a checked cycle into its row (status, terms, binding pair)."""
+    ev, ev_meas = outcome.checked, outcome.measured
+    assert ev is not None and inp.humans is not None and inp.state is not None
+    u = ev.utilisation
+    u_meas = ev_meas.utilisation if ev_meas else math.nan
+    violation = is_violation(u) or (ev_meas is not None and is_violation(u_meas))
+    binding_meas = ev_meas is not None and u_meas > u
+    ref = ev_meas if (binding_meas and ev_meas is not None) else ev
+    region = inp.humans.region
+    row.update(
+        status="violation" if violation else "ok",
+        delta=ev.delta,
+        utilisation=u,
+        margin=ref.margin,
+        min_distance=ev.min_distance,
+        segment=labels.segment_labels[ref.segment] if ref.segment >= 0 else "",
+        body_region=labels.region_names[int(region[ref.point])] if ref.point >= 0 else "",
+        delta_ssm=ev.delta_ssm,
+        delta_pfl=ev.delta_pfl,
+        utilisation_ssm=ev.utilisation_ssm,
+        utilisation_pfl=ev.utilisation_pfl,
+        utilisation_measured=u_meas,
+        delta_measured=ev_meas.delta if ev_meas else math.nan,
+        # the binding pair's evidence (segment, region, margin, speeds) is that of the
+        # velocity that binds: the measured one when it comes closer to the bound
+        approach_speed=ref.approach_speed,
+        allowed_speed=ref.allowed_speed,
+        s_star=ref.s_star,
+        close_range=ref.close_range,
+        checked_velocity=inp.source,
+        binding_velocity=("measured" if binding_meas else inp.source),
+        binding_point=ref.point,
+    )
+    _fill_scaling(row, inp.cycle, u)
+    if ref.segment >= 0:
+        geo = binding_geometry(inp.state, inp.humans.points, ref, labels.stopping_time)
+        row["binding_link_xyz"], row["binding_point_xyz"] = geo.link_xyz, geo.point_xyz
+        row["binding_distance"] = geo.distance
+        row["pfl_speed"] = geo.pfl_speed
+
+
+def _fill_scaling(row: Row, c: Cycle, u: float) -> None:
+    """The scaling the controller applied and the nominal delta it implies (CONTRACT §5)."""
+    if c.delta_applied is not None and math.isfinite(c.delta_applied):
+        row["delta_applied"] = c.delta_applied
+        if c.delta_applied > 0:
+            row["delta_nominal"] = delta_from_utilisation(u / c.delta_applied) if u > 0 else 1.0
+
+
+def fill_tool(row: Row, tool: ToolMetric | None) -> None:
+    """d_tool [m], n . v_tool [m/s] and r = n . v_tool / d_tool [1/s] where defined (CONTRACT §4)."""
+    if tool is None:
+        return
+    row["tool_distance"] = tool.distance
+    if not tool.distance > 0:
+        return
+    row["tool_speed"] = tool.speed
+    if tool.speed > 0 and tool.distance <= R_MAX_DISTANCE:
+        row["r"] = tool.speed / tool.distance
+
+
+def drop_sink_only(row: Row) -> Row:
+    """The row without the entries only the sinks use (the stored table has no 3-vectors)."""
+    for key in SINK_ONLY:
+        row.pop(key, None)
+    return row
+
+
+class RowStore:
+    """Result rows kept compactly: every ROW_BLOCK rows become a small DataFrame block.
+
+    Keeps the audit's memory close to the size of the final table (a few numbers per cycle),
+    not one Python dict per cycle.
+    """
+
+    ROW_BLOCK = 4096
+
+    def __init__(self) -> None:
+        self.blocks: list[pd.DataFrame] = []
+        self.pending: list[Row] = []
+        self.n = 0
+
+    def __len__(self) -> int:
+        return self.n
+
+    def add(self, row: Row) -> None:
+        self.pending.append(drop_sink_only(row))
+        self.n += 1
+        if len(self.pending) >= self.ROW_BLOCK:
+            self.blocks.append(rows_frame(self.pending))
+            self.pending = []
+
+    def rows(self) -> pd.DataFrame:
+        if self.pending or not self.blocks:
+            self.blocks.append(rows_frame(self.pending))
+            self.pending = []
+        return pd.concat(self.blocks, ignore_index=True) if len(self.blocks) > 1 else self.blocks[0]
+
+
+def rows_frame(rows: Sequence[Row]) -> pd.DataFrame:
+    """Rows as an (untyped) DataFrame with CYCLE_COLUMNS then EXTRA_COLUMNS."""
+    columns = list(CYCLE_COLUMNS) + list(EXTRA_COLUMNS)
+    return pd.DataFrame([{k: r.get(k) for k in columns} for r in rows], columns=columns)
+
+
+def cycles_frame(rows: Sequence[Row] | pd.DataFrame, first_ns: int) -> pd.DataFrame:
+    """The per-cycle DataFrame: CYCLE_COLUMNS first, typed, t recomputed from first_ns."""
+    df = rows.copy() if isinstance(rows, pd.DataFrame) else rows_frame(rows)
+    if len(df):
+        df["t"] = (df["stamp_ns"].astype("int64") - int(first_ns)) / 1e9
+    for col in ("stamp_ns", "cycle", "n_points", "n_dropped", "binding_point"):
+        df[col] = df[col].astype("int64")
+    df["close_range"] = df["close_range"].astype(bool)
+    for col in ("status", "segment", "body_region", "reason", "checked_velocity", "binding_velocity", "log"):
+        df[col] = df[col].astype(object)
+    return df
