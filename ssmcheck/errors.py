@@ -6,11 +6,13 @@ Every error carries enough context for one clear line on stderr:
 
 from __future__ import annotations
 
+from .status import ExitStatus
+
 
 class SsmcheckError(Exception):
     """Base of every error ssmcheck raises on purpose. Exit status 2."""
 
-    exit_code: int = 2
+    exit_code: int = ExitStatus.INPUT_ERROR
 
     def __init__(self, cause: str, *, file: str | None = None, where: str | None = None) -> None:
         self.cause = cause

@@ -15,6 +15,7 @@ import click
 
 from .. import __version__
 from ..errors import SsmcheckError
+from ..status import ExitStatus
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -36,12 +37,12 @@ def guarded(func: F) -> F:
             sys.exit(130)
         except MemoryError:
             click.echo("ssmcheck: error: out of memory", err=True)
-            sys.exit(2)
+            sys.exit(ExitStatus.INPUT_ERROR)
         except Exception as exc:  # the last line of defence: still one line, still exit 2
             click.echo(
                 f"ssmcheck: internal error: {exc.__class__.__name__}: {' '.join(str(exc).split())}", err=True
             )
-            sys.exit(2)
+            sys.exit(ExitStatus.INPUT_ERROR)
 
     return wrapper  # type: ignore[return-value]
 

@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from ..status import ExitStatus
 from . import guarded, main
 
 
@@ -82,7 +83,11 @@ def _render(report: Any) -> None:
         con.print(f"  note: {escape(n)}")
     for p in report.problems:
         con.print(f"  [red]problem[/red]: {escape(p)}")
-    con.print("[green]sane[/green]" if report.exit_status == 0 else "[red]not sane (exit 2)[/red]")
+    con.print(
+        "[green]sane[/green]"
+        if report.exit_status == ExitStatus.COMPLIANT
+        else "[red]not sane (exit 2)[/red]"
+    )
 
 
 def _render_config(con: Any, cfg: dict, escape: Any) -> None:
@@ -145,4 +150,4 @@ def inspect_command(log: Path, config_path: Path | None, as_json: bool) -> None:
         click.echo(json.dumps(report.to_dict(), indent=2, default=str))
     else:
         _render(report)
-    sys.exit(report.exit_status)
+    sys.exit(ExitStatus(report.exit_status))

@@ -11,6 +11,7 @@ from typing import Any
 import click
 
 from ..errors import SsmcheckError, UsageError
+from ..status import ExitStatus
 from . import guarded, main
 from .render import print_summary, progress_context
 
@@ -269,7 +270,7 @@ def verify(
     verdict = write_outputs(results, json_path, cycles_path, report_dir, argv)
     if not quiet:
         print_summary(results, verdict)
-    sys.exit(int(verdict["exit_status"]))
+    sys.exit(ExitStatus(verdict["exit_status"]))
 
 
 @main.command("report")
@@ -301,4 +302,4 @@ def report(log: str, config: Path, out_dir: str, quiet: bool) -> None:
     if not quiet:
         print_summary(results, verdict)
         click.echo(f"report: {Path(out_dir) / 'index.html'}")
-    sys.exit(int(verdict["exit_status"]))
+    sys.exit(ExitStatus(verdict["exit_status"]))

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import click
 
+from ..status import ExitStatus
 from . import guarded, main
 
 
@@ -120,4 +121,4 @@ def view(
             click.echo(
                 f"ssmcheck: could not start the Rerun viewer ({why}); open it with: rerun {output}", err=True
             )
-    sys.exit(result.exit_status)
+    sys.exit(ExitStatus(result.exit_status))

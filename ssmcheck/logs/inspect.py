@@ -19,6 +19,7 @@ import numpy as np
 
 from ..config import CellConfig
 from ..errors import InputError, SsmcheckError
+from ..status import ExitStatus
 from .decode import FLOAT64, FOXGLOVE_CLOUD, JOINT_STATE, JSON_JOINT_STATE, POINT_CLOUD2, TF_MESSAGE, Decoders
 from .pointcloud import decode_cloud
 from .source import Damage, McapFile, RawMessage, merged_messages, open_files, sha256_file
@@ -78,7 +79,8 @@ class TopicStats:
 
 @dataclass
 class InspectReport:
-    """Everything `inspect` found; `exit_status` 0 when sane, 2 when unreadable or damaged."""
+    """Everything `inspect` found; `exit_status` COMPLIANT (0) when sane, INPUT_ERROR (2) when
+    unreadable or damaged."""
 
     log: str
     files: list[dict[str, Any]] = field(default_factory=list)
@@ -93,7 +95,7 @@ class InspectReport:
     problems: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     config: dict[str, Any] | None = None
-    exit_status: int = 0
+    exit_status: int = ExitStatus.COMPLIANT
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -204,7 +206,7 @@ def inspect_log(paths: Sequence[Path], cfg: CellConfig | None = None) -> Inspect
     _fill(report, ins, files, damage)
     if cfg is not None:
         report.config = _with_config(paths, cfg, ins, report)
-    report.exit_status = 2 if report.problems else 0
+    report.exit_status = ExitStatus.INPUT_ERROR if report.problems else ExitStatus.COMPLIANT
     return report
 
 

@@ -18,25 +18,24 @@ from typing import Any
 import numpy as np
 
 from ..audit.result import RecordingResult, UnverifiableInterval, ViolationInterval, worst_cycle
+from ..status import ExitStatus, most_severe
 
 #: Identifies the layout of the verdict document; bump on incompatible changes.
 FORMAT = "ssmcheck-verdict/1"
 
-#: Exit-status precedence with several recordings (CONTRACT §1): most severe first.
-PRECEDENCE = (2, 1, 3, 0)
-
+#: The statuses a verdict can carry (precedence: ssmcheck.status.PRECEDENCE) and their meaning.
 EXIT_MEANING = {
-    0: "every cycle verified, none exceeds the bound",
-    1: "at least one cycle exceeds the bound (a violation)",
-    2: "an input could not be read or trusted (damaged file, bad configuration or log)",
-    3: "no violation, but some cycles or intervals could not be verified",
+    ExitStatus.COMPLIANT: "every cycle verified, none exceeds the bound",
+    ExitStatus.VIOLATION: "at least one cycle exceeds the bound (a violation)",
+    ExitStatus.INPUT_ERROR: "an input could not be read or trusted (damaged file, bad configuration or log)",
+    ExitStatus.NOT_VERIFIABLE: "no violation, but some cycles or intervals could not be verified",
 }
 
 VERDICT_TEXT = {
-    0: "COMPLIANT",
-    1: "VIOLATIONS FOUND",
-    2: "INPUT DAMAGED",
-    3: "NOT VERIFIABLE",
+    ExitStatus.COMPLIANT: "COMPLIANT",
+    ExitStatus.VIOLATION: "VIOLATIONS FOUND",
+    ExitStatus.INPUT_ERROR: "INPUT DAMAGED",
+    ExitStatus.NOT_VERIFIABLE: "NOT VERIFIABLE",
 }
 
 #: Distribution names whose versions the verdict records (key -> candidate distributions).
@@ -57,32 +56,32 @@ DEPENDENCIES = {
 # --------------------------------------------------------------------------- exit status
 
 
-def combine_exit_status(statuses: Iterable[int]) -> int:
-    """The most severe status: 2, then 1, then 3, then 0 (0 for an empty list)."""
+def combine_exit_status(statuses: Iterable[int]) -> ExitStatus:
+    """The most severe status (ssmcheck.status.most_severe; COMPLIANT for an empty list).
+
+    ValueError for a status a verdict cannot carry (not in EXIT_MEANING).
+    """
     present = {int(s) for s in statuses}
-    unknown = present - set(PRECEDENCE)
+    unknown = present - {int(s) for s in EXIT_MEANING}
     if unknown:
         raise ValueError(f"unknown exit status {sorted(unknown)}")
-    for code in PRECEDENCE:
-        if code in present:
-            return code
-    return 0
+    return most_severe(present)
 
 
-def recording_exit_status(result: RecordingResult) -> int:
+def recording_exit_status(result: RecordingResult) -> ExitStatus:
     """Exit status of one recording: the audit's own, made stricter by what the result shows.
 
     Damage or an error -> 2; a violating cycle -> 1; an unverifiable cycle or interval, or no
     cycle at all -> 3 (nothing checked is never reported compliant).
     """
     counts = result.counts()
-    derived = 0
+    derived = ExitStatus.COMPLIANT
     if result.info.damage or result.error:
-        derived = 2
+        derived = ExitStatus.INPUT_ERROR
     elif counts["violations"] or result.violations:
-        derived = 1
+        derived = ExitStatus.VIOLATION
     elif counts["unverifiable"] or result.unverifiable or counts["cycles"] == 0:
-        derived = 3
+        derived = ExitStatus.NOT_VERIFIABLE
     return combine_exit_status([int(result.exit_status), derived])
 
 
@@ -267,7 +266,7 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "assumptions": [str(a) for a in result.assumptions],
         "error": str(result.error) if result.error else None,
         "verdict": VERDICT_TEXT[status],
-        "exit_status": status,
+        "exit_status": int(status),
         "exit_meaning": EXIT_MEANING[status],
     }
 
@@ -289,7 +288,9 @@ def build_verdict(
     `generated_at` UTC timestamp (off by default, so the output is reproducible).
     """
     recordings = [recording_verdict(r) for r in results]
-    status = combine_exit_status(r["exit_status"] for r in recordings) if recordings else 2
+    status = (
+        combine_exit_status(r["exit_status"] for r in recordings) if recordings else ExitStatus.INPUT_ERROR
+    )
     versions = dependency_versions()
     verdict: dict[str, Any] = {
         "format": FORMAT,
@@ -303,7 +304,7 @@ def build_verdict(
         "recordings": recordings,
         "totals": _totals(recordings),
         "verdict": VERDICT_TEXT[status],
-        "exit_status": status,
+        "exit_status": int(status),
         "exit_meaning": EXIT_MEANING[status],
     }
     if include_time:
