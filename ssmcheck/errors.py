@@ -41,7 +41,3 @@ class ModelError(SsmcheckError):
 
 class InputError(SsmcheckError):
     """A log cannot be read or trusted: bad file, missing topic, unmapped label, bad message."""
-
-
-class LogDamagedError(InputError):
-    """A log is damaged (truncated, CRC failure); what was readable before it was salvaged."""

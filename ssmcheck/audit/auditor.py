@@ -94,7 +94,6 @@ class CycleAuditor:
         self.constants = EngineConstants(C, mh, cfg.safety.stopping_time, cfg.safety.d_min, options.cull)
         self.labels = RowLabels(model.segment_labels, cfg.region_names(), cfg.safety.stopping_time)
         self.first_ns: int | None = None
-        self.n_fallback = 0
         self.pool = pool
         self.jobs: int = getattr(pool, "_max_workers", 1) if pool is not None else 1
 
@@ -147,11 +146,6 @@ class CycleAuditor:
                 if outcome.error is not None:
                     row.update(status="unverifiable", reason=outcome.error)
                 else:
-                    self._count_fallbacks(outcome)
                     fill_row(row, item.input, outcome, self.labels)
                     fill_tool(row, outcome.tool)
             yield AuditedCycle(item.input.cycle, row, item.input.state)
-
-    def _count_fallbacks(self, outcome: EngineOutcome) -> None:
-        ev, ev_meas = outcome.checked, outcome.measured
-        self.n_fallback += (ev.n_fallback if ev else 0) + (ev_meas.n_fallback if ev_meas else 0)

@@ -20,8 +20,8 @@ from ..config import CellConfig
 from ..criterion import HumanPoints
 from ..criterion.types import RobotState
 from ..logs import Recording, open_recording
-from ..logs.recording import Window
 from ..logs.types import Cycle, RecordingInfo
+from ..logs.windowing import Window
 
 if TYPE_CHECKING:
     from ..robot import RobotModel

@@ -24,7 +24,8 @@ from typing import TYPE_CHECKING
 from ..config import CellConfig
 from ..errors import SsmcheckError
 from ..logs.assembler import KEEP_NS
-from ..logs.recording import Recording, Window, WindowReport, merge_windows, window_margin_ns
+from ..logs.recording import Recording
+from ..logs.windowing import Window, WindowReport, merge_windows, window_margin_ns
 from .auditor import AuditOptions, CycleAuditor, ProgressFn
 from .result import RecordingResult
 from .rows import Row, RowStore, drop_sink_only

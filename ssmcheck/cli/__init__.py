@@ -2,6 +2,9 @@
 
 Each command lives in its own module of this package; this module holds the group and
 the one place where ssmcheck's errors become a one-line message and exit status 2.
+
+Owns: the commands, their options, the terminal output and the exit statuses (ssmcheck.status).
+May import: anything in ssmcheck (the top layer); nothing imports it (but ssmcheck.__main__).
 """
 
 from __future__ import annotations

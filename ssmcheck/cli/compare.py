@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from ..errors import UsageError
+from ..errors import InputError, UsageError
 from . import guarded, main
 
 
@@ -52,16 +52,22 @@ def compare_command(
       done
       ssmcheck compare ssm.mcap pfl.mcap mixed.mcap --config mixed.toml
     """
+    from ..audit import audit_recording
     from ..config import load_config
+    from ..report.compare import compare_results, format_comparison
     from ..robot import RobotModel
-    from ..simulate.compare import compare, format_comparison
 
     for p in (log_ssm, log_pfl, log_mixed):
         if not p.exists():
             raise UsageError("no such file or directory", file=str(p))
     cfg = load_config(config_path)
     model = RobotModel.from_config(cfg)
-    result = compare({"SSM": log_ssm, "PFL": log_pfl, "Mixed": log_mixed}, cfg, model, period)
+    logs = {"SSM": log_ssm, "PFL": log_pfl, "Mixed": log_mixed}
+    audited = {name: audit_recording(log, cfg, model) for name, log in logs.items()}
+    for res in audited.values():
+        if res.error:  # as before the audit was shared: a log that cannot be read fails the command
+            raise InputError(res.error)
+    result = compare_results(audited, period)
     click.echo(format_comparison(result))
     if json_path is not None:
         data = {

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import click
+import numpy as np
 
 from ..criterion.limits import limit_curves, plot_curves
 from ..criterion.regions import CONTACT_MODES, ISO_TS_15066_TABLE, region_constant
@@ -68,7 +69,7 @@ def limits(
         raise UsageError("--mass, --stopping-time and --step must be > 0, --max-distance >= 0")
     body = ISO_TS_15066_TABLE[region]
     n = int(round(max_distance / step)) + 1
-    distances = [round(i * step, 10) for i in range(n)]
+    distances = np.array([round(i * step, 10) for i in range(n)])
     curves = limit_curves(
         body, mass, stopping_time, contact=contact, force_scale=force_scale, distances=distances
     )

@@ -1,4 +1,11 @@
-"""Log reading: MCAP files and ROS 2 bags -> verified cycles (CONTRACT §3), and inspection."""
+"""Log reading: MCAP files and ROS 2 bags -> verified cycles (CONTRACT §3), and inspection.
+
+Owns: files and damage (source), message decoding (decode, fastcdr, pointcloud),
+normalisation into the model's joints and the base frame (normalise, frames), cycle assembly
+(assembler), one pass (reading), open_recording / Recording (recording), log-time windows
+(windowing), and the `inspect` report (inspect).
+May import: ssmcheck.config, ssmcheck.errors, ssmcheck.status (never audit, report, cli).
+"""
 
 from .recording import Recording, open_recording
 from .types import Cycle, FileInfo, Interval, RecordingInfo

@@ -24,14 +24,14 @@ from ..status import ExitStatus, most_severe
 FORMAT = "ssmcheck-verdict/1"
 
 #: The statuses a verdict can carry (precedence: ssmcheck.status.PRECEDENCE) and their meaning.
-EXIT_MEANING = {
+EXIT_MEANING: dict[int, str] = {
     ExitStatus.COMPLIANT: "every cycle verified, none exceeds the bound",
     ExitStatus.VIOLATION: "at least one cycle exceeds the bound (a violation)",
     ExitStatus.INPUT_ERROR: "an input could not be read or trusted (damaged file, bad configuration or log)",
     ExitStatus.NOT_VERIFIABLE: "no violation, but some cycles or intervals could not be verified",
 }
 
-VERDICT_TEXT = {
+VERDICT_TEXT: dict[int, str] = {
     ExitStatus.COMPLIANT: "COMPLIANT",
     ExitStatus.VIOLATION: "VIOLATIONS FOUND",
     ExitStatus.INPUT_ERROR: "INPUT DAMAGED",

@@ -1,4 +1,9 @@
-"""Rerun recordings of an audit (CONTRACT §1 `view`, §5 `--rrd`): see sink.RerunSink."""
+"""Rerun recordings of an audit (CONTRACT §1 `view`, §5 `--rrd`): see sink.RerunSink.
+
+Owns: the .rrd writer (a CycleSink fed by the audit), its entities, styles and blueprint.
+May import: ssmcheck.audit.result, ssmcheck.logs.types, ssmcheck.criterion, ssmcheck.config,
+ssmcheck.errors, ssmcheck.status.
+"""
 
 from .sink import RerunSink
 

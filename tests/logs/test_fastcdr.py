@@ -28,8 +28,8 @@ from ssmcheck.errors import InputError
 from ssmcheck.logs import fastcdr
 from ssmcheck.logs.decode import Decoders
 from ssmcheck.logs.frames import FrameTree
+from ssmcheck.logs.normalise import CloudProcessor
 from ssmcheck.logs.pointcloud import CloudData
-from ssmcheck.logs.recording import CloudProcessor
 from ssmcheck.logs.source import RawMessage
 
 from .logwriter import FLOAT64_DEF, HEADER, JOINT_STATE_DEF, POINT_CLOUD2_DEF, SEP, cell

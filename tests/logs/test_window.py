@@ -18,7 +18,7 @@ from mcap.writer import CompressionType
 from mcap_ros2.writer import Writer
 
 from ssmcheck.logs import open_recording
-from ssmcheck.logs.recording import merge_windows
+from ssmcheck.logs.windowing import merge_windows
 
 from .logwriter import (
     FLOAT64_DEF,
@@ -227,7 +227,7 @@ def test_a_dropout_across_an_edge_is_reported_once(rich):
 
 
 def test_history_of_a_stopped_stream_comes_from_the_chunk_before(rich):
-    from ssmcheck.logs.recording import window_margin_ns
+    from ssmcheck.logs.windowing import window_margin_ns
 
     path, cfg, cycles, _ = rich
     got, _, chain, windows, _ = read_windows(path, cfg, 0.9)

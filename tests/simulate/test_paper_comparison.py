@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from ssmcheck.audit import audit_recording
+from ssmcheck.audit.evaluate import tool_metric
+from ssmcheck.audit.rows import fill_tool
 from ssmcheck.cli import main
 from ssmcheck.config import load_config
+from ssmcheck.report.compare import compare_results
 from ssmcheck.robot import RobotModel
 from ssmcheck.simulate import SimSpec, simulate
-from ssmcheck.simulate.compare import compare
-from ssmcheck.simulate.metrics import tool_metric
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +30,8 @@ def runs(sim_dir):
 
 def test_mixed_beats_ssm_beats_pfl(runs):
     cfg = load_config(runs["Mixed"].toml)
-    result = compare({k: v.mcap for k, v in runs.items()}, cfg, RobotModel.from_config(cfg))
+    model = RobotModel.from_config(cfg)
+    result = compare_results({k: audit_recording(v.mcap, cfg, model) for k, v in runs.items()})
     mean = result.table_r["mean"]
     assert mean["Mixed"] > mean["SSM"] > mean["PFL"]
     tests = result.tests.set_index(["metric", "hypothesis"])
@@ -56,10 +59,18 @@ def test_compare_cli(runs, tmp_path):
     assert "Mixed > SSM" in res.output and (tmp_path / "c.json").exists()
 
 
+def _r(pos, jac, qd, pts):
+    """(r, n . v_tool, d_tool) as the audit writes them into a cycle's row."""
+    row = {"r": np.nan, "tool_speed": np.nan, "tool_distance": np.nan}
+    fill_tool(row, tool_metric(pts, pos, jac @ qd))
+    return row["r"], row["tool_speed"], row["tool_distance"]
+
+
 def test_tool_metric_filter():
     pos, jac = np.zeros(3), np.eye(3)
     pts = np.array([[0.2, 0.0, 0.0], [1.0, 1.0, 1.0]])
-    r, v, d = tool_metric(pos, jac, np.array([0.5, 0.3, 0.0]), pts)
+    r, v, d = _r(pos, jac, np.array([0.5, 0.3, 0.0]), pts)
+    # independent: the nearest point is 0.2 m along x; n = x, n . v = 0.5 m/s, r = 0.5/0.2
     assert d == pytest.approx(0.2) and v == pytest.approx(0.5) and r == pytest.approx(2.5)
-    assert np.isnan(tool_metric(pos, jac, np.array([-0.5, 0, 0]), pts)[0])  # receding
-    assert np.isnan(tool_metric(pos, jac, np.array([0.5, 0, 0]), pts + [0.3, 0, 0])[0])  # d > 0.4 m
+    assert np.isnan(_r(pos, jac, np.array([-0.5, 0, 0]), pts)[0])  # receding
+    assert np.isnan(_r(pos, jac, np.array([0.5, 0, 0]), pts + [0.3, 0, 0])[0])  # d > 0.4 m
