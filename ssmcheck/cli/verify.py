@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor, ProcessPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -14,6 +14,9 @@ from ..errors import SsmcheckError, UsageError
 from ..status import ExitStatus
 from . import guarded, main
 from .render import print_summary, progress_context
+
+if TYPE_CHECKING:
+    from ..audit import RecordingResult
 
 
 def _log_paths(ctx_logs: Sequence[str]) -> list[Path]:
@@ -41,8 +44,8 @@ def audit_one(
     max_points: int | None,
     show_progress: bool,
     jobs: int = 1,
-    pool: Any = None,
-) -> Any:
+    pool: Executor | None = None,
+) -> RecordingResult:
     """Audit one LOG (in this process or a worker); input errors become a failed result.
 
     jobs > 1: the log's cycles over that many worker processes (`pool`, from
@@ -97,7 +100,7 @@ def run_audits(
     quiet: bool,
     cloud_every: int | None = None,
     max_points: int | None = None,
-) -> list[Any]:
+) -> list[RecordingResult]:
     """Audit every LOG (in parallel with jobs > 1), in argument order."""
     if jobs > 1 and len(logs) == 1:
         from ..audit import window_pool
@@ -115,8 +118,8 @@ def _run_audits(
     quiet: bool,
     cloud_every: int | None,
     max_points: int | None,
-    pool: Any,
-) -> list[Any]:
+    pool: Executor | None,
+) -> list[RecordingResult]:
     from ..config import load_config
     from ..robot import RobotModel
 
@@ -143,7 +146,7 @@ def _run_audits(
 
 
 def write_outputs(
-    results: list[Any],
+    results: list[RecordingResult],
     json_path: str | None,
     cycles_path: str | None,
     report_dir: str | None,

@@ -60,7 +60,8 @@ class TopicStats:
         n = self.count - 1
         mean = self._sum / n if n > 0 else None
         std = math.sqrt(max(self._sum2 / n - mean * mean, 0.0)) if mean is not None else None
-        span = (self.last_ns - self.first_ns) / 1e9 if self.count > 1 else 0.0
+        first, last = self.first_ns, self.last_ns
+        span = (last - first) / 1e9 if self.count > 1 and first is not None and last is not None else 0.0
         return {
             "topic": self.topic,
             "schema": self.schema,
