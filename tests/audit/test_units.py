@@ -1,0 +1,53 @@
+"""Unit checks of the audit's small typed pieces against hand computations."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from ssmcheck.audit.evaluate import is_violation, tool_metric
+from ssmcheck.audit.rows import binding_geometry
+from ssmcheck.audit.summarise import exit_status
+from ssmcheck.status import ExitStatus
+
+
+@given(st.booleans(), st.integers(0, 5), st.integers(0, 5))
+def test_exit_status_precedence(damaged, violations, unverifiable):
+    # CONTRACT §1: damage (2) before violations (1) before unverifiable (3), else 0
+    expected = 2 if damaged else 1 if violations else 3 if unverifiable else 0
+    status = exit_status(damaged, violations, unverifiable)
+    assert isinstance(status, ExitStatus) and status == expected
+
+
+@pytest.mark.parametrize("close_range, pfl", [(False, 2.0 - 0.5 / 0.5), (True, 2.0)])
+def test_binding_geometry_by_hand(close_range, pfl):
+    # segment (0,0,0)-(1,0,0) at s* = 0.25 -> (0.25, 0, 0); the point 0.3 m up y and 0.4 m up z
+    state = SimpleNamespace(r_a=np.array([[0.0, 0.0, 0.0]]), r_b=np.array([[1.0, 0.0, 0.0]]))
+    ref = SimpleNamespace(segment=0, point=1, s_star=0.25, allowed_speed=2.0, close_range=close_range)
+    points = np.array([[9.0, 9.0, 9.0], [0.25, 0.3, 0.4]])
+    geo = binding_geometry(state, points, ref, stopping_time=0.5)  # type: ignore[arg-type]
+    np.testing.assert_allclose(geo.link_xyz, [0.25, 0.0, 0.0])
+    np.testing.assert_allclose(geo.point_xyz, [0.25, 0.3, 0.4])
+    assert geo.distance == pytest.approx(0.5)
+    assert geo.pfl_speed == pytest.approx(pfl)
+    points[1] = 0.0  # the geometry holds a copy, not a view of the cloud
+    assert geo.point_xyz[1] == pytest.approx(0.3)
+
+
+def test_tool_metric_by_hand():
+    pts = np.array([[1.0, 0.0, 0.0], [0.0, 0.6, 0.8]])  # both 1 m away; the first is nearest (ties: first)
+    out = tool_metric(pts, np.zeros(3), np.array([0.0, 0.3, 0.4]))
+    assert out is not None and out.distance == pytest.approx(1.0) and out.speed == pytest.approx(0.0)
+    out = tool_metric(pts[1:], np.zeros(3), np.array([0.0, 0.3, 0.4]))
+    assert out is not None and out.speed == pytest.approx(0.5)  # n = (0, 0.6, 0.8)
+    assert tool_metric(pts[:0], np.zeros(3), np.ones(3)) is None
+    assert tool_metric(pts, None, None) is None
+
+
+def test_violation_tolerance():
+    assert not is_violation(1.0 + 1e-10) and is_violation(1.0 + 1e-8) and is_violation(float("inf"))
+    assert not is_violation(float("nan"))
