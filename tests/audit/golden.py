@@ -12,7 +12,7 @@ of the installed dependencies, the Parquet writer's `created_by` string) and has
 Cases: every sample log (compliant, violating: handover_mixed_fault_sign), a calibrated log
 with a cloud gap (unverifiable, exit 3), handover_mixed with --jobs 2 (the window driver), and
 `make demo`'s `limits --plot` and `verify` (its --rrd is left out: a Rerun recording carries a
-random recording id and the writer's time).
+random recording id and the writer's time), and `compare` (Table I) on the three handover runs.
 """
 
 from __future__ import annotations
@@ -40,11 +40,12 @@ SAMPLE_NAMES = (
 
 @dataclass(frozen=True)
 class Case:
-    """One CLI run: its name, the arguments before the outputs, and whether it writes a verdict."""
+    """One CLI run: its name, the arguments before the outputs, and what it writes (kind:
+    "verify", "limits" or "compare")."""
 
     name: str
     args: tuple[str, ...]
-    verify: bool = True
+    kind: str = "verify"
 
 
 def normalise_text(text: str, out: Path) -> str:
@@ -130,7 +131,15 @@ def cases(inputs: Path) -> list[Case]:
         Case(
             "demo_limits",
             ("limits", "--region", "upper_arm", "--mass", "14", "--stopping-time", "0.5"),
-            verify=False,
+            kind="limits",
+        )
+    )
+    runs = [str(SAMPLES / f"handover_{p}.mcap") for p in ("ssm", "pfl", "mixed")]
+    out.append(
+        Case(
+            "sample_compare",
+            ("compare", *runs, "--config", str(SAMPLES / "handover_mixed.toml")),
+            kind="compare",
         )
     )
     return out
@@ -139,7 +148,7 @@ def cases(inputs: Path) -> list[Case]:
 def run_case(case: Case, out: Path, invoke: Callable[[list[str]], tuple[int, str]]) -> dict[str, str]:
     """Run one case into `out` (created) and digest what it wrote."""
     out.mkdir(parents=True)
-    if case.verify:
+    if case.kind == "verify":
         extra = ["--json", str(out / "verdict.json"), "--report", str(out / "report")]
         code, stdout = invoke([*case.args, *extra, "--cycles", str(out / "cycles.csv")])
         # the Parquet table from a second run (one --cycles per run); its exit status must agree
@@ -148,8 +157,10 @@ def run_case(case: Case, out: Path, invoke: Callable[[list[str]], tuple[int, str
         code_pq, _ = invoke([*case.args, "--quiet", "--cycles", str(pq_dir / "cycles.parquet")])
         (out / "cycles.parquet").write_bytes((pq_dir / "cycles.parquet").read_bytes())
         code = code if code == code_pq else -1
-    else:
+    elif case.kind == "limits":
         code, stdout = invoke([*case.args, "--plot", str(out / "fig1.png")])
+    else:
+        code, stdout = invoke([*case.args, "--json", str(out / "compare.json")])
     return digest_outputs(out, stdout, code)
 
 
