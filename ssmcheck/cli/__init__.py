@@ -1,7 +1,9 @@
 """The `ssmcheck` command line: click only. Parse, call the core, render, exit.
 
 Each command lives in its own module of this package; this module holds the group and
-the one place where ssmcheck's errors become a one-line message and exit status 2.
+the one place where ssmcheck's errors become a one-line message and exit status 2, and where
+anything else (a bug) becomes exit 4 with its traceback in a crash file (CONTRACT §1).
+May import every ssmcheck package.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ import click
 
 from .. import __version__
 from ..errors import SsmcheckError
+from ..status import ExitStatus
+from .crash import write_crash_report
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -37,11 +41,10 @@ def guarded(func: F) -> F:
         except MemoryError:
             click.echo("ssmcheck: error: out of memory", err=True)
             sys.exit(2)
-        except Exception as exc:  # the last line of defence: still one line, still exit 2
-            click.echo(
-                f"ssmcheck: internal error: {exc.__class__.__name__}: {' '.join(str(exc).split())}", err=True
-            )
-            sys.exit(2)
+        except Exception:  # a bug, not the input: exit 4, never 0 or 2 (CONTRACT §1)
+            where = write_crash_report(sys.argv)
+            click.echo(f"ssmcheck: internal error, please report: {where}", err=True)
+            sys.exit(int(ExitStatus.INTERNAL_ERROR))
 
     return wrapper  # type: ignore[return-value]
 

@@ -153,6 +153,22 @@ class JointCoordinates:
             lo[k], hi[k] = a, b
         return rng.uniform(lo, hi, size=(count, self.n))
 
+    def limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper position limits (n,) [rad or m] of the moving joints.
+
+        -inf / +inf for continuous joints and for limits the URDF does not state (pinocchio
+        reads a missing or degenerate limit as an empty or huge interval).
+        """
+        lo = np.full(self.n, -np.inf)
+        hi = np.full(self.n, np.inf)
+        for k, j in enumerate(self.moving):
+            if j.continuous:
+                continue
+            la, lb = self.model.lowerPositionLimit[j.idx_q], self.model.upperPositionLimit[j.idx_q]
+            if np.isfinite(la) and np.isfinite(lb) and lb > la and lb - la < 1e3:
+                lo[k], hi[k] = la, lb
+        return lo, hi
+
     def locked_out_of_limits(self, fixed: Mapping[str, float]) -> list[str]:
         """Notes for held values outside the URDF limits."""
         notes = []

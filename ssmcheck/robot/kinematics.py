@@ -20,6 +20,7 @@ import pinocchio as pin
 
 from ..errors import ModelError
 from .coords import JointCoordinates
+from .frame_ids import frame_id
 
 CHUNK = 512  # configurations per numpy batch (bounds the memory of (N, F, 3, nv) temporaries)
 
@@ -51,7 +52,7 @@ class Evaluator:
         self.model, self.coords, self.file = model, coords, file
         self.data = model.createData()
         self.frame_names = list(frames)
-        self.frame_ids = [model.getFrameId(f) for f in frames]
+        self.frame_ids = [frame_id(model, f, file) for f in frames]
         self.index = {f: i for i, f in enumerate(frames)}
         mask = np.zeros((len(frames), model.nv))
         for i, fid in enumerate(self.frame_ids):
@@ -129,15 +130,28 @@ class Evaluator:
             L = np.linalg.cholesky(B)
         except np.linalg.LinAlgError:
             bad = next(i for i in range(B.shape[0]) if not _is_pd(B[i]))
+            joints = ", ".join(self.coords.names[k] for k in _massless_directions(B[bad]))
             raise ModelError(
                 "joint-space inertia B(q) is not positive definite at q = "
-                f"{np.array2string(Q[bad], precision=4)} (a joint moves no mass: "
-                "configure its armature or hold it in fixed_joints)",
+                f"{np.array2string(Q[bad], precision=4)}: joint(s) {joints} move no mass "
+                "(give the links they move <inertial> parameters in the URDF, or hold the "
+                "joints in fixed_joints)",
                 file=self.file,
             ) from None
         Linv = np.linalg.inv(L)
         Binv = np.swapaxes(Linv, 1, 2) @ Linv
         return 0.5 * (Binv + np.swapaxes(Binv, 1, 2))
+
+
+def _massless_directions(B: np.ndarray) -> list[int]:
+    """Joint indices that dominate B's least-inertia direction (its null space when singular)."""
+    scale = max(float(np.max(np.abs(np.diag(B)), initial=0.0)), 1e-300)
+    zero = [k for k in range(B.shape[0]) if B[k, k] <= 1e-12 * scale]
+    if zero:
+        return zero
+    _, vectors = np.linalg.eigh(B)
+    v = np.abs(vectors[:, 0])
+    return [k for k in range(B.shape[0]) if v[k] >= 0.3 * v.max()]
 
 
 def _is_pd(B: np.ndarray) -> bool:

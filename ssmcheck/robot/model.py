@@ -16,8 +16,10 @@ from ..criterion.types import RobotState
 from ..errors import ConfigError, InputError, ModelError
 from . import builtin as builtin_mod
 from .coords import JointCoordinates
+from .frame_ids import frame_id
 from .kinematics import BaseTransform, Evaluator
 from .mapping import JointMapping, check_joint_map, map_log_joints
+from .mass import chain_bodies, check_masses
 from .segments import FrameProbe, SegmentSet, derive_segments, explicit_segments, require_frame
 from .urdf_info import UrdfInfo, package_dirs, read_urdf
 
@@ -44,6 +46,7 @@ class RobotModel:
         armature: Sequence[float] | None = None,
         payload: Payload | None = None,
         config_file: str | None = None,
+        assume_massless: Sequence[str] = (),
     ) -> None:
         self.urdf_path = info.path
         self.builtin = builtin
@@ -69,6 +72,12 @@ class RobotModel:
         self.segments_derived = segset.derived
         self.tool_frame = segset.tool_frame
         self.notes += segset.notes + self.coords.locked_out_of_limits(self._fixed)
+        self.assume_massless = tuple(assume_massless)
+        self._massless = self._check_masses()
+        self.lower, self.upper = self.coords.limits()
+        self.prismatic: tuple[bool, ...] = tuple(
+            info.joint_types.get(n) == "prismatic" for n in self.joint_names
+        )
         frames = list(dict.fromkeys([f for s in self.segments for f in s] + [self.tool_frame]))
         self._eval = Evaluator(self.model, self.coords, frames, self.armature, base, config_file)
         self._ia = np.array([self._eval.index[a] for a, _ in self.segments], dtype=int)
@@ -97,6 +106,7 @@ class RobotModel:
             armature=r.armature,
             payload=r.payload,
             config_file=file,
+            assume_massless=r.assume_massless,
         )
 
     @classmethod
@@ -141,7 +151,7 @@ class RobotModel:
         data = self.model.createData()
         qf = self.coords.full_configurations(self._check_q(q, 1)[None, :])[0]
         pin.framesForwardKinematics(self.model, data, qf)
-        p = data.oMf[self.model.getFrameId(name)].translation.copy()
+        p = data.oMf[frame_id(self.model, name)].translation.copy()
         base = self._eval.base
         return (p - base.p) @ base.R
 
@@ -201,7 +211,7 @@ class RobotModel:
     def _add_payload(self, payload: Payload) -> None:
         """Add the payload as a point mass to the inertia of the body carrying its frame."""
         require_frame(self.model, payload.frame, self._file, "robot.payload.frame", "payload")
-        frame = self.model.frames[self.model.getFrameId(payload.frame)]
+        frame = self.model.frames[frame_id(self.model, payload.frame)]
         lever = frame.placement.act(np.asarray(payload.com, dtype=float))
         joint = frame.parentJoint
         self.model.inertias[joint] = self.model.inertias[joint] + pin.Inertia(
@@ -245,8 +255,17 @@ class RobotModel:
             return explicit_segments(probe, tuple((a, b) for a, b in segments), tool_frame, self._file)
         return derive_segments(probe, self._info.root_link, tool_frame, self._file)
 
+    def _check_masses(self) -> list[str]:
+        """ConfigError unless every moving body on a segment's chain carries mass (mass.py)."""
+        moving = np.zeros(self.model.njoints, dtype=bool)
+        for j in range(1, self.model.njoints):
+            moving[j] = bool(np.any(self.coords.G[self.model.joints[j].idx_v] != 0))
+        bodies = chain_bodies(self.model, moving, [f for seg in self.segments for f in seg])
+        links = [f.name for f in self.model.frames if f.type == pin.FrameType.BODY]
+        return check_masses(bodies, self.assume_massless, links, self._file)
+
     def _assumptions(self) -> list[str]:
-        out = []
+        out = list(self._massless)
         if not self._armature_given or not np.any(self.armature > 0):
             out.append(NO_ARMATURE)
         out.append("URDF inertial parameters taken as exact")
@@ -287,6 +306,7 @@ class RobotModel:
                 if self.payload
                 else None
             ),
+            "assume_massless": list(self.assume_massless),
         }
         h = hashlib.sha256(self._info.data)
         h.update(json.dumps(options, sort_keys=True, separators=(",", ":")).encode())

@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from ..errors import ConfigError, ModelError
 from .coords import JointCoordinates
+from .frame_ids import find_frame, frame_id
 
 RIGID_TOL = 1e-9  # [m] allowed variation of frame_b's origin in frame_a over sampled q
 ZERO_LENGTH = 1e-9  # [m] shorter segments are points
@@ -47,7 +48,7 @@ class FrameProbe:
 
     def placements(self, name: str) -> list[pin.SE3]:
         """World placement of a frame at every sampled configuration."""
-        fid = self.model.getFrameId(name)
+        fid = frame_id(self.model, name)
         return [frames[fid] for frames in self._oMf]
 
     def origin_in(self, a: str, b: str) -> np.ndarray:
@@ -56,7 +57,7 @@ class FrameProbe:
 
     def moves(self, name: str) -> bool:
         """Whether the frame's origin has a non-zero Jacobian w.r.t. the moving joints."""
-        fid = self.model.getFrameId(name)
+        fid = frame_id(self.model, name)
         for q in self.Qfull:
             J = pin.computeFrameJacobian(self.model, self.data, q, fid, pin.LOCAL_WORLD_ALIGNED)
             J = np.reshape(J, (6, self.model.nv))[:3]
@@ -71,8 +72,8 @@ class FrameProbe:
 
 
 def require_frame(model: pin.Model, name: str, file: str | None, where: str, what: str) -> None:
-    """ConfigError unless the model has a frame of that name (existFrame, not getFrameId)."""
-    if not model.existFrame(name):
+    """ConfigError unless the model has a frame of that name (by name and type, see frame_ids)."""
+    if find_frame(model, name) is None:
         raise ConfigError(f"{what}: no frame {name!r} in the model", file=file, where=where)
 
 
@@ -144,7 +145,7 @@ def _chain(probe: FrameProbe, tool_frame: str | None) -> tuple[list[int], list[s
     """Moving pinocchio joints from the root to the tip: stops where the tree branches."""
     model = probe.model
     if tool_frame is not None:
-        joint = model.frames[model.getFrameId(tool_frame)].parentJoint
+        joint = model.frames[frame_id(model, tool_frame)].parentJoint
         return [j for j in model.supports[joint] if j > 0 and probe.effective_moving(j)], []
 
     def movers(i: int) -> list[int]:
@@ -153,7 +154,9 @@ def _chain(probe: FrameProbe, tool_frame: str | None) -> tuple[list[int], list[s
             out.extend([c] if probe.effective_moving(c) else movers(c))
         return out
 
-    chain, cur, notes = [], 0, []
+    chain: list[int] = []
+    notes: list[str] = []
+    cur = 0
     while True:
         nxt = movers(cur)
         if len(nxt) != 1:

@@ -7,6 +7,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..config.files import read_input_file
 from ..errors import ModelError
 
 _PACKAGE_URI = re.compile(r"package://([^/\"']+)/")
@@ -40,10 +41,7 @@ class UrdfInfo:
 
 def read_urdf(path: Path) -> UrdfInfo:
     """Read and parse a URDF file; ModelError naming the file when unreadable or malformed."""
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise ModelError(f"cannot read URDF: {exc.strerror or exc}", file=str(path)) from None
+    data = read_input_file(path, "URDF", ModelError)  # a regular file of <= 64 MiB
     try:
         root = ET.fromstring(data)
     except ET.ParseError as exc:

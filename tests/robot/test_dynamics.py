@@ -125,8 +125,17 @@ def test_payload_com_off_axis_by_hand(write_urdf):
     assert tip_inverse_mass(side) == pytest.approx(TIP**2 / inertia, rel=1e-12)
 
 
-def test_massless_joint_is_a_model_error(write_urdf):
+def test_massless_body_is_a_configuration_error_naming_its_links(write_urdf):
+    from ssmcheck.errors import ConfigError
+
+    with pytest.raises(ConfigError, match='joint hinge .links "arm", "tip". carries no mass') as err:
+        RobotModel.from_urdf(write_urdf(pendulum_urdf(0.0, COM, 0.0, TIP)))
+    assert err.value.one_line().startswith("configuration error: ")
+
+
+def test_mass_on_the_axis_is_named_as_the_joint_moving_no_mass(write_urdf):
+    """Mass > 0 but all of it on the hinge axis with izz = 0: B = 0, the hinge is named."""
     from ssmcheck.errors import ModelError
 
-    with pytest.raises(ModelError, match="not positive definite"):
-        RobotModel.from_urdf(write_urdf(pendulum_urdf(0.0, COM, 0.0, TIP)))
+    with pytest.raises(ModelError, match=r"not positive definite .*joint\(s\) hinge move no mass"):
+        RobotModel.from_urdf(write_urdf(pendulum_urdf(1.0, 0.0, 0.0, TIP)))
