@@ -13,6 +13,7 @@ from ..errors import InputError, SsmcheckError
 from .assembler import REORDER_WINDOW_NS, CycleAssembler, PendingCloud, Sample, edge_gaps
 from .decode import Decoders, JointSample, StaticTransform, check_role
 from .frames import FrameTree
+from .plausibility import JointLimits, StateGate
 from .pointcloud import CloudData, decode_cloud
 from .source import Damage, McapFile, RawMessage, _chunk_may_hold, merged_messages, open_files, sha256_file
 from .types import Cycle, FileInfo, Interval, RecordingInfo
@@ -215,6 +216,7 @@ class Recording:
     window: Window | None = None
     margin_ns: int | None = None
     window_report: WindowReport | None = None
+    limits: JointLimits | None = None  # plausibility hook: the model's joint limits
 
     def cycles(self) -> Iterator[Cycle]:
         """Cycles in stamp order; every one is yielded (unverifiable ones carry a reason).
@@ -267,6 +269,7 @@ def open_recording(
     window: Window | None = None,
     margin_ns: int | None = None,
     hash_files: bool = True,
+    limits: JointLimits | None = None,
 ) -> Recording:
     """Open one LOG argument (an .mcap file or a ROS 2 bag directory) for the audit.
 
@@ -277,6 +280,7 @@ def open_recording(
     plus, per topic, its last message before that; `window_report` describes the window
     (merge several with merge_windows). Needs `windowable()` (else ValueError).
     hash_files: False skips the SHA-256 of the files (info.files left empty).
+    limits: the model's joint limits for the motion plausibility checks (None: not checked).
     Raises InputError for unreadable input (not MCAP, missing topic, unsupported schema).
     """
     if len(joint_names) != len(continuous):
@@ -291,6 +295,7 @@ def open_recording(
         list(continuous),
         cfg.robot.base_frame or base_frame,
         [str(f.path) for f in files],
+        limits=limits,
     )
     for f in files:
         f.scan_channels()
@@ -489,6 +494,8 @@ class _Run:
         self.roles = _roles(self.cfg)
         self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states)
         self.commands = JointMapper(self.cfg, rec.joint_names, t.joint_command or "")
+        r, vfp = self.cfg.robot, self.cfg.safety.velocity_from_positions  # plausibility hook
+        self.gate = StateGate(rec.limits, rec.continuous, r.fixed_joints, r.joint_map, t.joint_states, vfp)
         self.asm = CycleAssembler(
             self.cfg.safety,
             rec.continuous,
@@ -521,6 +528,8 @@ class _Run:
             yield from self._count(self.asm.flush())
             self._finish(tree)
             raise
+        for st in self.gate.finish():  # plausibility hook: the last state of a swapped velocity
+            self.asm.states.add(Sample(*st))
         yield from self._count(self.asm.flush())
         self._finish(tree)
 
@@ -624,7 +633,8 @@ class _Run:
             if role == "joint":
                 s = self.states.map(js, file)
                 self.info.has_measured_velocity |= self.counting and s.velocity is not None
-                self.asm.states.add(s)
+                for st in self.gate.add(s.stamp_ns, s.values, s.velocity, (js.names, js.position), file):
+                    self.asm.states.add(Sample(*st))  # plausibility hook (see logs/plausibility.py)
             else:
                 s = self.commands.map(js, file)
                 self.asm.commands.add(Sample(stamp, s.values, s.velocity))
@@ -661,6 +671,7 @@ class _Run:
         gaps += self._damage_gaps()
         info.gaps = sorted(gaps, key=lambda g: (g.start_ns, g.end_ns))
         notes = self.states.notes + self.commands.notes + self.clouds.notes + tree.notes
+        notes += self.gate.notes()  # plausibility hook: limit excesses, velocity_from_positions
         if self.dropped:
             notes.append(f"{self.dropped} cloud points dropped (non-finite or ignored labels)")
         if self.asm.out_of_order:

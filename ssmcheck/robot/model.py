@@ -78,6 +78,7 @@ class RobotModel:
         self.prismatic: tuple[bool, ...] = tuple(
             info.joint_types.get(n) == "prismatic" for n in self.joint_names
         )
+        self.held_prismatic = frozenset(n for n in self._fixed if info.joint_types.get(n) == "prismatic")
         frames = list(dict.fromkeys([f for s in self.segments for f in s] + [self.tool_frame]))
         self._eval = Evaluator(self.model, self.coords, frames, self.armature, base, config_file)
         self._ia = np.array([self._eval.index[a] for a, _ in self.segments], dtype=int)

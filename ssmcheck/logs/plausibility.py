@@ -1,0 +1,344 @@
+"""Motion plausibility of the measured joint states (CONTRACT §3), streaming and pure numpy.
+
+A log can be well-formed and still lie: a driver that publishes velocity = 0 while the robot
+sweeps at 4 rad/s makes every cycle look safe; positions in degrees lie 57 times outside the
+joint limits; a joint held in `fixed_joints` may move in the log. MotionChecker sees every
+merged joint-state sample (model order) and raises InputError naming joint, time and values:
+
+- velocity vs positions: over every window of WINDOW_NS (>= 3 states), the trapezoid integral
+  of qd must match q_end - q_start within max(0.005, 0.2 |q_end - q_start|) [rad or m];
+  filtered velocities lagging by a few ms pass, a zero stream on a moving robot does not;
+- joint limits: an excess above 1 rad (0.5 m) is an error (with a hint when the values fit
+  the limits read as degrees); smaller excesses are returned by finish() as assumptions;
+- held joints: a logged value more than 0.01 rad (1 mm) from its fixed_joints value.
+
+PositionVelocity gives the central difference of the positions instead of the published
+velocity (`[safety] velocity_from_positions = true`), one sample late. Imports errors only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from ..errors import InputError
+
+#: Length of the velocity-consistency window [ns] and the fewest states it needs.
+WINDOW_NS = 100_000_000
+MIN_WINDOW_STATES = 3
+#: |int qd dt - dq| may reach max(ABS_TOL, REL_TOL * |dq|) [rad or m].
+ABS_TOL = 0.005
+REL_TOL = 0.2
+#: Limit excesses above these are input errors [rad], [m]; smaller ones are assumptions.
+GROSS_EXCESS_RAD = 1.0
+GROSS_EXCESS_M = 0.5
+#: A held joint may differ from its fixed_joints value by this much in the log [rad], [m].
+HELD_TOL_RAD = 0.01
+HELD_TOL_M = 0.001
+#: Excesses below this are rounding, not motion [rad or m].
+NEGLIGIBLE = 1e-9
+
+
+class LimitSource(Protocol):
+    """What JointLimits.of reads from a robot model (ssmcheck.robot.RobotModel has it all)."""
+
+    joint_names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    prismatic: tuple[bool, ...]
+    held_prismatic: frozenset[str]
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """The model's moving joints: names, limits (n,) [rad or m] (+-inf: none), joint kinds.
+
+    held_prismatic: the joints held by fixed_joints that are prismatic (their tolerance is 1 mm).
+    """
+
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    prismatic: tuple[bool, ...]
+    held_prismatic: frozenset[str] = frozenset()
+
+    @classmethod
+    def of(cls, model: LimitSource) -> JointLimits:
+        """The limits of a robot model (RobotModel: joint_names, lower, upper, prismatic)."""
+        return cls(
+            tuple(model.joint_names),
+            np.asarray(model.lower, dtype=float),
+            np.asarray(model.upper, dtype=float),
+            tuple(model.prismatic),
+            frozenset(model.held_prismatic),
+        )
+
+
+class StateWithVelocity(NamedTuple):
+    """A joint-state sample: stamp [ns], positions (n,), velocities (n,) or None."""
+
+    stamp_ns: int
+    q: np.ndarray
+    qd: np.ndarray | None
+
+
+def wrap_angle(x: np.ndarray) -> np.ndarray:
+    """Angles mapped onto [-pi, pi) [rad]."""
+    return (x + math.pi) % (2 * math.pi) - math.pi
+
+
+def central_difference(
+    t0_ns: int, q0: np.ndarray, t1_ns: int, q1: np.ndarray, continuous: np.ndarray
+) -> np.ndarray:
+    """(q1 - q0) / (t1 - t0) [rad/s or m/s], continuous joints on the circle; NaN when t1 <= t0."""
+    dq = np.where(continuous, wrap_angle(q1 - q0), q1 - q0)
+    dt = (t1_ns - t0_ns) / 1e9
+    if not dt > 0:
+        return np.full(q0.shape, np.nan)
+    return dq / dt
+
+
+class PositionVelocity:
+    """Replaces each sample's velocity by the central difference of its neighbours' positions.
+
+    add() returns the previous sample (its successor is now known); finish() the last one
+    (backward difference). A lone sample has no velocity.
+    """
+
+    def __init__(self, continuous: Sequence[bool]) -> None:
+        self.continuous = np.asarray(continuous, dtype=bool)
+        self._prev: tuple[int, np.ndarray] | None = None
+        self._cur: tuple[int, np.ndarray] | None = None
+
+    def add(self, stamp_ns: int, q: np.ndarray) -> list[StateWithVelocity]:
+        out = []
+        if self._cur is not None:
+            before = self._prev or self._cur
+            t0, q0 = before
+            out.append(StateWithVelocity(self._cur[0], self._cur[1], self._qd(t0, q0, stamp_ns, q)))
+        self._prev, self._cur = self._cur, (stamp_ns, q)
+        return out
+
+    def finish(self) -> list[StateWithVelocity]:
+        if self._cur is None:
+            return []
+        t, q = self._cur
+        qd = self._qd(self._prev[0], self._prev[1], t, q) if self._prev is not None else None
+        self._prev = self._cur = None
+        return [StateWithVelocity(t, q, qd)]
+
+    def _qd(self, t0: int, q0: np.ndarray, t1: int, q1: np.ndarray) -> np.ndarray:
+        return central_difference(t0, q0, t1, q1, self.continuous)
+
+
+class MotionChecker:
+    """The plausibility checks of one joint-state stream (see the module docstring)."""
+
+    def __init__(
+        self,
+        limits: JointLimits | None,
+        continuous: Sequence[bool],
+        held: Mapping[str, float],
+        joint_map: Mapping[str, str],
+        topic: str,
+        check_velocity: bool = True,
+    ) -> None:
+        self.limits, self.topic = limits, topic
+        self.continuous = np.asarray(continuous, dtype=bool)
+        self.held, self.joint_map = dict(held), dict(joint_map)
+        self.check_velocity = check_velocity
+        self._window: deque[tuple[int, np.ndarray, np.ndarray]] = deque()  # (t, U, I)
+        self._last: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._first_ns: int | None = None
+        self._excess: dict[int, tuple[float, float, float, int]] = {}  # joint -> excess, value, limit, t
+
+    # ------------------------------------------------------------------ input
+    def add(self, stamp_ns: int, q: np.ndarray, qd: np.ndarray | None, file: str | None = None) -> None:
+        """One merged joint-state sample in model order: positions [rad or m], velocities."""
+        if self._first_ns is None:
+            self._first_ns = stamp_ns
+        if self.limits is not None:
+            self._check_limits(stamp_ns, q, file)
+        if self.check_velocity:
+            self._check_velocity(stamp_ns, q, qd, file)
+
+    def check_held(
+        self, stamp_ns: int, names: Sequence[str], positions: np.ndarray, file: str | None = None
+    ) -> None:
+        """Logged values of joints held by fixed_joints must lie within 0.01 rad (1 mm) of it."""
+        if not self.held or len(positions) != len(names):
+            return
+        for name, value in zip(names, positions):
+            model_name = self.joint_map.get(name, name)
+            if model_name not in self.held or not math.isfinite(value):
+                continue
+            held = self.held[model_name]
+            prismatic = self._is_prismatic(model_name)
+            tol = HELD_TOL_M if prismatic else HELD_TOL_RAD
+            if abs(value - held) > tol:
+                unit = "m" if prismatic else "rad"
+                raise InputError(
+                    f"joint {model_name} is held at {held:g} {unit} by [robot] fixed_joints, but the "
+                    f"log gives {value:.6g} {unit} at {self._when(stamp_ns)} (more than {tol:g} {unit} "
+                    "away): the cell configuration contradicts the log",
+                    file=file,
+                    where=self.topic,
+                )
+
+    def finish(self) -> list[str]:
+        """The small limit excesses seen, one line each, for the verdict's assumptions."""
+        assert self.limits is not None or not self._excess
+        out = []
+        for k, (excess, value, limit, t) in sorted(self._excess.items()):
+            unit = "m" if self.limits and self.limits.prismatic[k] else "rad"
+            name = self.limits.names[k] if self.limits else str(k)
+            out.append(
+                f"joint {name} lies outside its URDF limit by up to {excess:.4g} {unit} "
+                f"(value {value:.6g} {unit}, limit {limit:.6g} {unit}, at {self._when(t)}): "
+                "positions beyond the limits taken as measured"
+            )
+        return out
+
+    # ------------------------------------------------------------------ checks
+    def _check_limits(self, stamp_ns: int, q: np.ndarray, file: str | None) -> None:
+        lim = self.limits
+        assert lim is not None
+        with np.errstate(invalid="ignore"):
+            below, above = lim.lower - q, q - lim.upper
+        excess = np.fmax(np.fmax(below, above), 0.0)
+        for k in np.nonzero(excess > NEGLIGIBLE)[0]:
+            limit = float(lim.lower[k] if below[k] > 0 else lim.upper[k])
+            gross = GROSS_EXCESS_M if lim.prismatic[k] else GROSS_EXCESS_RAD
+            if excess[k] > gross:
+                raise self._gross(int(k), stamp_ns, q, limit, file)
+            best = self._excess.get(int(k))
+            if best is None or excess[k] > best[0]:
+                self._excess[int(k)] = (float(excess[k]), float(q[k]), limit, stamp_ns)
+
+    def _gross(self, k: int, stamp_ns: int, q: np.ndarray, limit: float, file: str | None) -> InputError:
+        lim = self.limits
+        assert lim is not None
+        unit = "m" if lim.prismatic[k] else "rad"
+        revolute = ~np.asarray(lim.prismatic, dtype=bool)
+        as_rad = np.where(revolute, np.radians(q), q)
+        fits = bool(np.all((as_rad >= lim.lower - 1e-9) & (as_rad <= lim.upper + 1e-9)))
+        hint = (
+            "; the positions fit the limits when read as degrees: the driver seems to publish "
+            "degrees, ROS uses radians"
+            if fits and not lim.prismatic[k]
+            else ""
+        )
+        return InputError(
+            f"joint {lim.names[k]} = {q[k]:.6g} {unit} at {self._when(stamp_ns)} lies "
+            f"{abs(q[k] - limit):.4g} {unit} beyond its URDF limit {limit:.6g} {unit} "
+            f"[{lim.lower[k]:.6g}, {lim.upper[k]:.6g}]{hint}",
+            file=file,
+            where=self.topic,
+        )
+
+    def _check_velocity(self, t: int, q: np.ndarray, qd: np.ndarray | None, file: str | None) -> None:
+        if qd is None or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            self._window.clear()  # nothing to integrate across: start over
+            self._last = None
+            return
+        last = self._last
+        if last is not None and t == last[0]:
+            return  # a repeated stamp adds no time to integrate over
+        if last is None or t < last[0]:
+            self._window.clear()
+            U, I = q.astype(float).copy(), np.zeros(q.shape)
+        else:
+            t0, q0, qd0 = last
+            dq = np.where(self.continuous, wrap_angle(q - q0), q - q0)
+            U = self._window[-1][1] + dq
+            I = self._window[-1][2] + 0.5 * (qd0 + qd) * ((t - t0) / 1e9)
+        self._last = (t, q, qd)
+        window = self._window
+        window.append((t, U, I))
+        while t - window[0][0] > WINDOW_NS:
+            window.popleft()
+        if len(window) >= MIN_WINDOW_STATES:
+            self._compare(window[0], window[-1], file)
+
+    def _compare(
+        self, a: tuple[int, np.ndarray, np.ndarray], b: tuple[int, np.ndarray, np.ndarray], file: str | None
+    ) -> None:
+        moved, integral = b[1] - a[1], b[2] - a[2]
+        miss = np.abs(integral - moved)
+        bad = np.nonzero(miss > np.maximum(ABS_TOL, REL_TOL * np.abs(moved)))[0]
+        if not len(bad):
+            return
+        k = int(bad[np.argmax(miss[bad])])
+        name = self.limits.names[k] if self.limits else f"#{k}"
+        raise InputError(
+            f"the measured velocity of joint {name} disagrees with its positions between "
+            f"{self._when(a[0])} and {(b[0] - a[0]) / 1e9:.3f} s later: the velocity integrates to "
+            f"{integral[k]:.6g}, the position changed by {moved[k]:.6g} (tolerance "
+            f"{max(ABS_TOL, REL_TOL * abs(moved[k])):.3g}); if the driver publishes no or wrong "
+            "velocities, set [safety] velocity_from_positions = true",
+            file=file,
+            where=self.topic,
+        )
+
+    # ------------------------------------------------------------------ helpers
+    def _is_prismatic(self, model_name: str) -> bool:
+        return self.limits is not None and model_name in self.limits.held_prismatic
+
+    def _when(self, stamp_ns: int) -> str:
+        rel = (stamp_ns - (self._first_ns or stamp_ns)) / 1e9
+        return f"t = {rel:.3f} s after the first joint state (stamp {stamp_ns / 1e9:.9f} s)"
+
+
+class StateGate:
+    """Where joint states enter the assembler: the checks, then (optionally) the velocity swap.
+
+    add() checks a merged sample and returns the samples to pass on (with
+    velocity_from_positions one sample late, its velocity the central difference); finish()
+    returns the last one; notes() what the verdict must state.
+    """
+
+    def __init__(
+        self,
+        limits: JointLimits | None,
+        continuous: Sequence[bool],
+        held: Mapping[str, float],
+        joint_map: Mapping[str, str],
+        topic: str,
+        velocity_from_positions: bool,
+    ) -> None:
+        self.checker = MotionChecker(
+            limits, continuous, held, joint_map, topic, check_velocity=not velocity_from_positions
+        )
+        self.from_positions = PositionVelocity(continuous) if velocity_from_positions else None
+
+    def add(
+        self,
+        stamp_ns: int,
+        q: np.ndarray,
+        qd: np.ndarray | None,
+        log: tuple[Sequence[str], np.ndarray],
+        file: str | None = None,
+    ) -> list[StateWithVelocity]:
+        """Check one sample (model order; `log`: the message's own names and positions)."""
+        self.checker.check_held(stamp_ns, log[0], log[1], file)
+        self.checker.add(stamp_ns, q, qd, file)
+        if self.from_positions is None:
+            return [StateWithVelocity(stamp_ns, q, qd)]
+        return self.from_positions.add(stamp_ns, q)
+
+    def finish(self) -> list[StateWithVelocity]:
+        return self.from_positions.finish() if self.from_positions is not None else []
+
+    def notes(self) -> list[str]:
+        out = self.checker.finish()
+        if self.from_positions is not None:
+            out.append(
+                "velocity_from_positions = true: the measured joint velocity checked is the central "
+                "difference of the logged positions, not the published velocity"
+            )
+        return out

@@ -1,0 +1,197 @@
+"""Motion plausibility (CONTRACT §3): velocity vs positions, joint limits, held joints."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ssmcheck.errors import InputError
+from ssmcheck.logs.plausibility import (
+    JointLimits,
+    MotionChecker,
+    PositionVelocity,
+    StateGate,
+    central_difference,
+)
+
+T0 = 1_700_000_000_000_000_000
+NAMES = ("j1", "j2")
+LIMITS = JointLimits(NAMES, np.array([-2.0, -1.0]), np.array([2.0, 1.0]), (False, False))
+
+
+def checker(limits=LIMITS, continuous=(False, False), held=None, joint_map=None):
+    return MotionChecker(limits, continuous, held or {}, joint_map or {}, "/joint_states")
+
+
+def driver_log(rate_hz=1000.0, duration=2.0, lag_s=0.0, zero_velocity=False, cutoff_hz=None):
+    """A 1 kHz driver: q = 1.2 sin(2 t) (peak 2.4 rad/s, 4.8 rad/s^2), its velocity filtered.
+
+    cutoff_hz: a first-order low-pass on the true velocity (the lag of a real driver's
+    filter is 1 / (2 pi f_c)); lag_s: a pure delay on top.
+    """
+    t = np.arange(0.0, duration, 1.0 / rate_hz)
+    q = np.stack([1.2 * np.sin(2 * t), 0.4 * np.cos(3 * t)], axis=1)
+    qd = np.stack([2.4 * np.cos(2 * (t - lag_s)), -1.2 * np.sin(3 * (t - lag_s))], axis=1)
+    if cutoff_hz is not None:
+        a = 1.0 / (1.0 + rate_hz / (2 * math.pi * cutoff_hz))
+        for k in range(1, len(t)):
+            qd[k] = qd[k - 1] + a * (qd[k] - qd[k - 1])
+    if zero_velocity:
+        qd[:] = 0.0
+    stamps = T0 + np.round(t * 1e9).astype(np.int64)
+    return stamps, q, qd
+
+
+def feed(c, stamps, q, qd):
+    for s, a, b in zip(stamps, q, qd):
+        c.add(int(s), a, b, file="run.mcap")
+
+
+def test_filtered_slightly_lagging_velocity_at_1khz_passes():
+    """A 50 Hz first-order filter (3.2 ms lag) plus 2 ms of transport delay: plausible."""
+    stamps, q, qd = driver_log(cutoff_hz=50.0, lag_s=0.002)
+    c = checker()
+    feed(c, stamps, q, qd)
+    assert c.finish() == []
+
+
+def test_zero_velocity_on_a_moving_robot_is_an_input_error_naming_joint_and_time():
+    stamps, q, qd = driver_log(zero_velocity=True)
+    with pytest.raises(InputError) as err:
+        feed(checker(), stamps, q, qd)
+    line = err.value.one_line()
+    assert line.startswith("input error: run.mcap: /joint_states: the measured velocity of joint j1")
+    # the first full window: 3 states suffice once 2.4 rad/s * dt exceeds 5 mrad: at t = 2 ms
+    assert "t = 0.000 s after the first joint state" in line and "integrates to 0," in line
+    assert "velocity_from_positions = true" in line
+
+
+def test_the_tolerance_is_exactly_the_contracts():
+    """qd 19.9 % above the ramp's slope passes (relative tolerance 0.2), 21 % fails.
+
+    The absolute part max(0.005, .) lets the shortest windows pass; the first window where
+    0.21 * dq exceeds both is 0.03 s long (3 states at 10 ms, dq = 0.03: tolerance 0.006).
+    """
+
+    def run(v):
+        c = checker()
+        for k in range(11):  # 11 states over 0.1 s: q ramps by 0.1 rad, qd constant v
+            c.add(T0 + k * 10_000_000, np.array([0.01 * k, 0.0]), np.array([v, 0.0]))
+
+    run(1.0 + 0.199)  # integral 0.1199, moved 0.1: miss 0.0199 < 0.02
+    with pytest.raises(
+        InputError,
+        match=r"and 0.030 s later: the velocity integrates to 0.0363, the position changed by 0.03 \(tolerance 0.006\)",
+    ):
+        run(1.21)
+
+
+def test_a_still_robot_with_velocity_noise_passes():
+    rng = np.random.default_rng(5)
+    c = checker()
+    for k in range(2000):
+        c.add(T0 + k * 1_000_000, np.array([0.3, -0.2]), rng.normal(0, 0.02, 2))
+    assert c.finish() == []
+
+
+def test_continuous_joints_integrate_across_the_wrap():
+    c = checker(limits=None, continuous=(True, False))
+    for k in range(400):  # 10 rad/s through +-pi
+        t = k * 0.001
+        c.add(
+            T0 + k * 1_000_000,
+            np.array([(3.0 + 10 * t + math.pi) % (2 * math.pi) - math.pi, 0.0]),
+            np.array([10.0, 0.0]),
+        )
+
+
+def test_small_limit_excesses_are_listed_gross_ones_are_errors_with_a_degrees_hint():
+    c = checker()
+    c.add(T0, np.array([2.03, 0.0]), None)
+    c.add(T0 + 1_000_000, np.array([2.05, -1.01]), None)
+    c.add(T0 + 2_000_000, np.array([2.04, 0.0]), None)
+    lines = c.finish()
+    assert len(lines) == 2
+    assert lines[0].startswith(
+        "joint j1 lies outside its URDF limit by up to 0.05 rad (value 2.05 rad, limit 2 rad"
+    )
+    assert lines[1].startswith("joint j2 lies outside its URDF limit by up to 0.01 rad (value -1.01 rad")
+    with pytest.raises(
+        InputError, match=r"joint j1 = 57.3 rad .* beyond its URDF limit 2 rad .*read as degrees"
+    ):
+        checker().add(T0, np.array([57.3, -30.0]), None)  # 1 rad and -0.52 rad in degrees
+    with pytest.raises(InputError) as err:  # 200 degrees = 3.49 rad: beyond the limit either way
+        checker().add(T0, np.array([200.0, 0.0]), None)
+    assert "degrees" not in err.value.one_line()
+
+
+def test_prismatic_limits_use_half_a_metre():
+    lim = JointLimits(("slide",), np.array([0.0]), np.array([0.5]), (True,))
+    c = MotionChecker(lim, (False,), {}, {}, "/js")
+    c.add(T0, np.array([0.9]), None)  # 0.4 m beyond: listed
+    assert "0.4 m" in c.finish()[0]
+    with pytest.raises(InputError, match="slide = 1.1 m .* 0.6 m beyond"):
+        MotionChecker(lim, (False,), {}, {}, "/js").add(T0, np.array([1.1]), None)
+
+
+def test_held_joint_contradicted_by_the_log_is_an_input_error():
+    lim = JointLimits(NAMES, LIMITS.lower, LIMITS.upper, (False, False), frozenset({"finger"}))
+    c = MotionChecker(lim, (False, False), {"finger": 0.04, "wrist": 0.5}, {"log_wrist": "wrist"}, "/js")
+    c.check_held(T0, ["j1", "finger", "log_wrist"], np.array([0.0, 0.0405, 0.509]))  # within 1 mm, 0.01 rad
+    with pytest.raises(InputError, match=r"joint finger is held at 0.04 m .* the log gives 0.042 m"):
+        c.check_held(T0 + 1, ["finger"], np.array([0.042]))
+    with pytest.raises(InputError, match=r"joint wrist is held at 0.5 rad .* gives 0.52 rad"):
+        c.check_held(T0 + 2, ["log_wrist"], np.array([0.52]))
+
+
+def test_central_difference_against_the_analytic_velocity():
+    stamps, q, _ = driver_log(duration=0.5)
+    pv = PositionVelocity((False, False))
+    out = []
+    for s, a in zip(stamps, q):
+        out += pv.add(int(s), a)
+    out += pv.finish()
+    assert [o.stamp_ns for o in out] == [int(s) for s in stamps]
+    t = (stamps - T0) / 1e9
+    exact = np.stack([2.4 * np.cos(2 * t), -1.2 * np.sin(3 * t)], axis=1)
+    got = np.array([o.qd for o in out])
+    # central: error ~ q''' h^2 / 6 = 9.6 * 1e-6 / 6; the two ends are one-sided: ~ q'' h / 2
+    np.testing.assert_allclose(got[1:-1], exact[1:-1], atol=2e-6)
+    np.testing.assert_allclose(got[[0, -1]], exact[[0, -1]], atol=3e-3)
+
+
+def test_central_difference_wraps_continuous_joints():
+    qd = central_difference(0, np.array([3.1]), 10_000_000, np.array([-3.1]), np.array([True]))
+    assert qd[0] == pytest.approx((2 * math.pi - 6.2) / 0.01)
+
+
+def test_gate_with_velocity_from_positions_skips_the_check_and_says_so():
+    stamps, q, qd = driver_log(zero_velocity=True, duration=0.2)
+    gate = StateGate(LIMITS, (False, False), {}, {}, "/js", velocity_from_positions=True)
+    out = []
+    for s, a, b in zip(stamps, q, qd):
+        out += gate.add(int(s), a, b, (list(NAMES), a))
+    out += gate.finish()
+    assert len(out) == len(stamps) and abs(out[100].qd[0] - 2.4 * math.cos(0.2)) < 1e-4
+    assert any("central difference" in n for n in gate.notes())
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    amp=st.floats(0.05, 2.0),
+    freq=st.floats(0.2, 3.0),
+    lag_ms=st.floats(0.0, 4.0),
+)
+def test_any_smooth_motion_with_a_few_ms_of_lag_passes(amp, freq, lag_ms):
+    """|int qd dt - dq| ~ lag * |dqd| <= 4 ms * 0.1 s * amp w^2 (w <= 19 rad/s: within tolerance)."""
+    t = np.arange(0.0, 0.6, 0.001)
+    w = 2 * math.pi * freq
+    if lag_ms * 1e-3 * 0.1 * amp * w**2 > 0.005:
+        return  # beyond the contract's promise ("a few ms" at moderate accelerations)
+    q = np.stack([amp * np.sin(w * t), np.zeros_like(t)], axis=1)
+    qd = np.stack([amp * w * np.cos(w * (t - lag_ms * 1e-3)), np.zeros_like(t)], axis=1)
+    feed(checker(limits=None), T0 + np.round(t * 1e9).astype(np.int64), q, qd)
