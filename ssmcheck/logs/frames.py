@@ -2,6 +2,9 @@
 
 Each edge is the pose of a child frame in its parent (as tf2 stores it). A lookup chains
 edges up to the common ancestor, so a cloud frame anywhere in the tree maps to the base.
+A static transform that one source gives twice with different poses (a /tf_static that
+changes during the recording) is an input error naming both poses (CONTRACT §3): which one
+holds for which cloud cannot be known.
 """
 
 from __future__ import annotations
@@ -9,7 +12,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import transform_matrix
+from ..errors import InputError
 from .decode import StaticTransform, frame_name
+
+#: Two poses of one static transform differing by less than this are the same [m, rotation].
+SAME_POSE_TOL = 1e-9
 
 
 class FrameTree:
@@ -17,6 +24,7 @@ class FrameTree:
 
     def __init__(self) -> None:
         self.edges: dict[str, tuple[str, np.ndarray, str]] = {}
+        self.given: dict[str, StaticTransform] = {}  # child -> the transform as first given
         self.notes: list[str] = []
 
     def add(self, t: StaticTransform, source: str) -> None:
@@ -31,11 +39,34 @@ class FrameTree:
             self.notes.append(f"ignored non-finite transform {parent} -> {child} from {source}")
             return
         old = self.edges.get(child)
+        if old is not None and old[2] == source:
+            self._same_or_fail(old, parent, matrix, t, source)
+            return
+        self.given[child] = t
         if old is not None and old[0] != parent:
             self.notes.append(
                 f"frame {child!r}: parent {old[0]!r} ({old[2]}) replaced by {parent!r} ({source})"
             )
         self.edges[child] = (parent, matrix, source)
+
+    def _same_or_fail(
+        self,
+        old: tuple[str, np.ndarray, str],
+        parent: str,
+        matrix: np.ndarray,
+        t: StaticTransform,
+        source: str,
+    ) -> None:
+        """A repeat of a static transform from one source must give the same pose."""
+        if old[0] == parent and np.allclose(old[1], matrix, rtol=0.0, atol=SAME_POSE_TOL):
+            return
+        first = self.given[frame_name(t.child)]
+        raise InputError(
+            f"static transform of {frame_name(t.child)!r} changes during the recording: first "
+            f"{_pose(first)}, later {_pose(t)}; a static transform must not change "
+            "(record the moving frame on /tf, or fix the publisher)",
+            where=source,
+        )
 
     def _chain(self, frame: str) -> dict[str, np.ndarray]:
         """ancestor -> matrix mapping `frame` coordinates to that ancestor's (frame itself too)."""
@@ -68,3 +99,10 @@ class FrameTree:
             {s for c, (_, _, s) in self.edges.items() if c in self._chain(source) or c in self._chain(target)}
         )
         return ", ".join(sources)
+
+
+def _pose(t: StaticTransform) -> str:
+    """'in <parent>: translation [x, y, z] m, rotation xyzw [...]'."""
+    tr = ", ".join(f"{v:.6g}" for v in t.translation)
+    rot = ", ".join(f"{v:.6g}" for v in t.rotation_xyzw)
+    return f"in {frame_name(t.parent)!r} translation [{tr}] m, rotation xyzw [{rot}]"

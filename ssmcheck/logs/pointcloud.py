@@ -2,7 +2,11 @@
 
 The packed point buffer is viewed through a structured dtype (field names, offsets and
 types, itemsize = point step) with row strides; nothing is allocated before the buffer
-length has been checked against width * height * point_step (and row_step).
+length has been checked against width * height * point_step (and row_step). Fields that
+overlap or run past point_step are an input error (x, y and z all at offset 0 would read as
+data). A finite point farther than MAX_RANGE_M from the cloud frame's origin is set to NaN,
+so it is dropped and counted like a non-finite one (CONTRACT §3): 1e160 m would otherwise
+overflow into inf / NaN in the squared distances of the checks.
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ ROS_TYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "
 #: foxglove PackedElementField.NumericType -> numpy type codes (numbering differs from ROS).
 FOXGLOVE_TYPES = {1: "u1", 2: "i1", 3: "u2", 4: "i2", 5: "u4", 6: "i4", 7: "f4", 8: "f8"}
 AXES = ("x", "y", "z")
+#: Points farther than this from the cloud frame's origin are dropped [m].
+MAX_RANGE_M = 1000.0
 
 
 @dataclass
@@ -60,12 +66,15 @@ def decode_cloud(dec: Decoders, msg: RawMessage) -> CloudData:
 
 def bytes_of(data: Any) -> bytes:
     """The uint8[] payload as bytes (mcap-ros2-support gives bytes; be lenient with lists)."""
-    return data if isinstance(data, (bytes, bytearray, memoryview)) else bytes(data)
+    return bytes(data) if not isinstance(data, bytes) else data
 
 
 def _ros_fields(dec: Decoders, msg: RawMessage, fields: Sequence[Any]) -> dict[str, tuple[int, str]]:
     out: dict[str, tuple[int, str]] = {}
+    spans = []
     for f in fields:
+        size = np.dtype(ROS_TYPES[int(f.datatype)]).itemsize if int(f.datatype) in ROS_TYPES else 0
+        spans.append((str(f.name), int(f.offset), size * max(int(f.count), 1)))
         if f.name not in AXES + ("label",):
             continue
         code = ROS_TYPES.get(int(f.datatype))
@@ -76,7 +85,30 @@ def _ros_fields(dec: Decoders, msg: RawMessage, fields: Sequence[Any]) -> dict[s
         if f.name in out:
             raise dec.fail(msg, f"PointField {f.name!r} appears twice")
         out[f.name] = (int(f.offset), code)
+    problem = _overlap(spans)
+    if problem:
+        raise dec.fail(msg, problem)
     return out
+
+
+def _overlap(spans: Sequence[tuple[str, int, int]]) -> str | None:
+    """The first two fields whose byte ranges [offset, offset + size) overlap, described."""
+    ordered = sorted((o, o + n, name) for name, o, n in spans if n > 0)
+    for (a0, a1, a), (b0, b1, b) in zip(ordered, ordered[1:]):
+        if b0 < a1:
+            return (
+                f"PointFields {a!r} (bytes {a0}..{a1 - 1}) and {b!r} (bytes {b0}..{b1 - 1}) overlap: "
+                "the layout is inconsistent"
+            )
+    return None
+
+
+def _drop_far(xyz: np.ndarray) -> None:
+    """Set points farther than MAX_RANGE_M [m] to NaN, in place (no overflow: inf > R^2)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        far = np.einsum("ij,ij->i", xyz, xyz) > MAX_RANGE_M * MAX_RANGE_M
+    if far.any():
+        xyz[far] = np.nan
 
 
 def unpack(
@@ -107,6 +139,7 @@ def unpack(
     for i, axis in enumerate(AXES):
         xyz[:, i] = view[axis].reshape(-1)
     label = view["label"].reshape(-1).astype(np.int64) if "label" in layout.fields else None
+    _drop_far(xyz)
     return xyz, label
 
 
@@ -149,12 +182,23 @@ def _foxglove(dec: Decoders, msg: RawMessage) -> CloudData:
     except Exception as exc:  # noqa: BLE001 - protobuf DecodeError and friends
         raise dec.fail(msg, f"cannot decode foxglove.PointCloud: {exc}") from None
     fields: dict[str, tuple[int, str]] = {}
+    spans = [
+        (
+            f.name,
+            int(f.offset),
+            np.dtype(FOXGLOVE_TYPES[int(f.type)]).itemsize if int(f.type) in FOXGLOVE_TYPES else 0,
+        )
+        for f in m.fields
+    ]
     for f in m.fields:
         if f.name in AXES + ("label",):
             code = FOXGLOVE_TYPES.get(int(f.type))
             if code is None:
                 raise dec.fail(msg, f"field {f.name!r} has unknown numeric type {f.type}")
             fields[f.name] = (int(f.offset), code)
+    problem = _overlap(spans)
+    if problem:
+        raise dec.fail(msg, problem)
     stride = int(m.point_stride)
     if stride <= 0:
         if len(m.data):
