@@ -2,7 +2,7 @@
 
 Every error carries enough context for one clear line on stderr:
 ``<category>: <file>: <topic or record>: <cause>``, the category being "usage error",
-"configuration error", "input error" or "input damaged". Anything else that escapes is a bug:
+"output error", "configuration error", "input error" or "input damaged". Anything else that escapes is a bug:
 the CLI reports it as an internal error (exit 4). Imports nothing from ssmcheck.
 """
 
@@ -37,6 +37,12 @@ class UsageError(SsmcheckError):
     """A command-line usage problem."""
 
     category = "usage error"
+
+
+class OutputError(SsmcheckError):
+    """An output could not be written (disk full, permission): names the path and the OS error."""
+
+    category = "output error"
 
 
 class ConfigError(SsmcheckError):

@@ -9,6 +9,7 @@ May import every ssmcheck package.
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -21,6 +22,22 @@ from ..status import ExitStatus
 from .crash import write_crash_report
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+#: --max-chunk-mib on the commands that read logs (verify, report, view, inspect).
+MAX_CHUNK_OPT = click.option(
+    "--max-chunk-mib",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Largest decompressed MCAP chunk accepted [MiB]; a larger declared size is damage [default: 1024].",
+)
+
+
+def apply_max_chunk(mib: int | None) -> None:
+    """Pass --max-chunk-mib to the reader (through the environment: worker processes see it)."""
+    from ..logs.chunks import MAX_CHUNK_ENV
+
+    if mib is not None:
+        os.environ[MAX_CHUNK_ENV] = str(mib)
 
 
 def guarded(func: F) -> F:

@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from . import guarded, main
+from . import MAX_CHUNK_OPT, apply_max_chunk, guarded, main
 
 
 def _t(ns: int | None, t0: int | None) -> str:
@@ -124,8 +124,9 @@ def _render_config(con: Any, cfg: dict, escape: Any) -> None:
     help="Cell configuration (TOML): adds topics, labels, segments, cycles and gaps.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
+@MAX_CHUNK_OPT
 @guarded
-def inspect_command(log: Path, config_path: Path | None, as_json: bool) -> None:
+def inspect_command(log: Path, config_path: Path | None, as_json: bool, max_chunk_mib: int | None) -> None:
     """Check that LOG (an .mcap file or a ROS 2 bag directory) is readable and sane.
 
     Exit status 0 when sane, 2 when unreadable or damaged.
@@ -139,6 +140,7 @@ def inspect_command(log: Path, config_path: Path | None, as_json: bool) -> None:
     from ..config import load_config
     from ..logs.inspect import inspect_log
 
+    apply_max_chunk(max_chunk_mib)
     cfg = load_config(config_path) if config_path else None
     report = inspect_log([log], cfg)
     if as_json:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -11,7 +12,8 @@ from typing import Any
 import click
 
 from ..errors import SsmcheckError, UsageError
-from . import guarded, main
+from . import MAX_CHUNK_OPT, apply_max_chunk, guarded, main
+from .outputs import Output, Wanted, plan_outputs, write_output
 from .render import print_summary, progress_context
 
 
@@ -141,23 +143,59 @@ def _run_audits(
     return [audit_one(*a, pool=pool) for a in args]
 
 
+def check_outputs(
+    logs: Sequence[Path],
+    config: Path,
+    json_path: str | None,
+    cycles_path: str | None,
+    report_dir: str | None,
+    rrd: Path | None = None,
+) -> dict[str, Output]:
+    """Every output path validated before any work (CONTRACT §1): see cli/outputs.py."""
+    from ..config import load_config
+    from ..report.tables import SUFFIXES
+
+    if cycles_path and cycles_path != "-" and Path(cycles_path).suffix.lower() not in SUFFIXES:
+        raise UsageError(
+            f"the cycles table must end in .csv or .parquet, not {Path(cycles_path).suffix or '(none)'!r}",
+            file=cycles_path,
+        )
+    cfg = load_config(config)
+    several = len(logs) > 1
+    wanted = [
+        Wanted("--json", json_path, stdout_ok=True),
+        Wanted("--cycles", cycles_path, stdout_ok=True),
+        Wanted("--report", report_dir, is_dir=True),
+    ]
+    wanted += [Wanted(f"--rrd ({log.name})", rrd_path_for(rrd, log, several)) for log in logs if rrd]
+    return plan_outputs(wanted, [*logs, config, cfg.robot.urdf])
+
+
+def to_stdout(plan: dict[str, Output]) -> bool:
+    """Whether a document goes to stdout (then the summary goes to stderr)."""
+    return any(o.to_stdout for o in plan.values())
+
+
 def write_outputs(
     results: list[Any],
     json_path: str | None,
     cycles_path: str | None,
     report_dir: str | None,
     argv: list[str],
+    plan: dict[str, Output] | None = None,
 ) -> dict[str, Any]:
     """Build the verdict; write the JSON, the cycles table and the report where asked."""
-    from ..report.verdict import build_verdict, write_verdict
+    from ..report.verdict import build_verdict, dumps
 
+    plan = plan or {}
     verdict = build_verdict(results, command=argv)
     if json_path:
-        write_verdict(json_path, verdict)
+        write_output(plan.get("--json") or Output("--json", Path(json_path)), dumps(verdict).encode("utf-8"))
     if cycles_path:
-        from ..report.tables import write_cycles
+        from ..report.tables import cycles_bytes
 
-        write_cycles(cycles_path, results)
+        out = plan.get("--cycles") or Output("--cycles", Path(cycles_path))
+        write_output(out, cycles_bytes(results, out.path.suffix if out.path else ".csv"))
     if report_dir:
         from ..report.html import write_report
 
@@ -189,17 +227,17 @@ CONFIG_OPT = click.option(
 @main.command("verify")
 @LOG_ARG
 @CONFIG_OPT
-@click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the verdict JSON.")
+@click.option(
+    "--json", "json_path", type=click.Path(allow_dash=True), help="Write the verdict JSON ('-': stdout)."
+)
 @click.option(
     "--cycles",
     "cycles_path",
-    type=click.Path(dir_okay=False),
-    help="Write the per-cycle table (.csv or .parquet).",
+    type=click.Path(allow_dash=True),
+    help="Write the per-cycle table (.csv or .parquet; '-': CSV on stdout).",
 )
-@click.option("--report", "report_dir", type=click.Path(file_okay=False), help="Write the HTML report here.")
-@click.option(
-    "--rrd", "rrd", type=click.Path(dir_okay=False, path_type=Path), help="Write a Rerun recording."
-)
+@click.option("--report", "report_dir", type=click.Path(), help="Write the HTML report here.")
+@click.option("--rrd", "rrd", type=click.Path(path_type=Path), help="Write a Rerun recording.")
 @click.option(
     "--cloud-every",
     type=click.IntRange(min=1),
@@ -221,6 +259,7 @@ CONFIG_OPT = click.option(
     help="Parallel worker processes: over the cycles of one log, or over several logs.",
 )
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
+@MAX_CHUNK_OPT
 @guarded
 def verify(
     logs: tuple[str, ...],
@@ -233,6 +272,7 @@ def verify(
     max_points: int | None,
     jobs: int,
     quiet: bool,
+    max_chunk_mib: int | None,
 ) -> None:
     """Check every cycle of each LOG against the combined SSM+PFL bound.
 
@@ -250,7 +290,10 @@ def verify(
       ssmcheck verify shift1/ shift2/ --config cell.toml --jobs 2 --json fleet.json
     """
     paths = _log_paths(logs)
-    results = run_audits(paths, config, rrd, jobs, quiet, cloud_every, max_points)
+    apply_max_chunk(max_chunk_mib)
+    plan = check_outputs(paths, config, json_path, cycles_path, report_dir, rrd)
+    quiet_bar = quiet or to_stdout(plan)  # stdout carries the document: no progress bar there
+    results = run_audits(paths, config, rrd, jobs, quiet_bar, cloud_every, max_points)
     argv = command_line(
         "verify",
         logs,
@@ -264,11 +307,13 @@ def verify(
             "max_points": max_points,
             "jobs": jobs,
             "quiet": quiet,
+            "max_chunk_mib": max_chunk_mib,
         },
     )
-    verdict = write_outputs(results, json_path, cycles_path, report_dir, argv)
+    verdict = write_outputs(results, json_path, cycles_path, report_dir, argv, plan)
     if not quiet:
-        print_summary(results, verdict)
+        with contextlib.redirect_stdout(sys.stderr) if to_stdout(plan) else contextlib.nullcontext():
+            print_summary(results, verdict)
     sys.exit(int(verdict["exit_status"]))
 
 
@@ -284,8 +329,9 @@ def verify(
     help="Directory for index.html and its figures.",
 )
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
+@MAX_CHUNK_OPT
 @guarded
-def report(log: str, config: Path, out_dir: str, quiet: bool) -> None:
+def report(log: str, config: Path, out_dir: str, quiet: bool, max_chunk_mib: int | None) -> None:
     """Write the compliance report of LOG (index.html, figures, cycles table) to a directory.
 
     Exits with the same status as `verify`.
@@ -295,8 +341,12 @@ def report(log: str, config: Path, out_dir: str, quiet: bool) -> None:
       ssmcheck report run.mcap --config cell.toml -o report/
     """
     paths = _log_paths([log])
+    apply_max_chunk(max_chunk_mib)
+    check_outputs(paths, config, None, None, out_dir)
     results = run_audits(paths, config, None, 1, quiet)
-    argv = command_line("report", [log], {"config": config, "output": out_dir, "quiet": quiet})
+    argv = command_line(
+        "report", [log], {"config": config, "output": out_dir, "quiet": quiet, "max_chunk_mib": max_chunk_mib}
+    )
     verdict = write_outputs(results, None, None, out_dir, argv)
     if not quiet:
         print_summary(results, verdict)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from . import guarded, main
+from . import MAX_CHUNK_OPT, apply_max_chunk, guarded, main
 
 
 def _human_size(n: int) -> str:
@@ -70,9 +70,16 @@ def spawn_viewer(path: Path) -> str | None:
     default=None,
     help="Away from violations keep at most N points per cloud (evenly strided) [default: all].",
 )
+@MAX_CHUNK_OPT
 @guarded
 def view(
-    log: Path, config_path: Path, output: Path, spawn: bool, cloud_every: int | None, max_points: int | None
+    log: Path,
+    config_path: Path,
+    output: Path,
+    spawn: bool,
+    cloud_every: int | None,
+    max_points: int | None,
+    max_chunk_mib: int | None,
 ) -> None:
     """Audit LOG and write a Rerun recording of it for review in the Rerun viewer.
 
@@ -93,8 +100,11 @@ def view(
     from ..config import load_config
     from ..rerun_rec import RerunSink
     from ..robot import RobotModel
+    from .outputs import Wanted, plan_outputs
 
+    apply_max_chunk(max_chunk_mib)
     cfg = load_config(config_path)
+    plan_outputs([Wanted("-o/--output", output)], [log, config_path, cfg.robot.urdf])  # before any work
     model = RobotModel.from_config(cfg)
     sink = RerunSink(
         output, cfg, model, cloud_every=cloud_every, max_points=max_points, recording_name=log.name

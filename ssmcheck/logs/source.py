@@ -27,14 +27,13 @@ from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import SeekingReader
 from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Message, Schema
-from mcap.stream_reader import MAGIC_SIZE, StreamReader, breakup_chunk
+from mcap.stream_reader import MAGIC_SIZE, StreamReader
 from mcap.summary import Summary
 
 from ..errors import InputError
+from .chunks import check_declared_size, chunk_records
 
 MAGIC = bytes([137, 77, 67, 65, 80, 48, 13, 10])
-#: Largest decompressed chunk accepted [bytes]; a larger length field is treated as damage.
-MAX_CHUNK_BYTES = 1 << 30
 FOOTER_RECORD_SIZE = 1 + 8 + 8 + 8 + 4
 
 
@@ -268,8 +267,7 @@ class McapFile:
             opcode, length = struct.unpack("<BQ", head)
             if opcode != Opcode.CHUNK or length + 9 != ci.chunk_length:
                 raise McapError("chunk record header does not match its index")
-            if ci.uncompressed_size > MAX_CHUNK_BYTES:
-                raise McapError(f"chunk claims {ci.uncompressed_size} bytes uncompressed")
+            check_declared_size(ci.uncompressed_size)  # before reading: chunks.py
             chunk = Chunk.read(ReadDataStream(stream))
             if (
                 chunk.uncompressed_size != ci.uncompressed_size
@@ -293,7 +291,7 @@ class McapFile:
         if chunk.uncompressed_crc == 0:
             self.crc_missing = True
         out = []
-        for rec in breakup_chunk(chunk, validate_crc=True):
+        for rec in chunk_records(chunk):  # bounded inflation (chunks.py)
             if isinstance(rec, Message):
                 if ids is not None and rec.channel_id not in ids:
                     continue
@@ -341,8 +339,6 @@ class McapFile:
             self.channels[rec.id] = rec
         elif isinstance(rec, Chunk):
             try:
-                if rec.uncompressed_size > MAX_CHUNK_BYTES:
-                    raise McapError(f"chunk claims {rec.uncompressed_size} bytes uncompressed")
                 msgs = self._chunk_messages(rec, None)
             except Exception as exc:  # noqa: BLE001
                 damage.append(

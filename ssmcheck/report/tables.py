@@ -72,6 +72,18 @@ def cycles_table(results: list[RecordingResult]) -> pd.DataFrame:
     return df
 
 
+def cycles_bytes(results: list[RecordingResult], suffix: str) -> bytes:
+    """The per-cycle table as the bytes of a `.csv` or `.parquet` file (for atomic writing)."""
+    import io
+
+    df = cycles_table(results)
+    if suffix.lower() == ".csv":
+        return df.to_csv(index=False, na_rep="", lineterminator="\n").encode("utf-8")
+    buf = io.BytesIO()
+    df.to_parquet(buf, index=False, engine="pyarrow")
+    return buf.getvalue()
+
+
 def write_cycles(path: str | Path, results: list[RecordingResult]) -> None:
     """Write the per-cycle table to `path`: `.csv` or `.parquet` (other suffixes: UsageError)."""
     path = Path(path)
