@@ -74,7 +74,7 @@ def audit_one(
             )
         elif result.info.damage:
             click.echo(
-                f"ssmcheck: error: input damaged: {log}: {result.info.damage[0]} "
+                f"ssmcheck: error: input damaged: {result.info.damage[0]} "
                 f"({len(result.info.damage)} problem(s); the readable part was verified)",
                 err=True,
             )

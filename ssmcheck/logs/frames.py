@@ -27,7 +27,7 @@ class FrameTree:
         self.given: dict[str, StaticTransform] = {}  # child -> the transform as first given
         self.notes: list[str] = []
 
-    def add(self, t: StaticTransform, source: str) -> None:
+    def add(self, t: StaticTransform, source: str, file: str | None = None) -> None:
         """Add (or, from a later source, replace) the pose of t.child in t.parent."""
         parent, child = frame_name(t.parent), frame_name(t.child)
         try:
@@ -40,7 +40,7 @@ class FrameTree:
             return
         old = self.edges.get(child)
         if old is not None and old[2] == source:
-            self._same_or_fail(old, parent, matrix, t, source)
+            self._same_or_fail(old, parent, matrix, t, source, file)
             return
         self.given[child] = t
         if old is not None and old[0] != parent:
@@ -56,6 +56,7 @@ class FrameTree:
         matrix: np.ndarray,
         t: StaticTransform,
         source: str,
+        file: str | None,
     ) -> None:
         """A repeat of a static transform from one source must give the same pose."""
         if old[0] == parent and np.allclose(old[1], matrix, rtol=0.0, atol=SAME_POSE_TOL):
@@ -65,6 +66,7 @@ class FrameTree:
             f"static transform of {frame_name(t.child)!r} changes during the recording: first "
             f"{_pose(first)}, later {_pose(t)}; a static transform must not change "
             "(record the moving frame on /tf, or fix the publisher)",
+            file=file,
             where=source,
         )
 

@@ -141,6 +141,7 @@ class MotionChecker:
 
     def __init__(
         self,
+        names: Sequence[str],
         limits: JointLimits | None,
         continuous: Sequence[bool],
         held: Mapping[str, float],
@@ -148,7 +149,7 @@ class MotionChecker:
         topic: str,
         check_velocity: bool = True,
     ) -> None:
-        self.limits, self.topic = limits, topic
+        self.names, self.limits, self.topic = tuple(names), limits, topic
         self.continuous = np.asarray(continuous, dtype=bool)
         self.held, self.joint_map = dict(held), dict(joint_map)
         self.check_velocity = check_velocity
@@ -196,7 +197,7 @@ class MotionChecker:
         out = []
         for k, (excess, value, limit, t) in sorted(self._excess.items()):
             unit = "m" if self.limits and self.limits.prismatic[k] else "rad"
-            name = self.limits.names[k] if self.limits else str(k)
+            name = self.names[k]
             out.append(
                 f"joint {name} lies outside its URDF limit by up to {excess:.4g} {unit} "
                 f"(value {value:.6g} {unit}, limit {limit:.6g} {unit}, at {self._when(t)}): "
@@ -234,7 +235,7 @@ class MotionChecker:
             else ""
         )
         return InputError(
-            f"joint {lim.names[k]} = {q[k]:.6g} {unit} at {self._when(stamp_ns)} lies "
+            f"joint {self.names[k]} = {q[k]:.6g} {unit} at {self._when(stamp_ns)} lies "
             f"{abs(q[k] - limit):.4g} {unit} beyond its URDF limit {limit:.6g} {unit} "
             f"[{lim.lower[k]:.6g}, {lim.upper[k]:.6g}]{hint}",
             file=file,
@@ -274,7 +275,7 @@ class MotionChecker:
         if not len(bad):
             return
         k = int(bad[np.argmax(miss[bad])])
-        name = self.limits.names[k] if self.limits else f"#{k}"
+        name = self.names[k]
         raise InputError(
             f"the measured velocity of joint {name} disagrees with its positions between "
             f"{self._when(a[0])} and {(b[0] - a[0]) / 1e9:.3f} s later: the velocity integrates to "
@@ -304,6 +305,7 @@ class StateGate:
 
     def __init__(
         self,
+        names: Sequence[str],
         limits: JointLimits | None,
         continuous: Sequence[bool],
         held: Mapping[str, float],
@@ -312,7 +314,7 @@ class StateGate:
         velocity_from_positions: bool,
     ) -> None:
         self.checker = MotionChecker(
-            limits, continuous, held, joint_map, topic, check_velocity=not velocity_from_positions
+            names, limits, continuous, held, joint_map, topic, check_velocity=not velocity_from_positions
         )
         self.from_positions = PositionVelocity(continuous) if velocity_from_positions else None
 

@@ -495,7 +495,9 @@ class _Run:
         self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states)
         self.commands = JointMapper(self.cfg, rec.joint_names, t.joint_command or "")
         r, vfp = self.cfg.robot, self.cfg.safety.velocity_from_positions  # plausibility hook
-        self.gate = StateGate(rec.limits, rec.continuous, r.fixed_joints, r.joint_map, t.joint_states, vfp)
+        self.gate = StateGate(
+            rec.joint_names, rec.limits, rec.continuous, r.fixed_joints, r.joint_map, t.joint_states, vfp
+        )
         self.asm = CycleAssembler(
             self.cfg.safety,
             rec.continuous,
@@ -608,7 +610,7 @@ class _Run:
         if any(ch.topic == TF_STATIC for f in self.rec.files for ch in f.channels.values()):
             for msg in merged_messages(self.rec.files, [TF_STATIC], {}):
                 for t in self.dec.transforms(msg):
-                    tree.add(t, TF_STATIC)
+                    tree.add(t, TF_STATIC, self.dec.file(msg))  # names the file in a changed-pose error
         ct = self.cfg.cloud_transform
         if ct is not None:
             tree.add(

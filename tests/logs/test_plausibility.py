@@ -24,7 +24,7 @@ LIMITS = JointLimits(NAMES, np.array([-2.0, -1.0]), np.array([2.0, 1.0]), (False
 
 
 def checker(limits=LIMITS, continuous=(False, False), held=None, joint_map=None):
-    return MotionChecker(limits, continuous, held or {}, joint_map or {}, "/joint_states")
+    return MotionChecker(NAMES, limits, continuous, held or {}, joint_map or {}, "/joint_states")
 
 
 def driver_log(rate_hz=1000.0, duration=2.0, lag_s=0.0, zero_velocity=False, cutoff_hz=None):
@@ -131,16 +131,18 @@ def test_small_limit_excesses_are_listed_gross_ones_are_errors_with_a_degrees_hi
 
 def test_prismatic_limits_use_half_a_metre():
     lim = JointLimits(("slide",), np.array([0.0]), np.array([0.5]), (True,))
-    c = MotionChecker(lim, (False,), {}, {}, "/js")
+    c = MotionChecker(("slide",), lim, (False,), {}, {}, "/js")
     c.add(T0, np.array([0.9]), None)  # 0.4 m beyond: listed
     assert "0.4 m" in c.finish()[0]
     with pytest.raises(InputError, match="slide = 1.1 m .* 0.6 m beyond"):
-        MotionChecker(lim, (False,), {}, {}, "/js").add(T0, np.array([1.1]), None)
+        MotionChecker(("slide",), lim, (False,), {}, {}, "/js").add(T0, np.array([1.1]), None)
 
 
 def test_held_joint_contradicted_by_the_log_is_an_input_error():
     lim = JointLimits(NAMES, LIMITS.lower, LIMITS.upper, (False, False), frozenset({"finger"}))
-    c = MotionChecker(lim, (False, False), {"finger": 0.04, "wrist": 0.5}, {"log_wrist": "wrist"}, "/js")
+    c = MotionChecker(
+        NAMES, lim, (False, False), {"finger": 0.04, "wrist": 0.5}, {"log_wrist": "wrist"}, "/js"
+    )
     c.check_held(T0, ["j1", "finger", "log_wrist"], np.array([0.0, 0.0405, 0.509]))  # within 1 mm, 0.01 rad
     with pytest.raises(InputError, match=r"joint finger is held at 0.04 m .* the log gives 0.042 m"):
         c.check_held(T0 + 1, ["finger"], np.array([0.042]))
@@ -171,7 +173,7 @@ def test_central_difference_wraps_continuous_joints():
 
 def test_gate_with_velocity_from_positions_skips_the_check_and_says_so():
     stamps, q, qd = driver_log(zero_velocity=True, duration=0.2)
-    gate = StateGate(LIMITS, (False, False), {}, {}, "/js", velocity_from_positions=True)
+    gate = StateGate(NAMES, LIMITS, (False, False), {}, {}, "/js", velocity_from_positions=True)
     out = []
     for s, a, b in zip(stamps, q, qd):
         out += gate.add(int(s), a, b, (list(NAMES), a))
@@ -195,3 +197,75 @@ def test_any_smooth_motion_with_a_few_ms_of_lag_passes(amp, freq, lag_ms):
     q = np.stack([amp * np.sin(w * t), np.zeros_like(t)], axis=1)
     qd = np.stack([amp * w * np.cos(w * (t - lag_ms * 1e-3)), np.zeros_like(t)], axis=1)
     feed(checker(limits=None), T0 + np.round(t * 1e9).astype(np.int64), q, qd)
+
+
+def _degrees_log(path, rate_hz=1000, duration=0.5, degrees=True):
+    """A real-format log whose driver publishes positions in degrees and velocities in deg/s."""
+    from mcap_ros2.writer import Writer
+
+    from .logwriter import JOINT_STATE_DEF, PANDA, POINT_CLOUD2_DEF, cloud_msg, stamp
+
+    q0 = np.array([0.1, -0.4, 0.05, -2.0, 0.1, 1.8, 0.6])
+    w = Writer(str(path))
+    js = w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_DEF)
+    pc = w.register_msgdef("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)
+    for k in range(int(duration * rate_hz) + 1):
+        ns = T0 + k * (1_000_000_000 // rate_hz)
+        t = k / rate_hz
+        q, qd = q0.copy(), np.zeros(7)
+        q[0], qd[0] = 0.1 + 0.5 * math.sin(2 * t), math.cos(2 * t)
+        msg = {
+            "header": {"stamp": stamp(ns), "frame_id": ""},
+            "name": PANDA,
+            "position": list(np.degrees(q) if degrees else q),
+            "velocity": list(np.degrees(qd) if degrees else qd),
+            "effort": [],
+        }
+        w.write_message("/joint_states", js, msg, log_time=ns + 1_000_000)
+        if k % (rate_hz // 10) == 0:
+            cloud = cloud_msg(ns, "panda_link0", np.array([[0.6, 0.1, 0.5]]), np.array([3]))
+            w.write_message("/human/points", pc, cloud, log_time=ns + 2_000_000)
+    w.finish()
+    return path
+
+
+def test_a_degrees_log_is_an_input_error_with_the_degrees_hint(tmp_path, panda_model):
+    """Through the real reader with the model's limits (the audit's hook passes them)."""
+    from ssmcheck.logs import open_recording
+
+    from .logwriter import cell
+
+    path = _degrees_log(tmp_path / "degrees.mcap")
+    limits = JointLimits.of(panda_model)
+    rec = open_recording(
+        [path], cell(command=False), panda_model.joint_names, panda_model.continuous, limits=limits
+    )
+    with pytest.raises(InputError) as err:
+        list(rec.cycles())
+    line = err.value.one_line()
+    # 0.1 rad logged as 5.72958 "rad": 2.832 beyond the limit 2.8973 (independently: 180/pi * 0.1)
+    assert f"input error: {path}: /joint_states: joint panda_joint1 = 5.72958 rad at t = 0.000 s" in line
+    assert "lies 2.832 rad beyond its URDF limit 2.8973 rad [-2.8973, 2.8973]" in line
+    assert "the positions fit the limits when read as degrees" in line
+
+
+def test_the_same_log_in_radians_passes_with_limits(tmp_path, panda_model):
+    """The radian version: consistent velocity, within the limits (joint 4 at -2.0): no error."""
+    from ssmcheck.logs import open_recording
+
+    from .logwriter import cell
+
+    path = _degrees_log(tmp_path / "r.mcap", degrees=False)
+    limits = JointLimits.of(panda_model)
+    rec = open_recording(
+        [path], cell(command=False), panda_model.joint_names, panda_model.continuous, limits=limits
+    )
+    assert len(list(rec.cycles())) == 6
+    assert not [n for n in rec.info.notes if "outside its URDF limit" in n]
+
+
+@pytest.fixture(scope="module")
+def panda_model():
+    from ssmcheck.robot import RobotModel
+
+    return RobotModel.from_builtin("panda", fixed_joints={"panda_finger_joint1": 0.02})

@@ -98,7 +98,7 @@ def test_a_tf_static_that_changes_is_an_input_error_naming_both_poses(tmp_path):
     with pytest.raises(InputError) as err:
         list(rec.cycles())
     line = err.value.one_line()
-    assert line.startswith("input error: /tf_static: static transform of 'camera' changes")
+    assert line.startswith(f"input error: {path}: /tf_static: static transform of 'camera' changes")
     assert "first in 'panda_link0' translation [1.2, -0.3, 1.5] m" in line
     assert "later in 'panda_link0' translation [1.2, -0.3, 1.6] m" in line
 

@@ -41,6 +41,8 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 from mcap_ros2.writer import Writer
 
+from reliability.corpus_trust import trust_cases
+
 #: The cell every log case is verified with (unless the case brings its own).
 CELL = """\
 [robot]
@@ -231,6 +233,7 @@ def make_corpus(out: Path) -> dict[str, Inputs]:
     _frames_and_gaps(out, log_case)
     _configs(out, base, cases)
     _violations(out, cell, log_case)
+    trust_cases(out, CELL, base, cases, Inputs, RosLog)  # issue 14: corpus_trust.py
     return cases
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .make_corpus import CONFIG_EDITS, N_TRUNCATIONS
+from .manifest_trust import trust_expectations
 
 
 @dataclass(frozen=True)
@@ -30,7 +31,7 @@ class Expect:
     violations: bool = False
 
 
-DAMAGED = ("{log}", "damaged log")
+DAMAGED = ("{log}", "input damaged")
 LOG_ERROR = ("{log}",)
 CFG = ("{config}",)
 
@@ -153,7 +154,7 @@ CASES: dict[str, Expect] = {
     "cfg_state_age_zero": Expect(2, CFG + ("safety.max_state_age", "> 0")),
     "cfg_contact_unknown": Expect(2, CFG + ("safety.contact", "sticky")),
     "cfg_unknown_region": Expect(2, CFG + ("labels.3", "unknown body region 'elbow'")),
-    "cfg_label_not_int": Expect(2, CFG + ("labels.three", "integer ids")),
+    "cfg_label_not_int": Expect(2, CFG + ("labels.three", "not a plain decimal integer")),
     "cfg_label_region_not_string": Expect(2, CFG + ("labels.3", "unknown body region 7")),
     "cfg_missing_labels": Expect(2, CFG + ("[labels]", "at least one label id")),
     "cfg_labels_only_ignore": Expect(2, CFG + ("[labels]", "at least one label id")),
@@ -170,13 +171,22 @@ CASES: dict[str, Expect] = {
     "cfg_joint_map_wrong_type": Expect(2, CFG + ("robot.joint_map", "expected a table")),
     "cfg_invalid_toml": Expect(2, CFG + ("invalid TOML",)),
     "cfg_topic_missing_in_log": Expect(2, ("{log}", "/people", "topic not found")),
-    "cfg_same_topic_twice": Expect(2, ("{log}", "[topics]", "two roles")),
+    "cfg_same_topic_twice": Expect(
+        2,
+        CFG
+        + (
+            "configuration error",
+            "topics.joint_command: topic '/joint_states' is given for two roles, joint_states and joint_command",
+        ),
+    ),
     "cfg_transform_zero_quat": Expect(2, CFG + ("cloud.transform.rotation_xyzw", "zero norm")),
     "cfg_binary": Expect(2, CFG + ("cannot read configuration",)),
     # ---- violations are reported whatever else is wrong
     "violation_and_dropout": Expect(1, ("camera dropout",), violations=True),
     "violation_truncated": Expect(2, DAMAGED, salvage=True, violations=True),
 }
+
+CASES.update(trust_expectations(Expect))  # issue 14: the trust gate (corpus_trust.py)
 
 assert set(CONFIG_EDITS) <= set(CASES), sorted(set(CONFIG_EDITS) - set(CASES))
 assert all(e.exit in (1, 2, 3) for e in CASES.values())
