@@ -82,7 +82,15 @@ def print_summary(results: list[Any], verdict: dict[str, Any]) -> None:
             )
         if len(result.violations) > 5:
             click.echo(f"  ... {len(result.violations) - 5} more violation intervals")
-        click.echo(f"  verdict: {VERDICT_TEXT.get(status, '?')} (exit {status})")
+        click.echo(f"  verdict: {_word(status, bool(result.info.damage))} (exit {status})")
     if len(results) > 1:
         status = int(verdict["exit_status"])
-        click.echo(f"overall: {VERDICT_TEXT.get(status, '?')} (exit {status})")
+        click.echo(f"overall: {_word(status, any(r.info.damage for r in results))} (exit {status})")
+
+
+def _word(status: int, damaged: bool) -> str:
+    """The verdict word; exit 2 says "INPUT ERROR" unless a file is damaged (a missing topic is
+    not damage: the category words of the error lines, CONTRACT §1)."""
+    if status == 2 and not damaged:
+        return "INPUT ERROR"
+    return VERDICT_TEXT.get(status, "?")

@@ -587,7 +587,7 @@ class _Run:
         rep.gaps = list(self.asm.gaps[marks[0] :])
         rep.out_of_order = self.asm.out_of_order - marks[1]
         rep.dropped, rep.last_emitted = self.dropped, self.asm.last_emitted
-        rep.notes = [self.states.notes, self.commands.notes, self.clouds.notes, tree.notes]
+        rep.notes = [self.states.notes, self.commands.notes, self.clouds.notes, tree.notes, self.gate.notes()]
         rep.crc_missing = any(f.crc_missing for f in self.rec.files)
         rep.damage = [
             f"{f.path}: {d.text}"
