@@ -149,3 +149,14 @@ def test_config_from_dev_zero_is_exit_2_quickly(logs):
     )
     assert proc.returncode == 2
     assert "configuration error: /dev/zero: configuration is not a regular file" in proc.stderr
+
+
+@pytest.mark.parametrize("command", ["verify", "inspect"])
+def test_max_chunk_mib_reaches_the_reader(logs, monkeypatch, command):
+    from ssmcheck.logs.chunks import MAX_CHUNK_ENV, max_chunk_bytes
+
+    monkeypatch.setenv(MAX_CHUNK_ENV, "1024")  # restored after the test
+    args = [command, str(logs["bad"]), "--config", str(logs["cell"]), "--max-chunk-mib", "3"]
+    code, out, err = run(*args)
+    assert code in (0, 1), out + err
+    assert max_chunk_bytes() == 3 * 1024 * 1024

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 from ssmcheck.errors import InputError
 from ssmcheck.logs import open_recording
@@ -107,3 +110,36 @@ def test_a_tf_static_repeated_unchanged_is_fine(tmp_path):
     path = _tf_log(tmp_path, (1.2, -0.3, 1.5))
     rec = open_recording([path], cell(), PANDA, [False] * 7)
     assert len(list(rec.cycles())) == 6
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    hnp.arrays(
+        np.float64,
+        st.tuples(st.integers(1, 40), st.just(3)),
+        elements=st.one_of(
+            st.floats(allow_nan=False, allow_infinity=False),
+            st.sampled_from(
+                [1.7976931348623157e308, -1.7976931348623157e308, 1e160, 5e-324, 999.999, 1000.001]
+            ),
+        ),
+    )
+)
+def test_any_finite_float64_cloud_decodes_to_finite_points_within_1_km(xyz):
+    """Random finite clouds (up to the float64 limits): what survives is finite and within
+    1 km, and every point within 1 km survives unchanged (checked in exact arithmetic)."""
+    from fractions import Fraction
+
+    from ssmcheck.logs.pointcloud import Layout, unpack
+
+    layout = Layout({"x": (0, "f8"), "y": (8, "f8"), "z": (16, "f8")}, 24, len(xyz), 1, 24 * len(xyz), False)
+    got, _ = unpack(None, None, layout, np.ascontiguousarray(xyz).tobytes())  # type: ignore[arg-type]
+    exact_sq = [sum(Fraction(float(v)) ** 2 for v in p) for p in xyz]
+    r2 = Fraction(MAX_RANGE_M) ** 2
+    inside = np.array([s <= r2 for s in exact_sq])
+    kept = np.all(np.isfinite(got), axis=1)
+    # the float64 test x^2+y^2+z^2 > 1e6 may round at the boundary: allow 1 ulp-level ties only
+    near = np.array([abs(s - r2) <= Fraction(1, 10**6) for s in exact_sq])
+    assert np.array_equal(kept[~near], inside[~near])
+    np.testing.assert_array_equal(got[kept & inside], xyz[kept & inside])
+    assert np.all(np.abs(got[kept]) <= MAX_RANGE_M + 1e-6)
