@@ -20,6 +20,7 @@ from ..config import CellConfig
 from ..criterion import HumanPoints
 from ..criterion.types import RobotState
 from ..logs import Recording, open_recording
+from ..logs.plausibility import JointLimits
 from ..logs.types import Cycle, RecordingInfo
 from ..logs.windowing import Window
 
@@ -77,6 +78,7 @@ def open_timeline(
         window=window,
         margin_ns=margin_ns,
         hash_files=False,
+        limits=JointLimits.of(model),
     )
 
 

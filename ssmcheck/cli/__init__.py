@@ -1,7 +1,8 @@
 """The `ssmcheck` command line: click only. Parse, call the core, render, exit.
 
 Each command lives in its own module of this package; this module holds the group and
-the one place where ssmcheck's errors become a one-line message and exit status 2.
+the one place where ssmcheck's errors become a one-line message and exit status 2, and where
+anything else (a bug) becomes exit 4 with its traceback in a crash file (CONTRACT §1).
 
 Owns: the commands, their options, the terminal output and the exit statuses (ssmcheck.status).
 May import: anything in ssmcheck (the top layer); nothing imports it (but ssmcheck.__main__).
@@ -10,6 +11,7 @@ May import: anything in ssmcheck (the top layer); nothing imports it (but ssmche
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -19,8 +21,25 @@ import click
 from .. import __version__
 from ..errors import SsmcheckError
 from ..status import ExitStatus
+from .crash import write_crash_report
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+#: --max-chunk-mib on the commands that read logs (verify, report, view, inspect).
+MAX_CHUNK_OPT = click.option(
+    "--max-chunk-mib",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Largest decompressed MCAP chunk accepted [MiB]; a larger declared size is damage [default: 1024].",
+)
+
+
+def apply_max_chunk(mib: int | None) -> None:
+    """Pass --max-chunk-mib to the reader (through the environment: worker processes see it)."""
+    from ..logs.chunks import MAX_CHUNK_ENV
+
+    if mib is not None:
+        os.environ[MAX_CHUNK_ENV] = str(mib)
 
 
 def guarded(func: F) -> F:
@@ -41,11 +60,10 @@ def guarded(func: F) -> F:
         except MemoryError:
             click.echo("ssmcheck: error: out of memory", err=True)
             sys.exit(ExitStatus.INPUT_ERROR)
-        except Exception as exc:  # the last line of defence: still one line, still exit 2
-            click.echo(
-                f"ssmcheck: internal error: {exc.__class__.__name__}: {' '.join(str(exc).split())}", err=True
-            )
-            sys.exit(ExitStatus.INPUT_ERROR)
+        except Exception:  # a bug, not the input: exit 4, never 0 or 2 (CONTRACT §1)
+            where = write_crash_report(sys.argv)
+            click.echo(f"ssmcheck: internal error, please report: {where}", err=True)
+            sys.exit(int(ExitStatus.INTERNAL_ERROR))
 
     return wrapper  # type: ignore[return-value]
 

@@ -17,6 +17,7 @@ from .assembler import CycleAssembler, Sample
 from .decode import Decoders, StaticTransform
 from .frames import FrameTree
 from .normalise import CloudProcessor, JointMapper
+from .plausibility import StateGate
 from .pointcloud import decode_cloud
 from .source import Damage, RawMessage, merged_messages
 from .types import Cycle, Interval
@@ -49,6 +50,16 @@ class MessagePass:
         self.roles = roles(self.cfg)
         self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states)
         self.commands = JointMapper(self.cfg, rec.joint_names, t.joint_command or "")
+        robot, from_positions = self.cfg.robot, self.cfg.safety.velocity_from_positions
+        self.gate = StateGate(
+            rec.joint_names,
+            rec.limits,
+            rec.continuous,
+            robot.fixed_joints,
+            robot.joint_map,
+            t.joint_states,
+            from_positions,
+        )
         self.asm = CycleAssembler(
             self.cfg.safety,
             rec.continuous,
@@ -81,6 +92,8 @@ class MessagePass:
             yield from self._count(self.asm.flush())
             self._finish(tree)
             raise
+        for st in self.gate.finish():  # the last state of a velocity taken from positions
+            self.asm.states.add(Sample(*st))
         yield from self._count(self.asm.flush())
         self._finish(tree)
 
@@ -136,7 +149,7 @@ class MessagePass:
         rep.gaps = list(self.asm.gaps[marks[0] :])
         rep.out_of_order = self.asm.out_of_order - marks[1]
         rep.dropped, rep.last_emitted = self.dropped, self.asm.last_emitted
-        rep.notes = [self.states.notes, self.commands.notes, self.clouds.notes, tree.notes]
+        rep.notes = [self.states.notes, self.commands.notes, self.clouds.notes, tree.notes, self.gate.notes()]
         rep.crc_missing = any(f.crc_missing for f in self.rec.files)
         rep.damage = [
             f"{f.path}: {d.text}"
@@ -159,7 +172,7 @@ class MessagePass:
         if any(ch.topic == TF_STATIC for f in self.rec.files for ch in f.channels.values()):
             for msg in merged_messages(self.rec.files, [TF_STATIC], {}):
                 for t in self.dec.transforms(msg):
-                    tree.add(t, TF_STATIC)
+                    tree.add(t, TF_STATIC, self.dec.file(msg))  # names the file in a changed-pose error
         ct = self.cfg.cloud_transform
         if ct is not None:
             tree.add(
@@ -184,7 +197,8 @@ class MessagePass:
             if role == "joint":
                 s = self.states.map(js, file)
                 self.info.has_measured_velocity |= self.counting and s.velocity is not None
-                self.asm.states.add(s)
+                for st in self.gate.add(s.stamp_ns, s.values, s.velocity, (js.names, js.position), file):
+                    self.asm.states.add(Sample(*st))  # through the motion plausibility gate
             else:
                 s = self.commands.map(js, file)
                 self.asm.commands.add(Sample(stamp, s.values, s.velocity))
@@ -221,6 +235,7 @@ class MessagePass:
         gaps += self._damage_gaps()
         info.gaps = sorted(gaps, key=lambda g: (g.start_ns, g.end_ns))
         notes = self.states.notes + self.commands.notes + self.clouds.notes + tree.notes
+        notes += self.gate.notes()  # limit excesses, velocity_from_positions
         if self.dropped:
             notes.append(f"{self.dropped} cloud points dropped (non-finite or ignored labels)")
         if self.asm.out_of_order:

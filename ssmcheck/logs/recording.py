@@ -9,6 +9,7 @@ from pathlib import Path
 from ..config import CellConfig
 from ..errors import InputError
 from .decode import check_role
+from .plausibility import JointLimits
 from .reading import TF_STATIC, MessagePass, roles
 from .source import McapFile, open_files, sha256_file
 from .types import Cycle, FileInfo, RecordingInfo
@@ -29,6 +30,7 @@ class Recording:
     window: Window | None = None
     margin_ns: int | None = None
     window_report: WindowReport | None = None
+    limits: JointLimits | None = None  # the model's joint limits for the motion plausibility checks
 
     def cycles(self) -> Iterator[Cycle]:
         """Cycles in stamp order; every one is yielded (unverifiable ones carry a reason).
@@ -84,6 +86,7 @@ def open_recording(
     window: Window | None = None,
     margin_ns: int | None = None,
     hash_files: bool = True,
+    limits: JointLimits | None = None,
 ) -> Recording:
     """Open one LOG argument (an .mcap file or a ROS 2 bag directory) for the audit.
 
@@ -94,6 +97,7 @@ def open_recording(
     plus, per topic, its last message before that; `window_report` describes the window
     (merge several with merge_windows). Needs `windowable()` (else ValueError).
     hash_files: False skips the SHA-256 of the files (info.files left empty).
+    limits: the model's joint limits for the motion plausibility checks (None: not checked).
     Raises InputError for unreadable input (not MCAP, missing topic, unsupported schema).
     """
     if len(joint_names) != len(continuous):
@@ -108,6 +112,7 @@ def open_recording(
         list(continuous),
         cfg.robot.base_frame or base_frame,
         [str(f.path) for f in files],
+        limits=limits,
     )
     for f in files:
         f.scan_channels()
