@@ -121,7 +121,7 @@ def test_a_successful_write_is_complete_and_atomic(logs, tmp_path):
 
 @pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyError("q")])
 def test_a_fault_in_the_engine_is_exit_4_with_a_crash_file(logs, monkeypatch, tmp_path, exc):
-    import ssmcheck.audit as audit
+    import ssmcheck.audit.evaluate as audit
 
     def broken(*args, **kwargs):
         raise exc
