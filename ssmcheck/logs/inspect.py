@@ -21,7 +21,8 @@ from ..config import CellConfig
 from ..errors import InputError, SsmcheckError
 from .decode import FLOAT64, FOXGLOVE_CLOUD, JOINT_STATE, JSON_JOINT_STATE, POINT_CLOUD2, TF_MESSAGE, Decoders
 from .pointcloud import decode_cloud
-from .source import Damage, McapFile, RawMessage, merged_messages, open_files, sha256_file
+from .source import Damage, RawMessage, sha256_file
+from .storage import LogFile, merged_messages, open_log
 
 MAX_LISTED_GAPS = 20
 DEFAULT_STATE_AGE = 0.02  # [s] state-gap threshold without a config
@@ -59,7 +60,8 @@ class TopicStats:
         n = self.count - 1
         mean = self._sum / n if n > 0 else None
         std = math.sqrt(max(self._sum2 / n - mean * mean, 0.0)) if mean is not None else None
-        span = (self.last_ns - self.first_ns) / 1e9 if self.count > 1 else 0.0
+        lo, hi = self.first_ns or 0, self.last_ns or 0
+        span = (hi - lo) / 1e9 if self.count > 1 else 0.0
         return {
             "topic": self.topic,
             "schema": self.schema,
@@ -81,6 +83,8 @@ class InspectReport:
     """Everything `inspect` found; `exit_status` 0 when sane, 2 when unreadable or damaged."""
 
     log: str
+    storage: str = ""
+    reader: str = ""
     files: list[dict[str, Any]] = field(default_factory=list)
     log_time: dict[str, Any] = field(default_factory=dict)
     topics: list[dict[str, Any]] = field(default_factory=list)
@@ -100,7 +104,7 @@ class InspectReport:
 
 
 class _Inspector:
-    def __init__(self, files: list[McapFile], cfg: CellConfig | None) -> None:
+    def __init__(self, files: list[LogFile], cfg: CellConfig | None) -> None:
         self.files, self.cfg = files, cfg
         self.dec = Decoders([str(f.path) for f in files])
         self.stats: dict[str, TopicStats] = {}
@@ -193,8 +197,9 @@ class _Inspector:
 
 def inspect_log(paths: Sequence[Path], cfg: CellConfig | None = None) -> InspectReport:
     """Inspect one LOG argument; InputError only when it cannot be opened at all."""
-    name, files = open_files([Path(p) for p in paths])
-    report = InspectReport(log=str(paths[0]))
+    log = open_log([Path(p) for p in paths])
+    files = log.files
+    report = InspectReport(log=str(paths[0]), storage=log.storage, reader=log.reader)
     damage: dict[int, list[Damage]] = {}
     for f in files:
         f.scan_channels()
@@ -208,12 +213,12 @@ def inspect_log(paths: Sequence[Path], cfg: CellConfig | None = None) -> Inspect
     return report
 
 
-def _file_info(f: McapFile) -> dict[str, Any]:
+def _file_info(f: LogFile) -> dict[str, Any]:
     stats = f.summary.statistics if f.summary else None
     return {
         "path": str(f.path),
         "size": f.size,
-        "sha256": sha256_file(f.path),
+        "sha256": sha256_file(f.path) if f.path.is_file() else None,
         "indexed": f.indexed,
         "chunks": len(f.summary.chunk_indexes) if f.summary else None,
         "messages": stats.message_count if stats else None,
@@ -223,7 +228,7 @@ def _file_info(f: McapFile) -> dict[str, Any]:
 
 
 def _fill(
-    report: InspectReport, ins: _Inspector, files: list[McapFile], damage: dict[int, list[Damage]]
+    report: InspectReport, ins: _Inspector, files: list[LogFile], damage: dict[int, list[Damage]]
 ) -> None:
     report.topics = [s.as_dict() for s in sorted(ins.stats.values(), key=lambda s: s.topic)]
     if ins.log_range:

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from mcap.records import ChunkIndex
 
 from ..config import CellConfig
 from ..errors import InputError, SsmcheckError
@@ -14,7 +16,8 @@ from .assembler import REORDER_WINDOW_NS, CycleAssembler, PendingCloud, Sample, 
 from .decode import Decoders, JointSample, StaticTransform, check_role
 from .frames import FrameTree
 from .pointcloud import CloudData, decode_cloud
-from .source import Damage, McapFile, RawMessage, _chunk_may_hold, merged_messages, open_files, sha256_file
+from .source import Damage, McapFile, RawMessage, _chunk_may_hold, sha256_file
+from .storage import LogFile, merged_messages, open_log
 from .types import Cycle, FileInfo, Interval, RecordingInfo
 
 TF_STATIC = "/tf_static"
@@ -207,7 +210,7 @@ class Recording:
 
     info: RecordingInfo
     cfg: CellConfig
-    files: list[McapFile]
+    files: list[LogFile]
     joint_names: list[str]
     continuous: list[bool]
     base_frame: str | None = None
@@ -215,6 +218,7 @@ class Recording:
     window: Window | None = None
     margin_ns: int | None = None
     window_report: WindowReport | None = None
+    data_files: list[Path] = field(default_factory=list)  # the input files, hashed
 
     def cycles(self) -> Iterator[Cycle]:
         """Cycles in stamp order; every one is yielded (unverifiable ones carry a reason).
@@ -233,7 +237,7 @@ class Recording:
     def hash_files(self) -> None:
         """Record every file's size and SHA-256 in info.files (once; see hash_files= of open_recording)."""
         if not self.info.files:
-            self.info.files = [FileInfo(f.path, f.size, sha256_file(f.path)) for f in self.files]
+            self.info.files = [FileInfo(p, p.stat().st_size, sha256_file(p)) for p in self.data_files]
 
     def windowable(self) -> bool:
         """True when windows can be read: one undamaged MCAP file with chunk indexes and statistics."""
@@ -245,7 +249,9 @@ class Recording:
 
     def log_time_span(self) -> tuple[int, int]:
         """(first, last) log time [ns] of the messages, from the summary's statistics."""
-        stats = self.files[0].summary.statistics  # type: ignore[union-attr]
+        summary = self.files[0].summary
+        stats = summary.statistics if summary is not None else None
+        assert stats is not None  # windowable()
         return int(stats.message_start_time), int(stats.message_end_time)
 
     def _reset_info(self) -> None:
@@ -281,21 +287,22 @@ def open_recording(
     """
     if len(joint_names) != len(continuous):
         raise ValueError("joint_names and continuous differ in length")
-    name, files = open_files([Path(p) for p in paths])
-    info = RecordingInfo(name=name)
+    log = open_log([Path(p) for p in paths])
+    info = RecordingInfo(name=log.name, storage=log.storage, reader=log.reader)
     rec = Recording(
         info,
         cfg,
-        files,
+        log.files,
         list(joint_names),
         list(continuous),
         cfg.robot.base_frame or base_frame,
-        [str(f.path) for f in files],
+        [str(f.path) for f in log.files],
+        data_files=log.data_files,
     )
-    for f in files:
+    for f in log.files:
         f.scan_channels()
-        if hash_files:
-            info.files.append(FileInfo(f.path, f.size, sha256_file(f.path)))
+    if hash_files:
+        rec.hash_files()
     _check_topics(rec, str(paths[0]))
     if window is not None:
         if not rec.windowable():
@@ -417,10 +424,15 @@ def window_messages(
 
 
 def _seed_messages(
-    f: McapFile, stream, chunks: list, ids: set[int], start_ns: int, damage: list[Damage]
+    f: McapFile,
+    stream: io.BufferedReader,
+    chunks: list[ChunkIndex],
+    ids: set[int],
+    start_ns: int,
+    damage: list[Damage],
 ) -> list[RawMessage]:
     """Per channel, its newest message in the last chunk that ends before start_ns and holds it."""
-    picks: dict[int, tuple[object, set[int]]] = {}
+    picks: dict[int, tuple[ChunkIndex, set[int]]] = {}
     for cid in sorted(ids):
         before = [
             ci
@@ -534,6 +546,7 @@ class _Run:
         self.counting = lo is None
         marks = (len(self.asm.gaps), self.asm.out_of_order)
         f = self.rec.files[0]
+        assert isinstance(f, McapFile)  # windowable()
         for msg in window_messages(f, list(self.roles), self.damage.setdefault(f.index, []), start):
             if not self.counting and msg.log_time >= lo:  # type: ignore[operator]
                 marks = self._open_window(rep)

@@ -60,6 +60,7 @@ class RecordingInfo:
     damage: descriptions of damage found (truncation, CRC); non-empty means exit 2.
     gaps: unverifiable intervals between cycles (camera dropout, salvaged tail, ...).
     notes: informational findings (ignored extra joints, dropped points, ...).
+    storage / reader: the detected storage and the library that read it.
     """
 
     name: str
@@ -73,3 +74,5 @@ class RecordingInfo:
     gaps: list[Interval] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     topics: dict[str, dict] = field(default_factory=dict)
+    storage: str = ""  # e.g. "rosbag2 sqlite3", "rosbag1", "mcap" (logs/storage.py)
+    reader: str = ""  # the reader of that storage, e.g. "rosbags 0.11.9"

@@ -250,7 +250,11 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "config_sha256": cfg.sha256(),
         "config_path": str(cfg.path) if cfg.path else None,
         "model": {"sha256": str(result.model_sha256), "summary": jsonable(dict(result.model_summary or {}))},
-        "velocity_source": str(info.velocity_source),
+        "storage": str(info.storage),
+        "reader": str(info.reader),
+        # without a command topic only the measured velocity can have been checked, even when
+        # the recording failed before it was read
+        "velocity_source": str(info.velocity_source) if cfg.topics.joint_command else "measured",
         "measured_velocity_checked": bool(info.has_measured_velocity),
         "scaling_topic": bool(info.has_scaling),
         "first_stamp_ns": _int(info.first_ns),
