@@ -52,6 +52,7 @@ class RobotConfig:
     tool_frame: str | None
     armature: tuple[float, ...] | None
     payload: Payload | None
+    package_paths: Mapping[str, Path] = field(default_factory=dict)  # ROS package -> directory
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,7 @@ class Topics:
     human_cloud: str
     joint_command: str | None = None
     scaling: str | None = None
+    command_joints: tuple[str, ...] | None = None  # joint order of a Float64MultiArray command
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,7 @@ class CellConfig:
     ignore_labels: frozenset[int]
     regions: Mapping[str, BodyRegion]
     cloud_transform: FixedTransform | None = None
+    cloud_unlabelled: str | None = None  # [cloud] unlabelled: region (or "strictest") of label-less clouds
     raw: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
     @property
@@ -160,6 +163,11 @@ class CellConfig:
                 "fixed_joints": dict(self.robot.fixed_joints),
                 "tool_frame": self.robot.tool_frame,
                 "armature": list(self.robot.armature) if self.robot.armature else None,
+                **(
+                    {"package_paths": {k: str(v) for k, v in self.robot.package_paths.items()}}
+                    if self.robot.package_paths
+                    else {}
+                ),
                 "payload": (
                     {
                         "frame": self.robot.payload.frame,
@@ -175,6 +183,9 @@ class CellConfig:
                 "joint_command": self.topics.joint_command,
                 "human_cloud": self.topics.human_cloud,
                 "scaling": self.topics.scaling,
+                **(
+                    {"command_joints": list(self.topics.command_joints)} if self.topics.command_joints else {}
+                ),
             },
             "safety": {
                 "stopping_time": self.safety.stopping_time,
@@ -206,6 +217,7 @@ class CellConfig:
                 if self.cloud_transform
                 else None
             ),
+            **({"cloud_unlabelled": self.cloud_unlabelled} if self.cloud_unlabelled else {}),
         }
 
     def sha256(self) -> str:
@@ -321,6 +333,7 @@ def parse_config(data: Mapping[str, Any], path: Path | None = None) -> CellConfi
     regions = _parse_regions(root.sub("body_regions"))
     labels, ignore = _parse_labels(root.sub("labels"), regions)
     cloud = _parse_cloud(root.sub("cloud"))
+    unlabelled = _parse_unlabelled(root.sub("cloud"), regions)
     return CellConfig(
         path=path,
         robot=robot,
@@ -330,6 +343,7 @@ def parse_config(data: Mapping[str, Any], path: Path | None = None) -> CellConfi
         ignore_labels=ignore,
         regions=regions,
         cloud_transform=cloud,
+        cloud_unlabelled=unlabelled,
         raw=dict(data),
     )
 
@@ -346,6 +360,7 @@ def _parse_robot(r: _Reader, base: Path) -> RobotConfig:
             "tool_frame",
             "armature",
             "payload",
+            "package_paths",
         }
     )
     urdf, builtin = r.string("urdf"), r.string("builtin")
@@ -391,6 +406,7 @@ def _parse_robot(r: _Reader, base: Path) -> RobotConfig:
         tool_frame=r.string("tool_frame"),
         armature=armature,
         payload=payload,
+        package_paths={k: (base / v).resolve() for k, v in _string_map(r, "package_paths").items()},
     )
 
 
@@ -405,8 +421,14 @@ def _string_map(r: _Reader, key: str) -> dict[str, str]:
 
 
 def _parse_topics(r: _Reader) -> Topics:
-    r.check_keys({"joint_states", "joint_command", "human_cloud", "scaling"})
+    r.check_keys({"joint_states", "joint_command", "human_cloud", "scaling", "command_joints"})
+    names = r.table.get("command_joints")
+    if names is not None and (
+        not isinstance(names, list) or not names or not all(isinstance(n, str) and n for n in names)
+    ):
+        raise r.fail("command_joints", f"expected a non-empty list of joint names, got {names!r}")
     return Topics(
+        command_joints=tuple(names) if names is not None else None,
         joint_states=r.string("joint_states", required=True),  # type: ignore[arg-type]
         human_cloud=r.string("human_cloud", required=True),  # type: ignore[arg-type]
         joint_command=r.string("joint_command"),
@@ -505,7 +527,7 @@ def _parse_labels(r: _Reader, regions: Mapping[str, BodyRegion]) -> tuple[dict[i
 
 
 def _parse_cloud(r: _Reader) -> FixedTransform | None:
-    r.check_keys({"transform"})
+    r.check_keys({"transform", "unlabelled"})
     if "transform" not in r.table:
         return None
     t = r.sub("transform")
@@ -520,3 +542,11 @@ def _parse_cloud(r: _Reader) -> FixedTransform | None:
         translation=translation,
         rotation_xyzw=rotation,
     )  # type: ignore[arg-type]
+
+
+def _parse_unlabelled(r: _Reader, regions: Mapping[str, BodyRegion]) -> str | None:
+    """[cloud] unlabelled: a region name or "strictest" (every point of a label-less cloud)."""
+    value = r.string("unlabelled")
+    if value is not None and value != STRICTEST and value not in regions:
+        raise r.fail("unlabelled", f"unknown body region {value!r} (a region name or {STRICTEST!r})")
+    return value

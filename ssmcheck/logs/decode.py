@@ -3,7 +3,11 @@
 Supported encodings (docs/log-format.md):
 
 - ROS 2 CDR (message_encoding "cdr", schema encoding "ros2msg") through mcap-ros2-support:
-  sensor_msgs/msg/JointState, std_msgs/msg/Float64, tf2_msgs/msg/TFMessage.
+  sensor_msgs/msg/JointState, std_msgs/msg/Float64, tf2_msgs/msg/TFMessage; as the joint
+  command also std_msgs/msg/Float64MultiArray (velocities in the order of
+  `[topics] command_joints`, stamped with the log time: it has no header) and
+  control_msgs/msg/JointTrajectoryControllerState (the `reference` point's velocities, or
+  `desired` in definitions before ros2_control's Humble release).
 - ssmcheck's JSON messages (message_encoding "json", schemas in schemas/messages/):
   ``ssmcheck.JointState`` {stamp_ns?, name, position, velocity?, effort?} and
   ``ssmcheck.Scaling`` {stamp_ns?, data}. ``null`` in a number array is NaN.
@@ -18,7 +22,7 @@ import contextlib
 import io
 import json
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,6 +37,8 @@ JOINT_STATE = "sensor_msgs/msg/JointState"
 POINT_CLOUD2 = "sensor_msgs/msg/PointCloud2"
 FLOAT64 = "std_msgs/msg/Float64"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+FLOAT64_ARRAY = "std_msgs/msg/Float64MultiArray"
+JTC_STATE = "control_msgs/msg/JointTrajectoryControllerState"
 FOXGLOVE_CLOUD = "foxglove.PointCloud"
 JSON_JOINT_STATE = "ssmcheck.JointState"
 JSON_SCALING = "ssmcheck.Scaling"
@@ -40,6 +46,13 @@ JSON_SCALING = "ssmcheck.Scaling"
 #: role -> accepted (message_encoding, schema name); a JSON channel may also be schemaless.
 ACCEPTED = {
     "joint": {("cdr", JOINT_STATE), ("json", JSON_JOINT_STATE), ("json", "")},
+    "command": {
+        ("cdr", JOINT_STATE),
+        ("json", JSON_JOINT_STATE),
+        ("json", ""),
+        ("cdr", FLOAT64_ARRAY),
+        ("cdr", JTC_STATE),
+    },
     "cloud": {("cdr", POINT_CLOUD2), ("protobuf", FOXGLOVE_CLOUD)},
     "scaling": {("cdr", FLOAT64), ("json", JSON_SCALING), ("json", "")},
     "tf": {("cdr", TF_MESSAGE)},
@@ -97,8 +110,9 @@ def header_stamp(header: Any, log_time: int) -> int:
 class Decoders:
     """CDR decoders per file (schema ids are per file) plus the JSON and protobuf paths."""
 
-    def __init__(self, file_names: list[str]) -> None:
+    def __init__(self, file_names: list[str], command_joints: Sequence[str] | None = None) -> None:
         self.file_names = file_names
+        self.command_joints = list(command_joints) if command_joints else None
         self._factories: dict[int, DecoderFactory] = {}
         self._cache: dict[tuple[int, int], tuple[Callable[[bytes], Any] | None, Callable[[bytes], Any]]] = {}
 
@@ -134,7 +148,8 @@ class Decoders:
         try:
             with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
                 slow = factory.decoder_for(msg.channel.message_encoding, msg.schema)  # prints on bad text
-                fast = fastcdr.decoder_for(msg.schema.name, msg.schema.data.decode()) if slow else None
+                schema = msg.schema
+                fast = fastcdr.decoder_for(schema.name, schema.data.decode()) if slow and schema else None
         except Exception as exc:  # noqa: BLE001 - bad message definition text
             raise self.fail(msg, f"cannot parse the message definition: {exc}") from None
         if slow is None:
@@ -156,9 +171,41 @@ class Decoders:
         """A joint state (or, command=True, a command: positions may be empty) as a JointSample."""
         if msg.channel.message_encoding == "json":
             return self._joint_json(msg, command)
+        kind = msg.schema.name if msg.schema is not None else ""
+        if kind == FLOAT64_ARRAY:
+            return self._array_command(msg)
+        if kind == JTC_STATE:
+            return self._controller_command(msg)
         m = self.cdr(msg)
         stamp = header_stamp(m.header, msg.log_time)
         return self._joint_sample(msg, stamp, list(m.name), m.position, m.velocity, command)
+
+    def _array_command(self, msg: RawMessage) -> JointSample:
+        """A Float64MultiArray command: velocities [rad/s|m/s] of `[topics] command_joints`."""
+        if self.command_joints is None:
+            raise self.fail(
+                msg,
+                "a std_msgs/msg/Float64MultiArray command needs [topics] command_joints (its joint order)",
+            )
+        data = self._numbers(msg, "data", self.cdr(msg).data)
+        if len(data) != len(self.command_joints):
+            raise self.fail(
+                msg,
+                f"Float64MultiArray with {len(data)} values at log time {msg.log_time}, but "
+                f"[topics] command_joints names {len(self.command_joints)} joints",
+            )
+        return self._joint_sample(msg, msg.log_time, self.command_joints, [], data, True)
+
+    def _controller_command(self, msg: RawMessage) -> JointSample:
+        """A JointTrajectoryControllerState: its reference (or desired) velocities."""
+        m = self.cdr(msg)
+        # Humble and later: `reference` (`desired` kept empty); before: `desired` only
+        points = [p for p in (getattr(m, k, None) for k in ("reference", "desired")) if p is not None]
+        point = next((p for p in points if len(p.velocities)), None)
+        if point is None:
+            raise self.fail(msg, f"controller state without reference velocities at log time {msg.log_time}")
+        stamp = header_stamp(m.header, msg.log_time)
+        return self._joint_sample(msg, stamp, list(m.joint_names), [], point.velocities, True)
 
     def _joint_json(self, msg: RawMessage, command: bool) -> JointSample:
         v = self.json(msg)

@@ -19,7 +19,17 @@ import numpy as np
 
 from ..config import CellConfig
 from ..errors import InputError, SsmcheckError
-from .decode import FLOAT64, FOXGLOVE_CLOUD, JOINT_STATE, JSON_JOINT_STATE, POINT_CLOUD2, TF_MESSAGE, Decoders
+from .decode import (
+    FLOAT64,
+    FLOAT64_ARRAY,
+    FOXGLOVE_CLOUD,
+    JOINT_STATE,
+    JSON_JOINT_STATE,
+    JTC_STATE,
+    POINT_CLOUD2,
+    TF_MESSAGE,
+    Decoders,
+)
 from .pointcloud import decode_cloud
 from .source import Damage, RawMessage, sha256_file
 from .storage import LogFile, merged_messages, open_log
@@ -106,7 +116,7 @@ class InspectReport:
 class _Inspector:
     def __init__(self, files: list[LogFile], cfg: CellConfig | None) -> None:
         self.files, self.cfg = files, cfg
-        self.dec = Decoders([str(f.path) for f in files])
+        self.dec = Decoders([str(f.path) for f in files], cfg.topics.command_joints if cfg else None)
         self.stats: dict[str, TopicStats] = {}
         self.names: dict[str, Counter] = {}
         self.labels: dict[str, Counter] = {}
@@ -157,7 +167,15 @@ class _Inspector:
         name = msg.schema.name if msg.schema else ""
         enc = msg.channel.message_encoding
         topic = msg.channel.topic
-        if (enc, name) in (("cdr", JOINT_STATE), ("json", JSON_JOINT_STATE)):
+        if (enc, name) == ("cdr", FLOAT64_ARRAY) and self.dec.command_joints is None:
+            self.dec.cdr(msg)  # decodable; its joint order comes from [topics] command_joints
+            return msg.log_time
+        if (enc, name) in (
+            ("cdr", JOINT_STATE),
+            ("json", JSON_JOINT_STATE),
+            ("cdr", FLOAT64_ARRAY),
+            ("cdr", JTC_STATE),
+        ):
             js = self.dec.joint(msg, command=True)
             self.names.setdefault(topic, Counter())[js.names] += 1
             self._state_gap(topic, js.stamp_ns)

@@ -476,9 +476,7 @@ def _check_topics(rec: Recording, log: str) -> None:
             present[ch.topic] = present.get(ch.topic, 0) + 1
             role = roles.get(ch.topic)
             if role is not None:
-                check_role(
-                    "joint" if role == "command" else role, ch, f.schemas.get(ch.schema_id), str(f.path)
-                )
+                check_role(role, ch, f.schemas.get(ch.schema_id), str(f.path))
             elif ch.topic == TF_STATIC:
                 check_role("tf", ch, f.schemas.get(ch.schema_id), str(f.path))
     for topic in roles:
@@ -496,7 +494,7 @@ class _Run:
 
     def __init__(self, rec: Recording) -> None:
         self.rec, self.cfg, self.info = rec, rec.cfg, rec.info
-        self.dec = Decoders(rec._file_names)
+        self.dec = Decoders(rec._file_names, self.cfg.topics.command_joints)
         t = self.cfg.topics
         self.roles = _roles(self.cfg)
         self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states)
