@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from ..config import STRICTEST, CellConfig
+from ..errors import InputError
 from .decode import Decoders, frame_name, header_stamp
 from .source import RawMessage
 
@@ -178,3 +180,19 @@ def _apply_pose(xyz: np.ndarray, pose: Any) -> np.ndarray:
     quat = (q.x, q.y, q.z, q.w) if (q.x, q.y, q.z, q.w) != (0, 0, 0, 0) else (0.0, 0.0, 0.0, 1.0)
     t = transform_matrix((pose.position.x, pose.position.y, pose.position.z), quat)
     return xyz @ t[:3, :3].T + t[:3, 3]
+
+
+def unlabelled_region(cfg: CellConfig, file: str, topic: str) -> int:
+    """Region index for every point of a cloud without a 'label' field ([cloud] unlabelled).
+
+    Without [cloud] unlabelled such a cloud cannot be checked: InputError.
+    """
+    name = cfg.cloud_unlabelled
+    if name is None:
+        raise InputError(
+            "point cloud has no 'label' field (set [cloud] unlabelled = \"strictest\" or a region "
+            "to take every point as that body region)",
+            file=file,
+            where=topic,
+        )
+    return cfg.region_names().index(cfg.strictest_region() if name == STRICTEST else name)

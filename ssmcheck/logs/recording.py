@@ -15,7 +15,7 @@ from ..errors import InputError, SsmcheckError
 from .assembler import REORDER_WINDOW_NS, CycleAssembler, PendingCloud, Sample, edge_gaps
 from .decode import Decoders, JointSample, StaticTransform, check_role
 from .frames import FrameTree
-from .pointcloud import CloudData, decode_cloud
+from .pointcloud import CloudData, decode_cloud, unlabelled_region
 from .source import Damage, McapFile, RawMessage, _chunk_may_hold, sha256_file
 from .storage import LogFile, merged_messages, open_log
 from .types import Cycle, FileInfo, Interval, RecordingInfo
@@ -174,16 +174,16 @@ class CloudProcessor:
 
     def process(self, cloud: CloudData, log_time: int, file: str) -> PendingCloud:
         """Finite points with a region (ignored labels dropped), in the base frame [m]."""
-        if cloud.label is None:
-            raise InputError("point cloud has no 'label' field", file=file, where=self.topic)
+        unlabelled = None if cloud.label is not None else unlabelled_region(self.cfg, file, self.topic)
         m = self.transform(cloud.frame_id, file)
-        xyz, label = cloud.xyz, cloud.label
+        xyz = cloud.xyz
+        label = cloud.label if cloud.label is not None else np.zeros(len(xyz), dtype=np.int64)
         n_raw = len(xyz)
         finite = np.isfinite(xyz).all(axis=1)
         n_finite = int(np.count_nonzero(finite))
         if n_finite < n_raw:
             xyz, label = xyz[finite], label[finite]
-        regions = self.regions(label, file)
+        regions = self.regions(label, file) if unlabelled is None else np.full(len(label), unlabelled)
         keep = regions >= 0
         if not keep.all():
             xyz, regions = xyz[keep], regions[keep]

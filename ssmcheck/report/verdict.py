@@ -239,6 +239,18 @@ def productivity(result: RecordingResult) -> dict[str, Any] | None:
     }
 
 
+def cloud_assumptions(cfg: Any) -> list[str]:
+    """The assumption [cloud] unlabelled makes, in plain words (none when not configured)."""
+    name = getattr(cfg, "cloud_unlabelled", None)
+    if not name:
+        return []
+    region = cfg.strictest_region() if name == "strictest" else name
+    return [
+        f"clouds without a label field: every point taken as body region {region!r} "
+        f"([cloud] unlabelled = {name!r})"
+    ]
+
+
 def recording_verdict(result: RecordingResult) -> dict[str, Any]:
     """The verdict of one recording (one entry of `recordings`)."""
     status = recording_exit_status(result)
@@ -268,7 +280,7 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "productivity": productivity(result),
         "damage": [str(d) for d in info.damage],
         "notes": [str(n) for n in info.notes],
-        "assumptions": [str(a) for a in result.assumptions],
+        "assumptions": [str(a) for a in [*result.assumptions, *cloud_assumptions(cfg)]],
         "error": str(result.error) if result.error else None,
         "verdict": VERDICT_TEXT[status],
         "exit_status": status,
