@@ -60,7 +60,7 @@ def decode_cloud(dec: Decoders, msg: RawMessage) -> CloudData:
     return CloudData(header_stamp(m.header, msg.log_time), frame_name(m.header.frame_id), xyz, label)
 
 
-def bytes_of(data: Any) -> bytes:
+def bytes_of(data: Any) -> bytes | bytearray | memoryview:
     """The uint8[] payload as bytes (mcap-ros2-support gives bytes; be lenient with lists)."""
     return data if isinstance(data, (bytes, bytearray, memoryview)) else bytes(data)
 
