@@ -82,7 +82,7 @@ def _ros_fields(dec: Decoders, msg: RawMessage, fields: Sequence[Any]) -> dict[s
 
 
 def unpack(
-    dec: Decoders, msg: RawMessage, layout: Layout, data: bytes
+    dec: Decoders, msg: RawMessage, layout: Layout, data: bytes | bytearray | memoryview
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """(xyz (N, 3) float64, label (N,) int64 or None) from a packed buffer, checked first."""
     _check_layout(dec, msg, layout, len(data))
