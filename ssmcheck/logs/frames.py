@@ -1,4 +1,4 @@
-"""Static frame tree: /tf_static transforms and the config's fixed [cloud] transform.
+"""Static frame tree: /tf_static, the config's fixed [cloud] transform, the URDF's fixed frames.
 
 Each edge is the pose of a child frame in its parent (as tf2 stores it). A lookup chains
 edges up to the common ancestor, so a cloud frame anywhere in the tree maps to the base.
@@ -6,9 +6,11 @@ edges up to the common ancestor, so a cloud frame anywhere in the tree maps to t
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
-from ..config import transform_matrix
+from ..config import CellConfig, transform_matrix
 from .decode import StaticTransform, frame_name
 
 
@@ -68,3 +70,21 @@ class FrameTree:
             {s for c, (_, _, s) in self.edges.items() if c in self._chain(source) or c in self._chain(target)}
         )
         return ", ".join(sources)
+
+
+def urdf_frames(cfg: CellConfig, base_frame: str | None) -> list[StaticTransform]:
+    """The robot description's links fixed to base_frame (robot/description.py), as transforms."""
+    if base_frame is None:
+        return []
+    # the robot layer reads the description (xacro, packages); imported lazily like inspect's model
+    from ..robot.builtin import builtin_urdf_path
+    from ..robot.description import description_path, fixed_frame_poses
+
+    r = cfg.robot
+    try:
+        source = r.urdf if r.urdf is not None else builtin_urdf_path(r.builtin or "")
+        data = description_path(Path(source), r.package_paths).read_bytes()
+        poses = fixed_frame_poses(data, base_frame)
+    except Exception:  # noqa: BLE001 - an unreadable description is the robot model's error to report
+        return []
+    return [StaticTransform(p.parent, p.child, p.translation, p.rotation_xyzw) for p in poses]

@@ -14,7 +14,7 @@ from ..config import CellConfig
 from ..errors import InputError, SsmcheckError
 from .assembler import REORDER_WINDOW_NS, CycleAssembler, PendingCloud, Sample, edge_gaps
 from .decode import Decoders, JointSample, StaticTransform, check_role
-from .frames import FrameTree
+from .frames import FrameTree, urdf_frames
 from .pointcloud import CloudData, decode_cloud, unlabelled_region
 from .source import Damage, McapFile, RawMessage, _chunk_may_hold, sha256_file
 from .storage import LogFile, merged_messages, open_log
@@ -607,6 +607,8 @@ class _Run:
 
     def _frame_tree(self) -> FrameTree:
         tree = FrameTree()
+        for t in urdf_frames(self.cfg, self.rec.base_frame):  # /tf_static and [cloud] may override
+            tree.add(t, "URDF")
         if any(ch.topic == TF_STATIC for f in self.rec.files for ch in f.channels.values()):
             for msg in merged_messages(self.rec.files, [TF_STATIC], {}):
                 for t in self.dec.transforms(msg):

@@ -16,6 +16,7 @@ from ..criterion.types import RobotState
 from ..errors import ConfigError, InputError, ModelError
 from . import builtin as builtin_mod
 from .coords import JointCoordinates
+from .description import FramePose, description_path, fixed_frame_poses
 from .kinematics import BaseTransform, Evaluator
 from .mapping import JointMapping, check_joint_map, map_log_joints
 from .segments import FrameProbe, SegmentSet, derive_segments, explicit_segments, require_frame
@@ -77,6 +78,7 @@ class RobotModel:
         self._eval.evaluate(self.coords.sample(np.random.default_rng(7), 8))  # B(q) > 0 or ModelError
         self.assumptions = self._assumptions()
         self.package_dirs: list[Path] = package_dirs(info, self._builtin_share())
+        self.package_paths: dict[str, Path] = {}  # [robot] package_paths (from_config)
         self.sha256 = self._hash()
 
     # ------------------------------------------------------------------ constructors
@@ -86,7 +88,9 @@ class RobotModel:
         r = cfg.robot
         file = str(cfg.path) if cfg.path else None
         path = r.urdf if r.urdf is not None else builtin_mod.builtin_urdf_path(r.builtin or "", file=file)
-        return cls(
+        if r.urdf is not None:  # xacro expanded, package:// resolved (builtins are plain URDFs)
+            path = description_path(Path(path), r.package_paths)
+        model = cls(
             read_urdf(Path(path)),
             builtin=r.builtin,
             base_frame=r.base_frame,
@@ -98,6 +102,8 @@ class RobotModel:
             payload=r.payload,
             config_file=file,
         )
+        model.package_paths = dict(r.package_paths)
+        return model
 
     @classmethod
     def from_urdf(cls, path: str | Path, **options: Any) -> RobotModel:
@@ -113,6 +119,10 @@ class RobotModel:
     def from_builtin(cls, name: str, **options: Any) -> RobotModel:
         """A built-in robot of example-robot-data by name (panda, ur3, ur5, ur10, kinova, xarm7)."""
         return cls(read_urdf(builtin_mod.builtin_urdf_path(name)), builtin=name, **options)
+
+    def fixed_frame_poses(self) -> list[FramePose]:
+        """Poses of the links fixed to the base frame (URDF fixed joints), for cloud frames."""
+        return fixed_frame_poses(self._info.data, self.base_frame)
 
     # ------------------------------------------------------------------ per configuration
     def states(self, Q: np.ndarray) -> list[RobotState]:
