@@ -1,8 +1,9 @@
 """The robot in a recording: URDF visual meshes posed per cycle by joint transforms.
 
-Meshes come from rerun's own URDF importer (``rerun.urdf.UrdfTree``); ``package://`` URIs are
-resolved through ROS_PACKAGE_PATH, set for the duration of the import from the model's
-``package_dirs``. Joint transforms are computed with ``clamp=False``: the recording shows the
+Meshes come from rerun's own URDF importer (``rerun.urdf.UrdfTree``), given the model's
+visual description: ``package://`` URIs resolved ([robot] package_paths, ROS_PACKAGE_PATH,
+the model's ``package_dirs``) and meshes that cannot be found removed and counted in one
+note (the importer would warn once per mesh). Joint transforms are computed with ``clamp=False``: the recording shows the
 logged configuration, also outside the URDF limits. Collision geometry is not recorded.
 """
 
@@ -71,6 +72,7 @@ class RobotVisual:
             self._connect(self.base_frame)
             return
         try:
+            urdf = self._resolved(model, Path(urdf))
             with _package_path(list(getattr(model, "package_dirs", None) or [])):
                 tree = rru.UrdfTree.from_file_path(str(urdf), ROBOT_ENTITY)
                 chunks = [
@@ -94,6 +96,21 @@ class RobotVisual:
                 f"base frame {self.base_frame!r} is not a URDF link: the cell is drawn at the URDF root"
             )
             self._connect(self.base_frame, entity=f"{ROBOT_ENTITY}/base_frame")
+
+    def _resolved(self, model: Any, urdf: Path) -> Path:
+        """The URDF with package:// resolved and unresolvable meshes removed (one note for all):
+        rerun's importer would print one warning per mesh it cannot find."""
+        visual = getattr(model, "visual_description", None)
+        if visual is None:
+            return urdf
+        desc = visual()
+        if desc.dropped:
+            self.notes.append(
+                f"{desc.dropped} URDF visual meshes could not be resolved (package:// of "
+                f"{', '.join(desc.packages)} not found; set [robot] package_paths or ROS_PACKAGE_PATH) "
+                "and are not shown"
+            )
+        return Path(desc.path)
 
     def _count_geometry(self, chunks: list[Any]) -> int:
         visual: set[str] = set()

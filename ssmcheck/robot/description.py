@@ -24,7 +24,7 @@ import re
 import shutil
 import tempfile
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -161,6 +161,44 @@ def _write_copy(source: Path, text: str) -> Path:
     if not out.is_file():
         out.write_text(text, encoding="utf-8")
     return out
+
+
+@dataclass(frozen=True)
+class VisualDescription:
+    """A URDF for a viewer: package:// resolved, meshes that cannot be found removed.
+
+    path: the file to load; dropped: visual meshes removed; packages: the unresolved names.
+    """
+
+    path: Path
+    dropped: int
+    packages: tuple[str, ...]
+
+
+def visual_description(
+    urdf: Path, package_paths: Mapping[str, Path] | None = None, roots: Sequence[Path] = ()
+) -> VisualDescription:
+    """The URDF with every resolvable package:// URI absolute and unresolvable meshes removed.
+
+    roots: directories holding package folders (RobotModel.package_dirs). A viewer given this
+    file never meets an unresolvable URI, so the caller can report them once, as a summary.
+    """
+    text = urdf.read_text(encoding="utf-8")
+    known = {n: r / n for r in roots for n in set(PACKAGE_URI.findall(text)) if (Path(r) / n).is_dir()}
+    resolved, missing = resolve_package_uris(text, {**known, **(package_paths or {})}, urdf)
+    if not missing:
+        return VisualDescription(urdf if resolved == text else _write_copy(urdf, resolved), 0, ())
+    root = ET.fromstring(resolved)
+    dropped = 0
+    for link in root.iter("link"):
+        for elem in link.findall("visual") + link.findall("collision"):
+            mesh = elem.find("geometry/mesh")
+            if mesh is not None and mesh.get("filename", "").startswith("package://"):
+                link.remove(elem)
+                dropped += elem.tag == "visual"
+    return VisualDescription(
+        _write_copy(urdf, ET.tostring(root, encoding="unicode")), dropped, tuple(missing)
+    )
 
 
 def fixed_frame_poses(urdf_xml: bytes | str, base_frame: str) -> list[FramePose]:

@@ -16,7 +16,7 @@ from ..criterion.types import RobotState
 from ..errors import ConfigError, InputError, ModelError
 from . import builtin as builtin_mod
 from .coords import JointCoordinates
-from .description import FramePose, description_path, fixed_frame_poses
+from .description import FramePose, VisualDescription, description_path, fixed_frame_poses, visual_description
 from .kinematics import BaseTransform, Evaluator
 from .mapping import JointMapping, check_joint_map, map_log_joints
 from .segments import FrameProbe, SegmentSet, derive_segments, explicit_segments, require_frame
@@ -119,6 +119,10 @@ class RobotModel:
     def from_builtin(cls, name: str, **options: Any) -> RobotModel:
         """A built-in robot of example-robot-data by name (panda, ur3, ur5, ur10, kinova, xarm7)."""
         return cls(read_urdf(builtin_mod.builtin_urdf_path(name)), builtin=name, **options)
+
+    def visual_description(self) -> VisualDescription:
+        """The URDF for a viewer: package:// resolved, unresolvable meshes removed (counted)."""
+        return visual_description(Path(self.urdf_path), self.package_paths, self.package_dirs)
 
     def fixed_frame_poses(self) -> list[FramePose]:
         """Poses of the links fixed to the base frame (URDF fixed joints), for cloud frames."""
