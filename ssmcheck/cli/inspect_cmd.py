@@ -25,11 +25,15 @@ def _render(report: Any) -> None:
     from rich.markup import escape
     from rich.table import Table
 
-    con = Console(highlight=False)
+    # piped or redirected: no 80-column cut (rich's default off a terminal) of topic names
+    con = Console(highlight=False, width=None if sys.stdout.isatty() else 1000)
     con.print(f"[bold]{escape(report.log)}[/bold]")
+    if report.storage:
+        con.print(f"  storage {escape(report.storage)}, read by {escape(report.reader)}")
     for f in report.files:
+        sha = f"sha256 {f['sha256'][:16]}…  " if f.get("sha256") else ""
         con.print(
-            f"  file {escape(f['path'])}  {f['size']} bytes  sha256 {f['sha256'][:16]}…  "
+            f"  file {escape(f['path'])}  {f['size']} bytes  {sha}"
             f"{'indexed' if f['indexed'] else 'not indexed'}"
         )
     lt = report.log_time
@@ -89,7 +93,8 @@ def _render_config(con: Any, cfg: dict, escape: Any) -> None:
     for role, v in cfg["topics"].items():
         con.print(f"  {role}: {escape(v['topic'])} {'present' if v['present'] else '[red]missing[/red]'}")
     for label, v in cfg["labels"].items():
-        con.print(f"  label {label}: {v['points']} points -> {escape(str(v['region']))}")
+        region = escape(str(v["region"])) if v["region"] else "[red]unmapped[/red] (not in [labels])"
+        con.print(f"  label {label}: {v['points']} points -> {region}")
     robot = cfg.get("robot")
     if robot:
         for seg in robot.get("segments", []):
@@ -126,7 +131,7 @@ def _render_config(con: Any, cfg: dict, escape: Any) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON on stdout.")
 @guarded
 def inspect_command(log: Path, config_path: Path | None, as_json: bool) -> None:
-    """Check that LOG (an .mcap file or a ROS 2 bag directory) is readable and sane.
+    """Check that LOG (an .mcap file, a ROS 2 bag directory, a .db3 or a ROS 1 .bag) is sane.
 
     Exit status 0 when sane, 2 when unreadable or damaged.
 

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..config import CellConfig
-from ..errors import InputError, SsmcheckError
+from ..errors import SsmcheckError
 from .decode import (
     FLOAT64,
     FLOAT64_ARRAY,
@@ -30,6 +30,7 @@ from .decode import (
     TF_MESSAGE,
     Decoders,
 )
+from .inspect_config import with_config
 from .pointcloud import decode_cloud
 from .source import Damage, RawMessage, sha256_file
 from .storage import LogFile, merged_messages, open_log
@@ -121,6 +122,7 @@ class _Inspector:
         self.names: dict[str, Counter] = {}
         self.labels: dict[str, Counter] = {}
         self.frames: dict[str, set[str]] = {}
+        self.unlabelled: Counter = Counter()  # clouds without a label field, per topic
         self.points: dict[str, Counter] = {}
         self.static: dict[str, tuple[str, str]] = {}
         self.state_gaps: dict[str, list[tuple[int, int]]] = {}
@@ -188,6 +190,7 @@ class _Inspector:
             pts["points"] += len(finite)
             pts["non_finite"] += int(len(finite) - finite.sum())
             pts["empty_clouds"] += int(len(finite) == 0)
+            self.unlabelled[topic] += cloud.label is None
             if cloud.label is not None:
                 uniq, counts = np.unique(cloud.label[finite], return_counts=True)
                 hist = self.labels.setdefault(topic, Counter())
@@ -226,7 +229,7 @@ def inspect_log(paths: Sequence[Path], cfg: CellConfig | None = None) -> Inspect
     ins.run(damage)
     _fill(report, ins, files, damage)
     if cfg is not None:
-        report.config = _with_config(paths, cfg, ins, report)
+        report.config = with_config(paths, cfg, ins, report)
     report.exit_status = 2 if report.problems else 0
     return report
 
@@ -271,82 +274,3 @@ def _fill(
         if f.crc_missing:
             report.notes.append(f"{f.path}: some chunks carry no CRC (corruption undetectable)")
     report.problems.extend(ins.problems)
-
-
-def _with_config(
-    paths: Sequence[Path], cfg: CellConfig, ins: _Inspector, report: InspectReport
-) -> dict[str, Any]:
-    out: dict[str, Any] = {"path": str(cfg.path) if cfg.path else None, "topics": {}}
-    t = cfg.topics
-    for role, topic in (
-        ("joint_states", t.joint_states),
-        ("joint_command", t.joint_command),
-        ("human_cloud", t.human_cloud),
-        ("scaling", t.scaling),
-    ):
-        if topic is None:
-            continue
-        present = topic in ins.stats
-        out["topics"][role] = {"topic": topic, "present": present}
-        if not present:
-            report.problems.append(f"{report.log}: {topic}: configured {role} topic not found in the log")
-    out["labels"] = _label_regions(cfg, ins.labels.get(t.human_cloud, Counter()), report)
-    out["robot"], joints = _robot(cfg, report)
-    if joints is not None and all(v["present"] for v in out["topics"].values()):
-        out["cycles"] = _cycles(paths, cfg, joints, report)
-    return out
-
-
-def _label_regions(cfg: CellConfig, hist: Counter, report: InspectReport) -> dict[str, Any]:
-    out = {}
-    for label, count in sorted(hist.items()):
-        try:
-            idx = cfg.label_region_index(int(label))
-            region = "ignored" if idx is None else cfg.region_names()[idx]
-        except KeyError:
-            region = None
-            report.problems.append(f"{report.log}: {cfg.topics.human_cloud}: unmapped label {label}")
-        out[str(label)] = {"points": count, "region": region}
-    return out
-
-
-def _robot(cfg: CellConfig, report: InspectReport) -> tuple[dict[str, Any] | None, tuple | None]:
-    try:
-        from ..robot import RobotModel  # written by the robot layer; imported lazily
-    except ImportError as exc:
-        report.notes.append(f"robot model unavailable ({exc}); segments and cycles not inspected")
-        return None, None
-    try:
-        model = RobotModel.from_config(cfg)
-        summary = model.summary()
-    except SsmcheckError as exc:
-        report.problems.append(exc.one_line())
-        return None, None
-    return summary, (list(model.joint_names), list(model.continuous), model.base_frame)
-
-
-def _cycles(paths: Sequence[Path], cfg: CellConfig, joints: tuple, report: InspectReport) -> dict[str, Any]:
-    from .recording import open_recording
-
-    names, continuous, base = joints
-    reasons: Counter = Counter()
-    n = 0
-    try:
-        rec = open_recording(paths, cfg, names, continuous, base_frame=base)
-        for c in rec.cycles():
-            n += 1
-            if c.reason:
-                reasons[c.reason.split(":")[0]] += 1
-    except InputError as exc:
-        report.problems.append(exc.one_line())
-        return {"error": exc.one_line()}
-    info = rec.info
-    report.notes.extend(info.notes)
-    return {
-        "cycles": n,
-        "unverifiable": sum(reasons.values()),
-        "reasons": dict(reasons),
-        "velocity_source": info.velocity_source,
-        "has_measured_velocity": info.has_measured_velocity,
-        "gaps": [{"start_ns": g.start_ns, "end_ns": g.end_ns, "reason": g.reason} for g in info.gaps],
-    }

@@ -76,8 +76,15 @@ class JointMapper:
                 where=self.topic,
             )
         extra = [n for n in names if self.joint_map.get(n, n) not in set(self.model)]
-        if extra:
-            self.notes.append(f"{self.topic}: log joints not in the model ignored: {', '.join(extra)}")
+        held = [n for n in extra if self.joint_map.get(n, n) in self.fixed]
+        other = [n for n in extra if n not in held]
+        if held:
+            self.notes.append(f"{self.topic}: logged joints held by [robot] fixed_joints: {', '.join(held)}")
+        if other:
+            self.notes.append(
+                f"{self.topic}: logged joints not among the model's moving joints ignored "
+                f"(mimic followers or joints the model lacks): {', '.join(other)}"
+            )
         self._cache[names] = (idx, fixed, idx < 0)
         return self._cache[names]
 
