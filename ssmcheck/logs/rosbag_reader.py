@@ -28,6 +28,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
 from ..errors import InputError, LogDamagedError
+from .rosbag1_salvage import Bag1Connection, LinearBag1
 from .source import Damage, RawMessage
 
 #: Types for bags that carry no message definitions (sqlite3 bags before Iron).
@@ -57,17 +58,45 @@ class RosbagFile:
     damage: list[Damage] = field(default_factory=list)
     crc_missing: bool = False
     ros1: bool = False
-    _connections: dict[int, Connection] = field(default_factory=dict)
+    _connections: dict[int, Connection | Bag1Connection] = field(default_factory=dict)
+    _linear: LinearBag1 | None = None  # a ROS 1 bag without index, read linearly
 
     @classmethod
     def open(cls, source: Path, data_files: list[Path], index: int = 0) -> RosbagFile:
-        """Open and list the connections; a file rosbags cannot open is LogDamagedError."""
+        """Open and list the connections; a file rosbags cannot open is LogDamagedError
+        (a ROS 1 bag without its index is read linearly up to the damage instead)."""
         f = cls(path=source, data_files=data_files, index=index, ros1=source.suffix == ".bag")
         f.size = sum(p.stat().st_size for p in data_files)
-        with f._reader() as reader:
-            for conn in reader.connections:
-                f._add_connection(conn, reader.typestore)
+        try:
+            with f._reader() as reader:
+                for conn in reader.connections:
+                    f._add_connection(conn, reader.typestore)
+        except LogDamagedError:
+            if not f.ros1 or not f._salvage():
+                raise
         return f
+
+    def _salvage(self) -> bool:
+        """Linear reading of an unindexed ROS 1 bag; False when nothing could be read."""
+        linear = LinearBag1(self.path)
+        linear.scan()
+        if not linear.connections:
+            return False
+        self._linear = linear
+        store = linear.typestore()
+        for conn in linear.connections.values():
+            self._add_connection(conn, store)
+        cut = linear.error or "no damaged record found"
+        self.damage.append(
+            Damage(
+                f"no index (recording cut short or not closed; `rosbag reindex` repairs it): read "
+                f"linearly up to the damage ({cut}); the rest of the file is lost",
+                linear.last_time,
+                None,
+                tail=True,
+            )
+        )
+        return True
 
     @property
     def indexed(self) -> bool:
@@ -94,7 +123,7 @@ class RosbagFile:
         finally:
             reader.close()
 
-    def _add_connection(self, conn: Connection, typestore: Typestore) -> None:
+    def _add_connection(self, conn: Connection | Bag1Connection, typestore: Typestore) -> None:
         # ROS 1 bags hold one connection per publisher: one channel per (topic, type)
         if any((c.topic, c.msgtype) == (conn.topic, conn.msgtype) for c in self._connections.values()):
             return
@@ -118,6 +147,9 @@ class RosbagFile:
         sink: list[Damage] = damage if damage is not None else []
         ids = [c for c, ch in self.channels.items() if wanted is None or ch.topic in wanted]
         if not ids:
+            return
+        if self._linear is not None:
+            yield from self._linear_messages(self._linear, ids, sink)
             return
         last: int | None = None
         with self._reader() as reader:
@@ -145,6 +177,23 @@ class RosbagFile:
                     return
                 last = log_time if last is None else max(last, log_time)
                 yield RawMessage(log_time, self.channels[cid], self.schemas[cid], bytes(data), self.index)
+
+    def _linear_messages(
+        self, linear: LinearBag1, ids: list[int], sink: list[Damage]
+    ) -> Iterator[RawMessage]:
+        keys = {(self._connections[c].topic, self._connections[c].msgtype): c for c in ids}
+        by_conn = {i: keys.get((c.topic, c.msgtype)) for i, c in linear.connections.items()}
+        store = linear.typestore()
+        for m in linear.records():  # the damage that ends it is the open-time damage
+            cid = by_conn.get(m.conn)
+            if cid is None:
+                continue
+            try:
+                data = _cdr_of_ros1(store, m.data, self._connections[cid].msgtype)
+            except Exception as exc:  # noqa: BLE001 - a message that does not fit its definition
+                sink.append(Damage(f"message at log time {m.time}: {_describe(exc)}", m.time, m.time))
+                continue
+            yield RawMessage(m.time, self.channels[cid], self.schemas[cid], data, self.index)
 
 
 def _cdr_of_ros1(typestore: Typestore, raw: bytes, msgtype: str) -> bytes:

@@ -130,13 +130,10 @@ def truncate(src: Path, dst: Path, frac: float) -> Path:
 
 
 @pytest.mark.parametrize("frac", [0.3, 0.8])
-def test_truncated_db3_and_bag_are_damage(logs, tmp_path, frac):
+def test_truncated_db3_is_damage(logs, tmp_path, frac):
     db = truncate(logs["db3"], tmp_path / "cut.db3", frac)
-    bag = truncate(logs["ros1"], tmp_path / "cut.bag", frac)
-    for path in (db, bag):
-        with pytest.raises(LogDamagedError, match="damaged"):
-            read(path)
-        _, _, _ = (None, None, None)
+    with pytest.raises(LogDamagedError, match="damaged"):
+        read(db)
     cut_dir = tmp_path / "cutbag"
     shutil.copytree(logs["sqlite3"], cut_dir)
     truncate(logs["db3"], cut_dir / "bag_sqlite.db3", frac)
@@ -145,14 +142,32 @@ def test_truncated_db3_and_bag_are_damage(logs, tmp_path, frac):
     assert "damaged" in v["recordings"][0]["error"]
 
 
-def test_cli_truncated_bag_exit_2_one_line(logs, tmp_path):
-    bag = truncate(logs["ros1"], tmp_path / "cut.bag", 0.5)
-    cfg = tmp_path / "c.toml"
-    cli_cycles(tmp_path, logs["mcap"], "x")  # writes cell.toml
-    r = CliRunner().invoke(main, ["inspect", str(bag)])
+@pytest.mark.parametrize("frac", [0.4, 0.8])
+def test_truncated_bag_salvaged_up_to_the_cut(logs, tmp_path, frac):
+    bag = truncate(logs["ros1"], tmp_path / "cut.bag", frac)
+    _, full = read(logs["mcap"])
+    rec, cycles = read(bag)
+    assert 0 < len(cycles) < len(full)
+    assert rec.info.damage and "no index" in rec.info.damage[0]
+    assert any(g.reason.startswith("log damaged") for g in rec.info.gaps)
+    # the salvaged cycles are the first ones of the intact recording, unchanged (the last
+    # one or two may lack the states after them: they are unverifiable, never different)
+    same_cycles(cycles[:-2], full[: len(cycles) - 2])
+    code, _, v = cli_cycles(tmp_path, bag, "cutbag")
+    assert code == 2 and v["recordings"][0]["damage"]
+
+
+def test_bag_cut_in_its_header_is_damage(logs, tmp_path):
+    bag = truncate(logs["ros1"], tmp_path / "head.bag", 0.001)
+    with pytest.raises(LogDamagedError, match="damaged"):
+        read(bag)
+
+
+def test_cli_truncated_db3_exit_2_one_line(logs, tmp_path):
+    db = truncate(logs["db3"], tmp_path / "cut.db3", 0.5)
+    r = CliRunner().invoke(main, ["inspect", str(db)])
     assert r.exit_code == 2 and "damaged" in r.output + (r.stderr or "")
     assert "Traceback" not in r.output
-    assert not cfg.exists()
 
 
 def test_old_messages_gone(logs):
