@@ -34,6 +34,7 @@ STORAGES = {
     "db3": ("bag_sqlite/bag_sqlite.db3", "rosbag2 sqlite3"),
     "ros1": ("run.bag", "rosbag1"),
     "ros1-noslash": ("noslash.bag", "rosbag1"),
+    "lone-mcap-zstd": ("bag_mcap_file/bag_mcap_file.mcap.zstd", "rosbag2 mcap (zstd file compression)"),
 }
 
 
@@ -76,7 +77,9 @@ def test_cycles_identical_to_mcap(logs, kind):
     rec, cycles = read(logs[kind])
     same_cycles(cycles, ref)
     assert rec.info.storage == STORAGES[kind][1]
-    assert rec.info.reader.startswith("rosbags ")
+    assert rec.info.reader.startswith(
+        "rosbags " if kind != "lone-mcap-zstd" else "ssmcheck mcap reader (after"
+    )
     assert ref_rec.info.storage == "mcap" and ref_rec.info.reader == "ssmcheck mcap reader"
     assert not rec.info.damage
     assert rec.info.first_ns == ref_rec.info.first_ns and rec.info.gaps == ref_rec.info.gaps
