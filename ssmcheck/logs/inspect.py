@@ -224,7 +224,7 @@ def inspect_log(paths: Sequence[Path], cfg: CellConfig | None = None) -> Inspect
     damage: dict[int, list[Damage]] = {}
     for f in files:
         f.scan_channels()
-        report.files.append(_file_info(f))
+        report.files.extend(_file_info(f, p) for p in getattr(f, "data_files", None) or [f.path])
     ins = _Inspector(files, cfg)
     ins.run(damage)
     _fill(report, ins, files, damage)
@@ -234,12 +234,13 @@ def inspect_log(paths: Sequence[Path], cfg: CellConfig | None = None) -> Inspect
     return report
 
 
-def _file_info(f: LogFile) -> dict[str, Any]:
+def _file_info(f: LogFile, path: Path) -> dict[str, Any]:
+    """One data file of `f` (a rosbag2 directory read by rosbags has several)."""
     stats = f.summary.statistics if f.summary else None
     return {
-        "path": str(f.path),
-        "size": f.size,
-        "sha256": sha256_file(f.path) if f.path.is_file() else None,
+        "path": str(path),
+        "size": path.stat().st_size,
+        "sha256": sha256_file(path),
         "indexed": f.indexed,
         "chunks": len(f.summary.chunk_indexes) if f.summary else None,
         "messages": stats.message_count if stats else None,

@@ -121,6 +121,9 @@ def _file_kind(path: Path) -> str:
             head = f.read(16)
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror or exc}", file=str(path)) from None
+    if head.startswith(b"#ROSBAG V") and not head.startswith(ROSBAG1_MAGIC):
+        version = head[9:12].decode("ascii", "replace")
+        raise InputError(f"ROS 1 bag format version {version} is not supported (only 2.0)", file=str(path))
     if head.startswith(ROSBAG1_MAGIC):
         if path.suffix != ".bag":
             raise InputError("a ROS 1 bag: name it *.bag to read it", file=str(path))
