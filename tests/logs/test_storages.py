@@ -16,7 +16,7 @@ import pytest
 from click.testing import CliRunner
 
 from ssmcheck.cli import main
-from ssmcheck.errors import LogDamagedError
+from ssmcheck.errors import InputError, LogDamagedError
 from ssmcheck.logs import open_recording
 from ssmcheck.logs.inspect import inspect_log
 
@@ -178,3 +178,16 @@ def test_old_messages_gone(logs):
         rep = inspect_log([logs[kind]])
         text = " ".join(rep.problems)
         assert "only mcap" not in text and "magic" not in text and rep.exit_status == 0
+
+
+def test_unsupported_variants_named(logs, tmp_path):
+    old = tmp_path / "old.bag"
+    old.write_bytes(b"#ROSBAG V1.2\n" + bytes(64))
+    with pytest.raises(InputError, match=r"version 1\.2 is not supported"):
+        read(old)
+    bag = tmp_path / "odd"
+    shutil.copytree(logs["sqlite3"], bag)
+    meta = bag / "metadata.yaml"
+    meta.write_text(meta.read_text().replace("storage_identifier: sqlite3", "storage_identifier: hdf5"))
+    with pytest.raises(InputError, match=r"bag storage 'hdf5' is not supported \(mcap or sqlite3"):
+        read(bag)
