@@ -68,7 +68,7 @@ class PointField(NamedTuple):
     name: str
     offset: int
     datatype: int
-    count: int
+    count: int  # type: ignore[assignment]  # the ROS field name shadows tuple.count on purpose
 
 
 class PointCloud2(NamedTuple):
@@ -254,7 +254,8 @@ class JointStateDecoder:
 
     def __init__(self, signed_sec: bool = True) -> None:
         self.signed_sec = signed_sec
-        self._phase, self._raw, self._names = -1, b"", []
+        self._phase, self._raw = -1, b""
+        self._names: tuple[str, ...] = ()
 
     def __call__(self, data: bytes) -> JointState:
         r = _Reader(_payload(data))
