@@ -18,11 +18,23 @@ from typing import Any
 import numpy as np
 
 from ..config import CellConfig
-from ..errors import InputError, SsmcheckError
+from ..errors import SsmcheckError
 from ..status import ExitStatus
-from .decode import FLOAT64, FOXGLOVE_CLOUD, JOINT_STATE, JSON_JOINT_STATE, POINT_CLOUD2, TF_MESSAGE, Decoders
+from .decode import (
+    FLOAT64,
+    FLOAT64_ARRAY,
+    FOXGLOVE_CLOUD,
+    JOINT_STATE,
+    JSON_JOINT_STATE,
+    JTC_STATE,
+    POINT_CLOUD2,
+    TF_MESSAGE,
+    Decoders,
+)
+from .inspect_config import with_config
 from .pointcloud import decode_cloud
-from .source import Damage, McapFile, RawMessage, merged_messages, open_files, sha256_file
+from .source import Damage, RawMessage, sha256_file
+from .storage import LogFile, merged_messages, open_log
 
 MAX_LISTED_GAPS = 20
 DEFAULT_STATE_AGE = 0.02  # [s] state-gap threshold without a config
@@ -84,6 +96,8 @@ class InspectReport:
     unreadable or damaged."""
 
     log: str
+    storage: str = ""
+    reader: str = ""
     files: list[dict[str, Any]] = field(default_factory=list)
     log_time: dict[str, Any] = field(default_factory=dict)
     topics: list[dict[str, Any]] = field(default_factory=list)
@@ -103,13 +117,14 @@ class InspectReport:
 
 
 class _Inspector:
-    def __init__(self, files: list[McapFile], cfg: CellConfig | None) -> None:
+    def __init__(self, files: list[LogFile], cfg: CellConfig | None) -> None:
         self.files, self.cfg = files, cfg
-        self.dec = Decoders([str(f.path) for f in files])
+        self.dec = Decoders([str(f.path) for f in files], cfg.topics.command_joints if cfg else None)
         self.stats: dict[str, TopicStats] = {}
         self.names: dict[str, Counter] = {}
         self.labels: dict[str, Counter] = {}
         self.frames: dict[str, set[str]] = {}
+        self.unlabelled: Counter = Counter()  # clouds without a label field, per topic
         self.points: dict[str, Counter] = {}
         self.static: dict[str, tuple[str, str]] = {}
         self.state_gaps: dict[str, list[tuple[int, int]]] = {}
@@ -156,7 +171,15 @@ class _Inspector:
         name = msg.schema.name if msg.schema else ""
         enc = msg.channel.message_encoding
         topic = msg.channel.topic
-        if (enc, name) in (("cdr", JOINT_STATE), ("json", JSON_JOINT_STATE)):
+        if (enc, name) == ("cdr", FLOAT64_ARRAY) and self.dec.command_joints is None:
+            self.dec.cdr(msg)  # decodable; its joint order comes from [topics] command_joints
+            return msg.log_time
+        if (enc, name) in (
+            ("cdr", JOINT_STATE),
+            ("json", JSON_JOINT_STATE),
+            ("cdr", FLOAT64_ARRAY),
+            ("cdr", JTC_STATE),
+        ):
             js = self.dec.joint(msg, command=True)
             self.names.setdefault(topic, Counter())[js.names] += 1
             self._state_gap(topic, js.stamp_ns)
@@ -169,6 +192,7 @@ class _Inspector:
             pts["points"] += len(finite)
             pts["non_finite"] += int(len(finite) - finite.sum())
             pts["empty_clouds"] += int(len(finite) == 0)
+            self.unlabelled[topic] += cloud.label is None
             if cloud.label is not None:
                 uniq, counts = np.unique(cloud.label[finite], return_counts=True)
                 hist = self.labels.setdefault(topic, Counter())
@@ -196,27 +220,29 @@ class _Inspector:
 
 def inspect_log(paths: Sequence[Path], cfg: CellConfig | None = None) -> InspectReport:
     """Inspect one LOG argument; InputError only when it cannot be opened at all."""
-    name, files = open_files([Path(p) for p in paths])
-    report = InspectReport(log=str(paths[0]))
+    log = open_log([Path(p) for p in paths])
+    files = log.files
+    report = InspectReport(log=str(paths[0]), storage=log.storage, reader=log.reader)
     damage: dict[int, list[Damage]] = {}
     for f in files:
         f.scan_channels()
-        report.files.append(_file_info(f))
+        report.files.extend(_file_info(f, p) for p in getattr(f, "data_files", None) or [f.path])
     ins = _Inspector(files, cfg)
     ins.run(damage)
     _fill(report, ins, files, damage)
     if cfg is not None:
-        report.config = _with_config(paths, cfg, ins, report)
+        report.config = with_config(paths, cfg, ins, report)
     report.exit_status = ExitStatus.INPUT_ERROR if report.problems else ExitStatus.COMPLIANT
     return report
 
 
-def _file_info(f: McapFile) -> dict[str, Any]:
+def _file_info(f: LogFile, path: Path) -> dict[str, Any]:
+    """One data file of `f` (a rosbag2 directory read by rosbags has several)."""
     stats = f.summary.statistics if f.summary else None
     return {
-        "path": str(f.path),
-        "size": f.size,
-        "sha256": sha256_file(f.path),
+        "path": str(path),
+        "size": path.stat().st_size,
+        "sha256": sha256_file(path),
         "indexed": f.indexed,
         "chunks": len(f.summary.chunk_indexes) if f.summary else None,
         "messages": stats.message_count if stats else None,
@@ -226,7 +252,7 @@ def _file_info(f: McapFile) -> dict[str, Any]:
 
 
 def _fill(
-    report: InspectReport, ins: _Inspector, files: list[McapFile], damage: dict[int, list[Damage]]
+    report: InspectReport, ins: _Inspector, files: list[LogFile], damage: dict[int, list[Damage]]
 ) -> None:
     report.topics = [s.as_dict() for s in sorted(ins.stats.values(), key=lambda s: s.topic)]
     if ins.log_range:
@@ -251,82 +277,3 @@ def _fill(
         if f.crc_missing:
             report.notes.append(f"{f.path}: some chunks carry no CRC (corruption undetectable)")
     report.problems.extend(ins.problems)
-
-
-def _with_config(
-    paths: Sequence[Path], cfg: CellConfig, ins: _Inspector, report: InspectReport
-) -> dict[str, Any]:
-    out: dict[str, Any] = {"path": str(cfg.path) if cfg.path else None, "topics": {}}
-    t = cfg.topics
-    for role, topic in (
-        ("joint_states", t.joint_states),
-        ("joint_command", t.joint_command),
-        ("human_cloud", t.human_cloud),
-        ("scaling", t.scaling),
-    ):
-        if topic is None:
-            continue
-        present = topic in ins.stats
-        out["topics"][role] = {"topic": topic, "present": present}
-        if not present:
-            report.problems.append(f"{report.log}: {topic}: configured {role} topic not found in the log")
-    out["labels"] = _label_regions(cfg, ins.labels.get(t.human_cloud, Counter()), report)
-    out["robot"], joints = _robot(cfg, report)
-    if joints is not None and all(v["present"] for v in out["topics"].values()):
-        out["cycles"] = _cycles(paths, cfg, joints, report)
-    return out
-
-
-def _label_regions(cfg: CellConfig, hist: Counter, report: InspectReport) -> dict[str, Any]:
-    out = {}
-    for label, count in sorted(hist.items()):
-        try:
-            idx = cfg.label_region_index(int(label))
-            region = "ignored" if idx is None else cfg.region_names()[idx]
-        except KeyError:
-            region = None
-            report.problems.append(f"{report.log}: {cfg.topics.human_cloud}: unmapped label {label}")
-        out[str(label)] = {"points": count, "region": region}
-    return out
-
-
-def _robot(cfg: CellConfig, report: InspectReport) -> tuple[dict[str, Any] | None, tuple | None]:
-    try:
-        from ..robot import RobotModel  # written by the robot layer; imported lazily
-    except ImportError as exc:
-        report.notes.append(f"robot model unavailable ({exc}); segments and cycles not inspected")
-        return None, None
-    try:
-        model = RobotModel.from_config(cfg)
-        summary = model.summary()
-    except SsmcheckError as exc:
-        report.problems.append(exc.one_line())
-        return None, None
-    return summary, (list(model.joint_names), list(model.continuous), model.base_frame)
-
-
-def _cycles(paths: Sequence[Path], cfg: CellConfig, joints: tuple, report: InspectReport) -> dict[str, Any]:
-    from .recording import open_recording
-
-    names, continuous, base = joints
-    reasons: Counter = Counter()
-    n = 0
-    try:
-        rec = open_recording(paths, cfg, names, continuous, base_frame=base)
-        for c in rec.cycles():
-            n += 1
-            if c.reason:
-                reasons[c.reason.split(":")[0]] += 1
-    except InputError as exc:
-        report.problems.append(exc.one_line())
-        return {"error": exc.one_line()}
-    info = rec.info
-    report.notes.extend(info.notes)
-    return {
-        "cycles": n,
-        "unverifiable": sum(reasons.values()),
-        "reasons": dict(reasons),
-        "velocity_source": info.velocity_source,
-        "has_measured_velocity": info.has_measured_velocity,
-        "gaps": [{"start_ns": g.start_ns, "end_ns": g.end_ns, "reason": g.reason} for g in info.gaps],
-    }

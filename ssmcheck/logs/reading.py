@@ -15,11 +15,12 @@ from ..config import CellConfig
 from ..errors import SsmcheckError
 from .assembler import CycleAssembler, Sample
 from .decode import Decoders, StaticTransform
-from .frames import FrameTree
+from .frames import FrameTree, urdf_frames
 from .normalise import CloudProcessor, JointMapper
 from .plausibility import StateGate
 from .pointcloud import decode_cloud
-from .source import Damage, RawMessage, merged_messages
+from .source import Damage, McapFile, RawMessage
+from .storage import merged_messages
 from .types import Cycle, Interval
 from .windowing import WindowReport, window_messages
 
@@ -45,7 +46,7 @@ class MessagePass:
 
     def __init__(self, rec: Recording) -> None:
         self.rec, self.cfg, self.info = rec, rec.cfg, rec.info
-        self.dec = Decoders(rec._file_names)
+        self.dec = Decoders(rec._file_names, self.cfg.topics.command_joints)
         t = self.cfg.topics
         self.roles = roles(self.cfg)
         self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states)
@@ -107,6 +108,7 @@ class MessagePass:
         self.counting = lo is None
         marks = (len(self.asm.gaps), self.asm.out_of_order)
         f = self.rec.files[0]
+        assert isinstance(f, McapFile)  # windowable()
         for msg in window_messages(f, list(self.roles), self.damage.setdefault(f.index, []), start):
             if not self.counting and msg.log_time >= lo:  # type: ignore[operator]
                 marks = self._open_window(rep)
@@ -169,6 +171,8 @@ class MessagePass:
 
     def _frame_tree(self) -> FrameTree:
         tree = FrameTree()
+        for t in urdf_frames(self.cfg, self.rec.base_frame):  # /tf_static and [cloud] may override
+            tree.add(t, "URDF")
         if any(ch.topic == TF_STATIC for f in self.rec.files for ch in f.channels.values()):
             for msg in merged_messages(self.rec.files, [TF_STATIC], {}):
                 for t in self.dec.transforms(msg):

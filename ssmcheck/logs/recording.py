@@ -11,7 +11,8 @@ from ..errors import InputError
 from .decode import check_role
 from .plausibility import JointLimits
 from .reading import TF_STATIC, MessagePass, roles
-from .source import McapFile, open_files, sha256_file
+from .source import sha256_file
+from .storage import LogFile, open_log
 from .types import Cycle, FileInfo, RecordingInfo
 from .windowing import Window, WindowReport, window_margin_ns
 
@@ -22,7 +23,7 @@ class Recording:
 
     info: RecordingInfo
     cfg: CellConfig
-    files: list[McapFile]
+    files: list[LogFile]
     joint_names: list[str]
     continuous: list[bool]
     base_frame: str | None = None
@@ -30,6 +31,7 @@ class Recording:
     window: Window | None = None
     margin_ns: int | None = None
     window_report: WindowReport | None = None
+    data_files: list[Path] = field(default_factory=list)  # the input files, hashed
     limits: JointLimits | None = None  # the model's joint limits for the motion plausibility checks
 
     def cycles(self) -> Iterator[Cycle]:
@@ -49,7 +51,7 @@ class Recording:
     def hash_files(self) -> None:
         """Record every file's size and SHA-256 in info.files (once; see hash_files= of open_recording)."""
         if not self.info.files:
-            self.info.files = [FileInfo(f.path, f.size, sha256_file(f.path)) for f in self.files]
+            self.info.files = [FileInfo(p, p.stat().st_size, sha256_file(p)) for p in self.data_files]
 
     def windowable(self) -> bool:
         """True when windows can be read: one undamaged MCAP file with chunk indexes and statistics."""
@@ -102,22 +104,23 @@ def open_recording(
     """
     if len(joint_names) != len(continuous):
         raise ValueError("joint_names and continuous differ in length")
-    name, files = open_files([Path(p) for p in paths])
-    info = RecordingInfo(name=name)
+    log = open_log([Path(p) for p in paths])
+    info = RecordingInfo(name=log.name, storage=log.storage, reader=log.reader)
     rec = Recording(
         info,
         cfg,
-        files,
+        log.files,
         list(joint_names),
         list(continuous),
         cfg.robot.base_frame or base_frame,
-        [str(f.path) for f in files],
+        [str(f.path) for f in log.files],
         limits=limits,
+        data_files=log.data_files,
     )
-    for f in files:
+    for f in log.files:
         f.scan_channels()
-        if hash_files:
-            info.files.append(FileInfo(f.path, f.size, sha256_file(f.path)))
+    if hash_files:
+        rec.hash_files()
     _check_topics(rec, str(paths[0]))
     if window is not None:
         if not rec.windowable():
@@ -140,9 +143,7 @@ def _check_topics(rec: Recording, log: str) -> None:
             present[ch.topic] = present.get(ch.topic, 0) + 1
             role = topic_roles.get(ch.topic)
             if role is not None:
-                check_role(
-                    "joint" if role == "command" else role, ch, f.schemas.get(ch.schema_id), str(f.path)
-                )
+                check_role(role, ch, f.schemas.get(ch.schema_id), str(f.path))
             elif ch.topic == TF_STATIC:
                 check_role("tf", ch, f.schemas.get(ch.schema_id), str(f.path))
     for topic in topic_roles:

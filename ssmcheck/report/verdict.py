@@ -238,6 +238,18 @@ def productivity(result: RecordingResult) -> dict[str, Any] | None:
     }
 
 
+def cloud_assumptions(cfg: Any) -> list[str]:
+    """The assumption [cloud] unlabelled makes, in plain words (none when not configured)."""
+    name = getattr(cfg, "cloud_unlabelled", None)
+    if not name:
+        return []
+    region = cfg.strictest_region() if name == "strictest" else name
+    return [
+        f"clouds without a label field: every point taken as body region {region!r} "
+        f"([cloud] unlabelled = {name!r})"
+    ]
+
+
 def recording_verdict(result: RecordingResult) -> dict[str, Any]:
     """The verdict of one recording (one entry of `recordings`)."""
     status = recording_exit_status(result)
@@ -249,7 +261,11 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "config_sha256": cfg.sha256(),
         "config_path": str(cfg.path) if cfg.path else None,
         "model": {"sha256": str(result.model_sha256), "summary": jsonable(dict(result.model_summary or {}))},
-        "velocity_source": str(info.velocity_source),
+        "storage": str(info.storage),
+        "reader": str(info.reader),
+        # without a command topic only the measured velocity can have been checked, even when
+        # the recording failed before it was read
+        "velocity_source": str(info.velocity_source) if cfg.topics.joint_command else "measured",
         "measured_velocity_checked": bool(info.has_measured_velocity),
         "scaling_topic": bool(info.has_scaling),
         "first_stamp_ns": _int(info.first_ns),
@@ -263,7 +279,7 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "productivity": productivity(result),
         "damage": [str(d) for d in info.damage],
         "notes": [str(n) for n in info.notes],
-        "assumptions": [str(a) for a in result.assumptions],
+        "assumptions": [str(a) for a in [*result.assumptions, *cloud_assumptions(cfg)]],
         "error": str(result.error) if result.error else None,
         "verdict": VERDICT_TEXT[status],
         "exit_status": int(status),
