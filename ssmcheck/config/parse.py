@@ -8,12 +8,21 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..criterion.regions import CONTACT_MODES
+from ..criterion.regions import CONTACT_MODES, BodyRegion
 from ..errors import ConfigError
 from .files import read_input_file
 from .labels import parse_labels, parse_regions
 from .reader import Reader
-from .types import BUILTIN_ROBOTS, CellConfig, FixedTransform, Payload, RobotConfig, SafetyConfig, Topics
+from .types import (
+    BUILTIN_ROBOTS,
+    STRICTEST,
+    CellConfig,
+    FixedTransform,
+    Payload,
+    RobotConfig,
+    SafetyConfig,
+    Topics,
+)
 
 
 def load_config(path: str | Path) -> CellConfig:
@@ -43,6 +52,7 @@ def parse_config(data: Mapping[str, Any], path: Path | None = None) -> CellConfi
     regions = parse_regions(root.sub("body_regions"))
     labels, ignore = parse_labels(root.sub("labels"), regions)
     cloud = _parse_cloud(root.sub("cloud"))
+    unlabelled = _parse_unlabelled(root.sub("cloud"), regions)
     return CellConfig(
         path=path,
         robot=robot,
@@ -52,6 +62,7 @@ def parse_config(data: Mapping[str, Any], path: Path | None = None) -> CellConfi
         ignore_labels=ignore,
         regions=regions,
         cloud_transform=cloud,
+        cloud_unlabelled=unlabelled,
         raw=dict(data),
     )
 
@@ -68,6 +79,7 @@ def _parse_robot(r: Reader, base: Path) -> RobotConfig:
             "tool_frame",
             "armature",
             "payload",
+            "package_paths",
             "assume_massless",
         }
     )
@@ -118,6 +130,7 @@ def _parse_robot(r: Reader, base: Path) -> RobotConfig:
         armature=armature,
         payload=payload,
         assume_massless=tuple(dict.fromkeys(massless)),
+        package_paths={k: (base / v).resolve() for k, v in _string_map(r, "package_paths").items()},
     )
 
 
@@ -132,9 +145,15 @@ def _string_map(r: Reader, key: str) -> dict[str, str]:
 
 
 def _parse_topics(r: Reader) -> Topics:
-    r.check_keys({"joint_states", "joint_command", "human_cloud", "scaling"})
+    r.check_keys({"joint_states", "joint_command", "human_cloud", "scaling", "command_joints"})
     _one_role_per_topic(r, ("joint_states", "joint_command", "human_cloud", "scaling"))
+    names = r.table.get("command_joints")
+    if names is not None and (
+        not isinstance(names, list) or not names or not all(isinstance(n, str) and n for n in names)
+    ):
+        raise r.fail("command_joints", f"expected a non-empty list of joint names, got {names!r}")
     return Topics(
+        command_joints=tuple(names) if names is not None else None,
         joint_states=r.required_string("joint_states"),
         human_cloud=r.required_string("human_cloud"),
         joint_command=r.string("joint_command"),
@@ -213,7 +232,7 @@ def _parse_safety(r: Reader) -> SafetyConfig:
 
 
 def _parse_cloud(r: Reader) -> FixedTransform | None:
-    r.check_keys({"transform"})
+    r.check_keys({"transform", "unlabelled"})
     if "transform" not in r.table:
         return None
     t = r.sub("transform")
@@ -228,3 +247,11 @@ def _parse_cloud(r: Reader) -> FixedTransform | None:
         translation=(p[0], p[1], p[2]),
         rotation_xyzw=(q[0], q[1], q[2], q[3]),
     )
+
+
+def _parse_unlabelled(r: Reader, regions: Mapping[str, BodyRegion]) -> str | None:
+    """[cloud] unlabelled: a region name or "strictest" (every point of a label-less cloud)."""
+    value = r.string("unlabelled")
+    if value is not None and value != STRICTEST and value not in regions:
+        raise r.fail("unlabelled", f"unknown body region {value!r} (a region name or {STRICTEST!r})")
+    return value

@@ -42,6 +42,7 @@ class RobotConfig:
     payload: Payload | None
     #: links allowed to carry no mass (CONTRACT §3), stated as an assumption in the verdict
     assume_massless: tuple[str, ...] = ()
+    package_paths: Mapping[str, Path] = field(default_factory=dict)  # ROS package -> directory
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,7 @@ class Topics:
     human_cloud: str
     joint_command: str | None = None
     scaling: str | None = None
+    command_joints: tuple[str, ...] | None = None  # joint order of a Float64MultiArray command
 
 
 @dataclass(frozen=True)
@@ -99,6 +101,7 @@ class CellConfig:
     ignore_labels: frozenset[int]
     regions: Mapping[str, BodyRegion]
     cloud_transform: FixedTransform | None = None
+    cloud_unlabelled: str | None = None  # [cloud] unlabelled: region (or "strictest") of label-less clouds
     raw: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
     @property
@@ -153,6 +156,11 @@ class CellConfig:
                 "tool_frame": self.robot.tool_frame,
                 "armature": list(self.robot.armature) if self.robot.armature else None,
                 "assume_massless": list(self.robot.assume_massless),
+                **(
+                    {"package_paths": {k: str(v) for k, v in self.robot.package_paths.items()}}
+                    if self.robot.package_paths
+                    else {}
+                ),
                 "payload": (
                     {
                         "frame": self.robot.payload.frame,
@@ -168,6 +176,9 @@ class CellConfig:
                 "joint_command": self.topics.joint_command,
                 "human_cloud": self.topics.human_cloud,
                 "scaling": self.topics.scaling,
+                **(
+                    {"command_joints": list(self.topics.command_joints)} if self.topics.command_joints else {}
+                ),
             },
             "safety": {
                 "stopping_time": self.safety.stopping_time,
@@ -200,6 +211,7 @@ class CellConfig:
                 if self.cloud_transform
                 else None
             ),
+            **({"cloud_unlabelled": self.cloud_unlabelled} if self.cloud_unlabelled else {}),
         }
 
     def sha256(self) -> str:

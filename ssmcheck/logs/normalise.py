@@ -16,7 +16,7 @@ from ..errors import InputError
 from .assembler import PendingCloud, Sample
 from .decode import JointSample
 from .frames import FrameTree
-from .pointcloud import CloudData
+from .pointcloud import CloudData, unlabelled_region
 
 #: labels below this go through CloudProcessor's lookup table [entries]
 LABEL_LUT_SIZE = 1 << 16
@@ -68,8 +68,15 @@ class JointMapper:
                 where=self.topic,
             )
         extra = [n for n in names if self.joint_map.get(n, n) not in set(self.model)]
-        if extra:
-            self.notes.append(f"{self.topic}: log joints not in the model ignored: {', '.join(extra)}")
+        held = [n for n in extra if self.joint_map.get(n, n) in self.fixed]
+        other = [n for n in extra if n not in held]
+        if held:
+            self.notes.append(f"{self.topic}: logged joints held by [robot] fixed_joints: {', '.join(held)}")
+        if other:
+            self.notes.append(
+                f"{self.topic}: logged joints not among the model's moving joints ignored "
+                f"(mimic followers or joints the model lacks): {', '.join(other)}"
+            )
         self._cache[names] = (idx, fixed, idx < 0)
         return self._cache[names]
 
@@ -166,16 +173,16 @@ class CloudProcessor:
 
     def process(self, cloud: CloudData, log_time: int, file: str) -> PendingCloud:
         """Finite points with a region (ignored labels dropped), in the base frame [m]."""
-        if cloud.label is None:
-            raise InputError("point cloud has no 'label' field", file=file, where=self.topic)
+        unlabelled = None if cloud.label is not None else unlabelled_region(self.cfg, file, self.topic)
         m = self.transform(cloud.frame_id, file)
-        xyz, label = cloud.xyz, cloud.label
+        xyz = cloud.xyz
+        label = cloud.label if cloud.label is not None else np.zeros(len(xyz), dtype=np.int64)
         n_raw = len(xyz)
         finite = np.isfinite(xyz).all(axis=1)
         n_finite = int(np.count_nonzero(finite))
         if n_finite < n_raw:
             xyz, label = xyz[finite], label[finite]
-        regions = self.regions(label, file)
+        regions = self.regions(label, file) if unlabelled is None else np.full(len(label), unlabelled)
         keep = regions >= 0
         if not keep.all():
             xyz, regions = xyz[keep], regions[keep]
