@@ -39,6 +39,12 @@ def assumptions(cfg: CellConfig, model: RobotModel, info: RecordingInfo) -> list
         "human points are taken as static during T_s; link thickness is not modelled; "
         "ISO/TS 15066 force limits only (no pressure limits)"
     )
+    if s.velocity_from_positions:
+        out.append(
+            "velocity_from_positions = true: the measured joint velocity checked is the central "
+            "difference of the logged positions, not the published velocity"
+        )
+    out += [excess.text(joint) for joint, excess in info.limit_excesses.items()]
     if any(v == "strictest" for v in cfg.labels.values()):
         out.append(f"label(s) mapped to 'strictest' use region {cfg.strictest_region()}")
     return list(dict.fromkeys(out))

@@ -79,6 +79,36 @@ class JointLimits:
         )
 
 
+@dataclass(frozen=True)
+class LimitExcess:
+    """The largest excess of one joint beyond its URDF limit [rad or m], where it happened."""
+
+    excess: float
+    value: float
+    limit: float
+    stamp_ns: int
+    unit: str
+
+    def text(self, joint: str) -> str:
+        """The verdict's assumption line for this excess."""
+        return (
+            f"joint {joint} lies outside its URDF limit by up to {self.excess:.4g} {self.unit} "
+            f"(value {self.value:.6g} {self.unit}, limit {self.limit:.6g} {self.unit}, at stamp "
+            f"{self.stamp_ns / 1e9:.9f} s): positions beyond the limits taken as measured"
+        )
+
+
+def merge_excesses(parts: Sequence[Mapping[str, LimitExcess]]) -> dict[str, LimitExcess]:
+    """Per joint the largest excess over several parts (windows); the earliest on a tie."""
+    out: dict[str, LimitExcess] = {}
+    for part in parts:
+        for joint, e in part.items():
+            best = out.get(joint)
+            if best is None or (e.excess, -e.stamp_ns) > (best.excess, -best.stamp_ns):
+                out[joint] = e
+    return dict(sorted(out.items()))
+
+
 class StateWithVelocity(NamedTuple):
     """A joint-state sample: stamp [ns], positions (n,), velocities (n,) or None."""
 
@@ -191,19 +221,18 @@ class MotionChecker:
                     where=self.topic,
                 )
 
-    def finish(self) -> list[str]:
-        """The small limit excesses seen, one line each, for the verdict's assumptions."""
+    def excesses(self) -> dict[str, LimitExcess]:
+        """The small limit excesses seen, per joint name (the verdict lists them as assumptions)."""
         assert self.limits is not None or not self._excess
-        out = []
+        out = {}
         for k, (excess, value, limit, t) in sorted(self._excess.items()):
             unit = "m" if self.limits and self.limits.prismatic[k] else "rad"
-            name = self.names[k]
-            out.append(
-                f"joint {name} lies outside its URDF limit by up to {excess:.4g} {unit} "
-                f"(value {value:.6g} {unit}, limit {limit:.6g} {unit}, at {self._when(t)}): "
-                "positions beyond the limits taken as measured"
-            )
+            out[self.names[k]] = LimitExcess(excess, value, limit, t, unit)
         return out
+
+    def finish(self) -> list[str]:
+        """The small limit excesses seen, one line each, for the verdict's assumptions."""
+        return [e.text(joint) for joint, e in self.excesses().items()]
 
     # ------------------------------------------------------------------ checks
     def _check_limits(self, stamp_ns: int, q: np.ndarray, file: str | None) -> None:
@@ -211,7 +240,8 @@ class MotionChecker:
         assert lim is not None
         with np.errstate(invalid="ignore"):
             below, above = lim.lower - q, q - lim.upper
-        excess = np.fmax(np.fmax(below, above), 0.0)
+        # a non-finite position is no limit excess: the cycles there are unverifiable instead
+        excess = np.where(np.isfinite(q), np.fmax(np.fmax(below, above), 0.0), 0.0)
         for k in np.nonzero(excess > NEGLIGIBLE)[0]:
             limit = float(lim.lower[k] if below[k] > 0 else lim.upper[k])
             gross = GROSS_EXCESS_M if lim.prismatic[k] else GROSS_EXCESS_RAD
@@ -336,11 +366,6 @@ class StateGate:
     def finish(self) -> list[StateWithVelocity]:
         return self.from_positions.finish() if self.from_positions is not None else []
 
-    def notes(self) -> list[str]:
-        out = self.checker.finish()
-        if self.from_positions is not None:
-            out.append(
-                "velocity_from_positions = true: the measured joint velocity checked is the central "
-                "difference of the logged positions, not the published velocity"
-            )
-        return out
+    def excesses(self) -> dict[str, LimitExcess]:
+        """The small joint-limit excesses seen (assumptions of the verdict), per joint."""
+        return self.checker.excesses()

@@ -151,7 +151,8 @@ class MessagePass:
         rep.gaps = list(self.asm.gaps[marks[0] :])
         rep.out_of_order = self.asm.out_of_order - marks[1]
         rep.dropped, rep.last_emitted = self.dropped, self.asm.last_emitted
-        rep.notes = [self.states.notes, self.commands.notes, self.clouds.notes, tree.notes, self.gate.notes()]
+        rep.notes = [self.states.notes, self.commands.notes, self.clouds.notes, tree.notes]
+        rep.limit_excesses = self.gate.excesses()
         rep.crc_missing = any(f.crc_missing for f in self.rec.files)
         rep.damage = [
             f"{f.path}: {d.text}"
@@ -239,7 +240,7 @@ class MessagePass:
         gaps += self._damage_gaps()
         info.gaps = sorted(gaps, key=lambda g: (g.start_ns, g.end_ns))
         notes = self.states.notes + self.commands.notes + self.clouds.notes + tree.notes
-        notes += self.gate.notes()  # limit excesses, velocity_from_positions
+        info.limit_excesses = self.gate.excesses()
         if self.dropped:
             notes.append(f"{self.dropped} cloud points dropped (non-finite or ignored labels)")
         if self.asm.out_of_order:

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .plausibility import LimitExcess
+
 
 @dataclass(frozen=True)
 class FileInfo:
@@ -73,6 +75,8 @@ class RecordingInfo:
     damage: list[str] = field(default_factory=list)
     gaps: list[Interval] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    #: joint -> its largest excess beyond the URDF limits (the verdict lists them as assumptions)
+    limit_excesses: dict[str, LimitExcess] = field(default_factory=dict)
     topics: dict[str, dict] = field(default_factory=dict)
     storage: str = ""  # e.g. "rosbag2 sqlite3", "rosbag1", "mcap" (logs/storage.py)
     reader: str = ""  # the reader of that storage, e.g. "rosbags 0.11.9"

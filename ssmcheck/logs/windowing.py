@@ -17,6 +17,7 @@ from mcap.records import ChunkIndex
 
 from ..config import CellConfig
 from .assembler import REORDER_WINDOW_NS, edge_gaps
+from .plausibility import LimitExcess, merge_excesses
 from .source import Damage, McapFile, RawMessage, _chunk_may_hold
 from .types import Interval, RecordingInfo
 
@@ -62,6 +63,7 @@ class WindowReport:
     out_of_order: int = 0
     dropped: int = 0
     notes: list[list[str]] = field(default_factory=list)
+    limit_excesses: dict[str, LimitExcess] = field(default_factory=dict)
     crc_missing: bool = False
     damage: list[str] = field(default_factory=list)
 
@@ -98,6 +100,7 @@ def merge_windows(rec: Recording, reports: Sequence[WindowReport]) -> RecordingI
     if any(r.crc_missing for r in reports):
         notes.append("some chunks carry no CRC: corruption there cannot be detected")
     info.notes = list(dict.fromkeys(notes))
+    info.limit_excesses = merge_excesses([r.limit_excesses for r in reports])
     info.damage = list(dict.fromkeys(d for r in reports for d in r.damage))
     return info
 

@@ -51,3 +51,33 @@ def test_tool_metric_by_hand():
 def test_violation_tolerance():
     assert not is_violation(1.0 + 1e-10) and is_violation(1.0 + 1e-8) and is_violation(float("inf"))
     assert not is_violation(float("nan"))
+
+
+def test_assumptions_state_velocity_from_positions_and_each_limit_excess():
+    from types import SimpleNamespace
+
+    from ssmcheck.audit.assumptions import assumptions
+    from ssmcheck.config import parse_config
+    from ssmcheck.logs.plausibility import LimitExcess
+    from ssmcheck.logs.types import RecordingInfo
+
+    data = {
+        "robot": {"builtin": "panda"},
+        "topics": {"joint_states": "/js", "human_cloud": "/pc"},
+        "safety": {"stopping_time": 0.25, "velocity_from_positions": True},
+        "labels": {"0": "hand"},
+    }
+    info = RecordingInfo(name="x")
+    info.limit_excesses = {
+        "panda_joint4": LimitExcess(0.05, -0.02, -0.0698, 1_700_000_000_500_000_000, "rad")
+    }
+    lines = assumptions(parse_config(data), SimpleNamespace(assumptions=[]), info)  # type: ignore[arg-type]
+    assert any("central difference of the logged positions" in a for a in lines)
+    (excess,) = [a for a in lines if "outside its URDF limit" in a]
+    assert excess.startswith("joint panda_joint4 lies outside its URDF limit by up to 0.05 rad")
+    assert "at stamp 1700000000.500000000 s" in excess
+    no_vfp = parse_config({**data, "safety": {"stopping_time": 0.25}})
+    assert not any(
+        "central difference" in a
+        for a in assumptions(no_vfp, SimpleNamespace(assumptions=[]), RecordingInfo(name="x"))
+    )  # type: ignore[arg-type]

@@ -114,7 +114,7 @@ def test_small_limit_excesses_are_listed_gross_ones_are_errors_with_a_degrees_hi
     c.add(T0, np.array([2.03, 0.0]), None)
     c.add(T0 + 1_000_000, np.array([2.05, -1.01]), None)
     c.add(T0 + 2_000_000, np.array([2.04, 0.0]), None)
-    lines = c.finish()
+    lines = c.finish()  # one line per joint, by name
     assert len(lines) == 2
     assert lines[0].startswith(
         "joint j1 lies outside its URDF limit by up to 0.05 rad (value 2.05 rad, limit 2 rad"
@@ -179,7 +179,7 @@ def test_gate_with_velocity_from_positions_skips_the_check_and_says_so():
         out += gate.add(int(s), a, b, (list(NAMES), a))
     out += gate.finish()
     assert len(out) == len(stamps) and abs(out[100].qd[0] - 2.4 * math.cos(0.2)) < 1e-4
-    assert any("central difference" in n for n in gate.notes())
+    assert gate.excesses() == {}  # the verdict's assumption line comes from the audit (tests/audit)
 
 
 @settings(max_examples=60, deadline=None)
