@@ -1,6 +1,26 @@
-"""The combined SSM+PFL criterion: pure numpy, no robot model inside."""
+"""The criterion (CONTRACT §4): rules, the distance budget, the exact engine; pure numpy/numba.
 
-from .engine import delta_from_utilisation, evaluate_cycle
-from .types import CycleEvaluation, HumanPoints, RobotState
+Owns: the rule sets (rules.py), the evaluation of one cycle (evaluate.py -> engine.py for the
+paper's criterion, budget_cycle.py for budgets and the iso15066 rules), the allowed-speed curves
+(limits.py) and the ISO/TS 15066 body-region table (regions.py). May import numpy, numba and
+ssmcheck.errors only: no pinocchio, nothing from audit, logs, robot, report or cli.
+"""
 
-__all__ = ["evaluate_cycle", "delta_from_utilisation", "CycleEvaluation", "HumanPoints", "RobotState"]
+from .engine import delta_from_utilisation
+from .evaluate import evaluate_cycle
+from .rules import RULES, RuleParams, SafetyRule, parse_rule
+from .types import BindingPair, CycleEvaluation, HumanPoints, NonFiniteError, RobotState
+
+__all__ = [
+    "evaluate_cycle",
+    "delta_from_utilisation",
+    "BindingPair",
+    "CycleEvaluation",
+    "HumanPoints",
+    "NonFiniteError",
+    "RobotState",
+    "RULES",
+    "RuleParams",
+    "SafetyRule",
+    "parse_rule",
+]

@@ -54,7 +54,7 @@ def round_up(u: float) -> float:
     return u
 
 
-def evaluate_cycle(
+def evaluate_paper(
     state: RobotState,
     qd: np.ndarray,
     humans: HumanPoints,
@@ -63,7 +63,8 @@ def evaluate_cycle(
     *,
     cull: bool = True,
 ) -> CycleEvaluation:
-    """Evaluate one cycle: utilisation, exact delta, binding pair, SSM-alone and PFL-alone deltas.
+    """The paper's criterion (lucci2020, no budget) on one cycle: utilisation, exact delta,
+    binding pair, SSM-alone and PFL-alone deltas. evaluate.evaluate_cycle is the public entry.
 
     stopping_time T_s [s] > 0; d_min [m] >= 0; qd (n,) the checked joint velocity [rad/s].
     With cull=False every approaching pair is maximised exactly (same result, slower).

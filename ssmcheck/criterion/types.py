@@ -5,6 +5,46 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
+
+
+class NonFiniteError(FloatingPointError):
+    """A non-finite input or intermediate: the cycle is unverifiable (never ok)."""
+
+
+@dataclass(frozen=True)
+class BindingPair:
+    """What the criterion computed at the binding pair (CONTRACT §4), every term by name.
+
+    segment, point: indices; s_star in [0, 1]; kind: "combined" (the rule's bound on the approach
+    speed) or "close-range" (pure PFL on the full point speed, raw d < d_min).
+    distance: raw d(s*) [m] (binding_distance); d_eff: d - budget, signed [m]; radius [m].
+    approach_speed v [m/s]; allowed_speed [m/s] = ssm_term + pfl_term.
+    ssm_term: max(d_eff, 0) / T_ssm [m/s]; pfl_term: C sqrt(m_R^-1 + m_H^-1) [m/s] (v_pfl; 0
+    when the rule has no PFL part). region_constant C [sqrt(N m)], mr_inv m_R^-1 [1/kg] of the
+    direction used (n, or u = w/|w| at close range), mh_inv m_H^-1 [1/kg].
+    S_h = v_h (T_r + T_s), S_r = v_r T_r, S_s = k v_r T_s [m] (v_r = approach_speed).
+    human_speed v_h [m/s] in force at the pair.
+    """
+
+    segment: int
+    point: int
+    s_star: float
+    kind: str
+    distance: float
+    d_eff: float
+    radius: float
+    approach_speed: float
+    allowed_speed: float
+    ssm_term: float
+    pfl_term: float
+    region_constant: float
+    mr_inv: float
+    mh_inv: float
+    human_speed: float
+    S_h: float
+    S_r: float
+    S_s: float
 
 
 @dataclass(frozen=True)
@@ -14,16 +54,19 @@ class RobotState:
     r_a, r_b: (S, 3) segment end positions in the base frame [m].
     J_a, J_b: (S, 3, n) positional Jacobians of those points, base-frame axes [m/rad or m/m].
     B_inv: (n, n) inverse joint-space inertia B(q)^-1, symmetric positive definite.
+    radius: (S,) capsule radius of each segment [m], or None (beams: radius 0).
     """
 
-    r_a: np.ndarray
-    r_b: np.ndarray
-    J_a: np.ndarray
-    J_b: np.ndarray
-    B_inv: np.ndarray
+    r_a: NDArray[np.float64]
+    r_b: NDArray[np.float64]
+    J_a: NDArray[np.float64]
+    J_b: NDArray[np.float64]
+    B_inv: NDArray[np.float64]
+    radius: NDArray[np.float64] | None = None
 
     @property
     def n_segments(self) -> int:
+        """S, the number of segments."""
         return int(self.r_a.shape[0])
 
 
@@ -36,13 +79,14 @@ class HumanPoints:
     region: (P,) int region index (into the cell's region_names()).
     """
 
-    points: np.ndarray
-    C: np.ndarray
-    mh_inv: np.ndarray
-    region: np.ndarray
+    points: NDArray[np.float64]
+    C: NDArray[np.float64]
+    mh_inv: NDArray[np.float64]
+    region: NDArray[np.int64]
 
     @property
     def n_points(self) -> int:
+        """P, the number of points."""
         return int(self.points.shape[0])
 
 
@@ -59,6 +103,8 @@ class CycleEvaluation:
     *_ssm / *_pfl: the same under SSM alone and PFL alone.
     close_range: the binding pair was checked as a close-range pair (d < d_min).
     n_fallback: pairs for which the exact path fell back to the bracketing method.
+    binding: every term at the binding pair (None when nothing approaches).
+    rule: the rule's tag, e.g. "lucci2020@1".
     """
 
     utilisation: float
@@ -76,3 +122,5 @@ class CycleEvaluation:
     delta_pfl: float
     close_range: bool = False
     n_fallback: int = 0
+    binding: BindingPair | None = None
+    rule: str = "lucci2020@1"

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from ssmcheck.criterion import HumanPoints, RobotState, _kernel, evaluate_cycle
+from ssmcheck.criterion import HumanPoints, NonFiniteError, RobotState, _kernel, evaluate_cycle
 from ssmcheck.criterion.regions import ISO_TS_15066_TABLE, region_constant
 
 from .reference import random_inverse_inertia, random_rigid_segment, reference_cycle
@@ -236,8 +236,8 @@ def test_non_rigid_segment_rejected_by_both(use_kernel):
             evaluate_cycle(bent, rng.normal(size=N_JOINTS), h, 0.25, 0.05)
 
 
-def test_non_finite_inputs_follow_the_numpy_path(use_kernel):
-    """A NaN point (the log layer drops them; the engine must still not differ by kernel)."""
+def test_non_finite_inputs_are_unverifiable_on_both_kernels(use_kernel):
+    """A NaN point (the log layer drops them): never ok on either kernel, NonFiniteError."""
     rng = np.random.default_rng(10)
     state, _ = random_state(rng, 2)
     h = random_humans(rng, 8, False)
@@ -245,13 +245,10 @@ def test_non_finite_inputs_follow_the_numpy_path(use_kernel):
     pts[2, 1] = np.nan
     h = HumanPoints(pts, h.C, h.mh_inv, h.region)
     qd = rng.normal(size=N_JOINTS)
-    with np.errstate(all="ignore"):
-        use_kernel("numpy")
-        a = evaluate_cycle(state, qd, h, 0.25, 0.05)
-        use_kernel("numba")
-        b = evaluate_cycle(state, qd, h, 0.25, 0.05)
-    for name in ("utilisation", "delta", "min_distance", "segment", "point"):
-        assert _close(float(getattr(a, name)), float(getattr(b, name))), name
+    for kernel in ("numpy", "numba"):
+        use_kernel(kernel)
+        with pytest.raises(NonFiniteError, match="non-finite input points"):
+            evaluate_cycle(state, qd, h, 0.25, 0.05)
 
 
 def test_unusable_numba_falls_back_to_numpy(monkeypatch):
