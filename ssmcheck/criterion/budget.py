@@ -97,7 +97,10 @@ def maximize_budget_pairs(
     ratio, _, _ = budget_ratio(seg, si, e0, C, mh, s_all, T, None, budget)
     if near_cand:
         s_near = np.concatenate(near_cand, axis=1)
-        b_near = np.broadcast_to(budget.near[:, None], s_near.shape)
+        _, _, D_near = budget_ratio(seg, si, e0, C, mh, s_near, T, None, budget)
+        # the near budget only where the level point is one (d = split up to rounding)
+        on_level = D_near <= (budget.split * budget.split) * (1.0 + 1e-9)
+        b_near = np.where(on_level, budget.near[:, None], budget.at(D_near))
         r_near, _, _ = budget_ratio(seg, si, e0, C, mh, s_near, T, b_near, budget)
         s_all = np.concatenate([s_all, s_near], axis=1)
         ratio = np.concatenate([ratio, r_near], axis=1)

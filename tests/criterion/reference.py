@@ -330,3 +330,66 @@ def cycle_reference(ref: dict, sl: slice = slice(None), P: int = 1) -> dict:
         u_ssm=max(float(np.max(ref["ssm"][sl])), 0.0),
         u_pfl=max(float(np.max(ref["pfl"][sl])), 0.0),
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# The distance budget and the rules (CONTRACT §4), from the definitions: d, n, v, m_R^-1 as in
+# pair_ratio; b = b_near where the raw d <= split, else b_far; d_eff = d - b;
+# allowed = max(d_eff, 0) / T_ssm + C sqrt(m_R^-1(n) + m_H^-1) (C = 0 for iso15066-ssm).
+# ---------------------------------------------------------------------------------------------
+
+
+def budget_pair_ratio(s, r_a, r_b, J_a, J_b, B_inv, qd, p, C, mh, T, b_near, b_far, split, near=None):
+    """v / allowed under a budget at parameters s; near=True/False forces the side of the split."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    r_s = r_a[None] + s[:, None] * (r_b - r_a)[None]
+    J_s = J_a[None] + s[:, None, None] * (J_b - J_a)[None]
+    v_s = J_s @ qd
+    e = p[None] - r_s
+    d = np.linalg.norm(e, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        n = e / d[:, None]
+    v = np.sum(n * v_s, axis=1)
+    Jn = np.einsum("kin,ki->kn", J_s, n)
+    m_inv = np.einsum("kn,nm,km->k", Jn, B_inv, Jn)
+    side = (d <= split) if near is None else np.full(d.shape, near)
+    d_eff = d - np.where(side, b_near, b_far)
+    allowed = np.maximum(d_eff, 0.0) / T + C * np.sqrt(np.maximum(m_inv + mh, 0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(allowed > 0, v / allowed, np.where(v > 0, np.inf, 0.0))
+    return np.where(d > 0, out, np.nan)
+
+
+def distance_level_points(r_a, r_b, p, level) -> list[float]:
+    """s in [0, 1] where |p - r_a - s (r_b - r_a)| = level (the quadratic, solved directly)."""
+    L = r_b - r_a
+    e0 = p - r_a
+    a, b, c = float(L @ L), -2.0 * float(e0 @ L), float(e0 @ e0) - level * level
+    if a == 0 or not math.isfinite(level):
+        return []
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return []
+    roots = [(-b - math.sqrt(disc)) / (2 * a), (-b + math.sqrt(disc)) / (2 * a)]
+    return [x for x in roots if 0.0 <= x <= 1.0]
+
+
+def budget_sampled_max(r_a, r_b, J_a, J_b, B_inv, qd, p, C, mh, T, b_near, b_far, split) -> float:
+    """Sampled max of the budgeted ratio: grid + refinement, plus the points where d = b (the SSM
+    term's kink) and d = split (evaluated on the near side too)."""
+
+    def f(x):
+        return budget_pair_ratio(x, r_a, r_b, J_a, J_b, B_inv, qd, p, C, mh, T, b_near, b_far, split)
+
+    best, _ = sampled_max(f)
+    extra = []
+    for level in (b_near, b_far):
+        extra += distance_level_points(r_a, r_b, p, level)
+    for x in extra:
+        best = max(best, float(np.nan_to_num(f(np.array([x]))[0], nan=-np.inf)))
+    for x in distance_level_points(r_a, r_b, p, split):
+        near = budget_pair_ratio(
+            np.array([x]), r_a, r_b, J_a, J_b, B_inv, qd, p, C, mh, T, b_near, b_far, split, True
+        )
+        best = max(best, float(np.nan_to_num(near[0], nan=-np.inf)))
+    return best
