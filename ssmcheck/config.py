@@ -24,6 +24,7 @@ from .criterion.regions import (
     region_constant,
     region_inverse_mass,
 )
+from .criterion.rules import RULE_KEYS, RuleParams, parse_rule
 from .errors import ConfigError
 
 STRICTEST = "strictest"
@@ -52,6 +53,7 @@ class RobotConfig:
     tool_frame: str | None
     armature: tuple[float, ...] | None
     payload: Payload | None
+    segment_radii: tuple[float, ...] | None = None  # [m] per configured segment (capsules)
 
 
 @dataclass(frozen=True)
@@ -89,6 +91,7 @@ class SafetyConfig:
     max_state_age: float = 0.02
     max_command_age: float = 0.1
     max_cloud_period: float = 0.5
+    rule: RuleParams | None = None  # the rule and its budget (criterion.rules); None: lucci2020
 
 
 @dataclass(frozen=True)
@@ -355,17 +358,26 @@ def _parse_robot(r: _Reader, base: Path) -> RobotConfig:
         raise r.fail("builtin", f"unknown built-in robot {builtin!r} (known: {', '.join(BUILTIN_ROBOTS)})")
     urdf_path = (base / urdf).resolve() if urdf else None
     segments = None
+    radii = None
     if "segments" in r.table:
         raw = r.table["segments"]
         if (
             not isinstance(raw, list)
             or not raw
             or not all(
-                isinstance(s, list) and len(s) == 2 and all(isinstance(f, str) and f for f in s) for s in raw
+                isinstance(s, list)
+                and len(s) in (2, 3)
+                and all(isinstance(f, str) and f for f in s[:2])
+                and (len(s) == 2 or _is_radius(s[2]))
+                for s in raw
             )
         ):
-            raise r.fail("segments", "expected a non-empty list of [frame_a, frame_b] string pairs")
-        segments = tuple((a, b) for a, b in raw)
+            raise r.fail(
+                "segments",
+                "expected a non-empty list of [frame_a, frame_b] or [frame_a, frame_b, radius >= 0]",
+            )
+        segments = tuple((s[0], s[1]) for s in raw)
+        radii = tuple(float(s[2]) if len(s) == 3 else 0.0 for s in raw)
     joint_map = _string_map(r, "joint_map")
     fixed = r.sub("fixed_joints")
     fixed_joints = {k: fixed.number(k) for k in fixed.table}
@@ -391,6 +403,17 @@ def _parse_robot(r: _Reader, base: Path) -> RobotConfig:
         tool_frame=r.string("tool_frame"),
         armature=armature,
         payload=payload,
+        segment_radii=radii,
+    )
+
+
+def _is_radius(value: Any) -> bool:
+    """A capsule radius [m]: a finite number >= 0."""
+    return (
+        not isinstance(value, bool)
+        and isinstance(value, (int, float))
+        and math.isfinite(value)
+        and value >= 0
     )
 
 
@@ -424,6 +447,7 @@ def _parse_safety(r: _Reader) -> SafetyConfig:
             "max_state_age",
             "max_command_age",
             "max_cloud_period",
+            *RULE_KEYS,
         }
     )
     ts = r.number("stopping_time", required=True)
@@ -449,7 +473,8 @@ def _parse_safety(r: _Reader) -> SafetyConfig:
         if v < 0 or (key != "d_min" and v == 0):
             raise r.fail(key, f"must be {'>= 0' if key == 'd_min' else '> 0'}, got {v}")
         values[key] = v
-    return SafetyConfig(stopping_time=ts, contact=contact, force_scale=scale, **values)  # type: ignore[arg-type]
+    rule = parse_rule(r.table, ts, file=r.file, prefix=r.prefix)
+    return SafetyConfig(stopping_time=ts, contact=contact, force_scale=scale, rule=rule, **values)  # type: ignore[arg-type]
 
 
 def _parse_regions(r: _Reader) -> dict[str, BodyRegion]:

@@ -204,7 +204,7 @@ def parse_rule(
     """Validate the rule keys of a [safety] table (RULE_KEYS) into RuleParams; ConfigError."""
 
     def fail(key: str, cause: str) -> ConfigError:
-        return ConfigError(f"configuration error: {cause}", file=file, where=f"{prefix}{key}")
+        return ConfigError(cause, file=file, where=f"{prefix}{key}")
 
     def number(key: str, default: float | None) -> float | None:
         if key not in table:

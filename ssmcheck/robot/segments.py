@@ -23,12 +23,20 @@ N_SAMPLES = 12  # random configurations for the rigidity and mobility checks
 
 @dataclass
 class SegmentSet:
-    """The segments in use, whether they were derived, and notes on what was dropped."""
+    """The segments in use, whether they were derived, and notes on what was dropped.
+
+    radii: capsule radius per segment [m] (CONTRACT §2; derived segments: 0, beams).
+    """
 
     segments: list[tuple[str, str]]
     derived: bool
     tool_frame: str
     notes: list[str] = field(default_factory=list)
+    radii: list[float] = field(default_factory=list)
+
+    def radius_array(self) -> np.ndarray:
+        """(S,) radii [m], zeros where none were configured (for RobotState.radius)."""
+        return np.array(self.radii if self.radii else [0.0] * len(self.segments), dtype=float)
 
 
 class FrameProbe:
@@ -95,7 +103,11 @@ def check_rigid(probe: FrameProbe, a: str, b: str, file: str | None, where: str,
 
 
 def explicit_segments(
-    probe: FrameProbe, segments: tuple[tuple[str, str], ...], tool_frame: str | None, file: str | None
+    probe: FrameProbe,
+    segments: tuple[tuple[str, str], ...],
+    tool_frame: str | None,
+    file: str | None,
+    radii: tuple[float, ...] | None = None,
 ) -> SegmentSet:
     """Validate configured segments; the tool frame defaults to the last segment's frame_b."""
     notes = []
@@ -107,7 +119,7 @@ def explicit_segments(
         length = float(np.linalg.norm(probe.origin_in(a, b)[0]))
         if length < ZERO_LENGTH:
             notes.append(f"segment {a}->{b} has zero length (a point)")
-    return SegmentSet(list(segments), False, tool_frame or segments[-1][1], notes)
+    return SegmentSet(list(segments), False, tool_frame or segments[-1][1], notes, list(radii or ()))
 
 
 def derive_segments(

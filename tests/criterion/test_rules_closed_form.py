@@ -196,7 +196,7 @@ def test_delta_ssm_and_pfl_use_the_terms_alone():
 def test_rule_configuration_errors(bad, fragment):
     with pytest.raises(ConfigError, match=fragment) as info:
         parse_rule(bad, T_S, file="cell.toml")
-    assert "configuration error" in str(info.value) and "cell.toml" in str(info.value)
+    assert str(info.value).startswith("cell.toml: safety.")
 
 
 def test_defaults_are_stated():
