@@ -1,15 +1,20 @@
 """Allowed speed against distance for one body region and a reflected mass (the paper's Fig. 1).
 
 SSM: v <= d / T_s. PFL: v <= C sqrt(m_R^-1 + m_H^-1). Combined: v <= d / T_s + C sqrt(m_R^-1 + m_H^-1).
+rule_curve: the same under any rule with its distance budget (Fig. 1 extended). Plotting is in
+ssmcheck.report.limits_plot.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .regions import BodyRegion, region_constant, region_inverse_mass
+from .rules import RuleParams
 
 
 @dataclass(frozen=True)
@@ -20,10 +25,10 @@ class LimitCurves:
     reflected_mass: float
     stopping_time: float
     contact: str
-    distance: np.ndarray
-    ssm: np.ndarray
-    pfl: np.ndarray
-    combined: np.ndarray
+    distance: NDArray[np.float64]
+    ssm: NDArray[np.float64]
+    pfl: NDArray[np.float64]
+    combined: NDArray[np.float64]
 
     @property
     def pfl_speed(self) -> float:
@@ -43,7 +48,7 @@ def limit_curves(
     *,
     contact: str = "quasi-static",
     force_scale: float = 1.0,
-    distances: np.ndarray | None = None,
+    distances: NDArray[np.float64] | None = None,
 ) -> LimitCurves:
     """Compute the three curves; reflected_mass m_R [kg] > 0, stopping_time T_s [s] > 0."""
     if not reflected_mass > 0:
@@ -59,30 +64,50 @@ def limit_curves(
     )
 
 
-def plot_curves(curves: LimitCurves, path: str) -> None:
-    """Write the Fig. 1-style plot (PNG or SVG by suffix)."""
-    import matplotlib
+@dataclass(frozen=True)
+class RuleCurve:
+    """Allowed approach speed [m/s] against the raw distance d [m] under one rule and budget.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    budget_near / budget_far: d - d_eff [m] where d <= split / beyond (split inf: no split);
+    ssm, pfl: the two terms of allowed = ssm + pfl at each distance.
+    """
 
-    d = np.linspace(0.0, max(float(curves.distance.max()), 0.05), 201)
-    ssm = d / curves.stopping_time
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
-    ax.plot(d, ssm, color="tab:red", label="SSM  d / T_s")
-    ax.plot(d, np.full_like(d, curves.pfl_speed), color="tab:blue", label="PFL  C sqrt(m_R^-1 + m_H^-1)")
-    ax.plot(d, ssm + curves.pfl_speed, "k--", label="combined (Lucci et al. 2020)")
-    ax.axvline(curves.crossover_distance, color="0.6", lw=0.8, ls=":")
-    ax.set_xlabel("separating distance d [m]")
-    ax.set_ylabel("allowed approach speed [m/s]")
-    ax.set_title(
-        f"{curves.region}, m_R = {curves.reflected_mass:g} kg, T_s = {curves.stopping_time:g} s, "
-        f"{curves.contact}"
-    )
-    ax.set_xlim(0, d.max())
-    ax.set_ylim(0, None)
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, metadata={"Software": None} if str(path).endswith(".png") else None)
-    plt.close(fig)
+    tag: str
+    distance: NDArray[np.float64]
+    ssm: NDArray[np.float64]
+    pfl: NDArray[np.float64]
+    budget_near: float
+    budget_far: float
+    split: float
+    ssm_time: float
+
+    @property
+    def allowed(self) -> NDArray[np.float64]:
+        """ssm + pfl [m/s]."""
+        return self.ssm + self.pfl
+
+
+def rule_curve(
+    region: BodyRegion,
+    reflected_mass: float,
+    rule: RuleParams,
+    distances: NDArray[np.float64],
+    *,
+    radius: float = 0.0,
+    cloud_age: float = 0.0,
+    contact: str = "quasi-static",
+    force_scale: float = 1.0,
+) -> RuleCurve:
+    """allowed(d) = max(d - b(d), 0) / T_ssm + C sqrt(m_R^-1 + m_H^-1) (no PFL for iso15066-ssm),
+    b(d) the distance budget (CONTRACT §4) for a segment of the given radius [m]."""
+    if not reflected_mass > 0:
+        raise ValueError("reflected mass must be > 0 [kg]")
+    d = np.asarray(distances, dtype=float)
+    near = rule.budget(radius, cloud_age, True)
+    far = rule.budget(radius, cloud_age, False)
+    split = rule.split_distance if rule.piecewise else math.inf
+    b = np.where(d <= split, near, far)
+    ssm = np.maximum(d - b, 0.0) / rule.ssm_time
+    c = region_constant(region, contact, force_scale) if rule.has_pfl else 0.0
+    pfl = np.full_like(d, c * math.sqrt(1.0 / reflected_mass + region_inverse_mass(region, contact)))
+    return RuleCurve(rule.definition.tag, d, ssm, pfl, near, far, split, rule.ssm_time)
