@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 
 import click
 import numpy as np
@@ -177,7 +178,7 @@ def limits(
 
 def _rule_curve(
     name: str,
-    options: dict[str, object],
+    options: Mapping[str, object],
     body: BodyRegion,
     mass: float,
     stopping_time: float,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from typing import Any
 
 import click
 
@@ -25,7 +26,7 @@ def rules(as_json: bool) -> None:
       ssmcheck rules
       ssmcheck rules --json
     """
-    doc = [
+    doc: list[dict[str, Any]] = [
         {
             "rule": r.tag,
             "id": r.id,

@@ -8,14 +8,15 @@ exact quantities (tests/criterion/test_kernels.py checks them against each other
 from __future__ import annotations
 
 import os
+from types import ModuleType
 
 _CHOICES = ("auto", "numba", "numpy")
 _requested = os.environ.get("SSMCHECK_KERNEL", "auto").strip().lower() or "auto"
-_numba_module = None
+_numba_module: ModuleType | None = None
 _numba_error: str | None = None
 
 
-def _load_numba():
+def _load_numba() -> ModuleType | None:
     """The compiled kernel module, warmed up, or None (with the reason kept) if numba is
     unavailable or cannot compile (e.g. no writable cache directory)."""
     global _numba_module, _numba_error
@@ -47,7 +48,7 @@ def active_kernel() -> str:
     return "numba" if _load_numba() is not None else "numpy"
 
 
-def numba_kernel():
+def numba_kernel() -> ModuleType | None:
     """The compiled module when the numba kernel is active, else None."""
     return _load_numba() if active_kernel() == "numba" else None
 

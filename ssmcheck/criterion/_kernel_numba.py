@@ -24,10 +24,15 @@ import math
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
-from ._kernel_pair import _OPT, _line_bound, _pair_max, _pfl_floor_t, _pfl_max, _segment_table
+from ._kernel_pair import _OPT, _pair_max
+from ._kernel_pfl import _pfl_max
+from ._kernel_segments import binding_speeds, segment_arrays
+from ._kernel_solve import CULL_SLACK, _geometry, _solve_pairs
 
-CULL_SLACK = 1e-6
+__all__ = ["cycle", "segment_arrays", "binding_speeds", "warm_up"]
+
 SCOUT_STRIDE = 16
 MAX_DISTINCT_MH = 64
 _BUF = 24
@@ -37,7 +42,7 @@ _BUF = 24
 
 
 @njit(**_OPT)
-def _distinct(values, index):
+def _distinct(values: NDArray[np.float64], index: NDArray[np.int64]) -> tuple[NDArray[np.float64], bool]:
     """Distinct entries of values (first-seen order) and each entry's index; ok=False if too many."""
     out = np.empty(MAX_DISTINCT_MH)
     n = 0
@@ -64,132 +69,25 @@ def _distinct(values, index):
 
 
 @njit(**_OPT)
-def _geometry(r_a, L, w_a, dw, pts, Dm, amax, C, T, sqrt_m, est):
-    """Squared distance to the segment D_min and a_max = max(alpha(0), alpha(1)) of every pair,
-    and est = a_max / (D_min/T + C sqrt(D_min) sqrt_m[k]): a heuristic only (picks a likely
-    binding pair for the first lower bound), never used as a bound."""
-    S = L.shape[0]
-    P = pts.shape[0]
-    px = np.ascontiguousarray(pts[:, 0])
-    py = np.ascontiguousarray(pts[:, 1])
-    pz = np.ascontiguousarray(pts[:, 2])
-    for k in range(S):
-        Lx, Ly, Lz = L[k, 0], L[k, 1], L[k, 2]
-        LL = Lx * Lx + Ly * Ly + Lz * Lz
-        inv_LL = 1.0 / LL if LL > 0 else 0.0
-        rx, ry, rz = r_a[k, 0], r_a[k, 1], r_a[k, 2]
-        wax, way, waz = w_a[k, 0], w_a[k, 1], w_a[k, 2]
-        wbx, wby, wbz = wax + dw[k, 0], way + dw[k, 1], waz + dw[k, 2]
-        Lwb = Lx * wbx + Ly * wby + Lz * wbz
-        Dk = Dm[k]
-        ak = amax[k]
-        ek = est[k]
-        smk = sqrt_m[k]
-        for p in range(P):
-            ex = px[p] - rx
-            ey = py[p] - ry
-            ez = pz[p] - rz
-            t = (ex * Lx + ey * Ly + ez * Lz) * inv_LL
-            s_cl = min(max(t, 0.0), 1.0)
-            cx = ex - s_cl * Lx
-            cy = ey - s_cl * Ly
-            cz = ez - s_cl * Lz
-            D = cx * cx + cy * cy + cz * cz
-            a = max(ex * wax + ey * way + ez * waz, (ex * wbx + ey * wby + ez * wbz) - Lwb)
-            Dk[p] = D
-            ak[p] = a
-            ek[p] = a / (D / T + C[p] * math.sqrt(D) * smk)
-
-
-@njit(**_OPT)
-def _solve_pairs(
-    r_a,
-    L,
-    w_a,
-    dw,
-    Maa,
-    Ms,
-    Mdd,
-    pts,
-    C,
-    mh,
-    T,
-    Dm,
-    amax,
-    cull,
-    thr_c,
-    thr_s,
-    stride,
-    work,
-    chain,
-    b1,
-    b2,
-    roots,
-):
-    """Pass 2 over the points p = 0, stride, 2 stride, ... of every segment: bounds, then the
-    exact maximum of the pairs that can reach the thresholds. Returns (thr_c, thr_s, best_c,
-    seg, point, s, best_s, n_fallback, n_exact)."""
-    S = L.shape[0]
-    P = pts.shape[0]
-    tab = _segment_table(L, Maa, Ms, Mdd)
-    best_c, ck, cp, cs = 0.0, -1, -1, np.nan
-    best_s = 0.0
-    n_fb = 0
-    n_exact = 0
-    for k in range(S):
-        for p in range(0, P, stride):
-            a = amax[k, p]
-            if not a > 0:
-                continue
-            D = Dm[k, p]
-            ta = T * a  # T a / D >= thr  <=>  T a >= thr D  (D > 0)
-            ok_s = ta >= thr_s * D
-            ok_c = ta >= thr_c * D
-            if not (ok_s or ok_c):
-                continue
-            ex = pts[p, 0] - r_a[k, 0]
-            ey = pts[p, 1] - r_a[k, 1]
-            ez = pts[p, 2] - r_a[k, 2]
-            if cull:  # the closed-form bound without the PFL term bounds both ratios
-                g0 = _line_bound(k, L, w_a, dw, ex, ey, ez, 0.0, T)
-                ok_s = ok_s and g0 >= thr_s
-                ok_c = ok_c and g0 >= thr_c
-            if ok_s:
-                u, s, fb = _pair_max(
-                    k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T, work, chain, b1, b2, roots
-                )
-                n_fb += fb
-                n_exact += 1
-                if u > best_s:
-                    best_s = u
-                    if cull:
-                        thr_s = max(thr_s, u * (1.0 - CULL_SLACK))
-            if ok_c and ta >= thr_c * D:
-                if cull:
-                    c = _pfl_floor_t(tab, k, L, ex, ey, ez, C[p], mh[p])
-                    if _line_bound(k, L, w_a, dw, ex, ey, ez, c, T) < thr_c:
-                        continue
-                u, s, fb = _pair_max(
-                    k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T, work, chain, b1, b2, roots
-                )
-                n_fb += fb
-                n_exact += 1
-                if u > best_c:
-                    best_c, ck, cp, cs = u, k, p, s
-                    if cull:
-                        thr_c = max(thr_c, u * (1.0 - CULL_SLACK))
-    return thr_c, thr_s, best_c, ck, cp, cs, best_s, n_fb, n_exact
-
-
-@njit(**_OPT)
-def _pfl_ratio(u, C):
+def _pfl_ratio(u: float, C: float) -> float:
     if C > 0:
         return u / C
     return np.inf if u > 0 else 0.0
 
 
 @njit(**_OPT)
-def _finite_inputs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh):
+def _finite_inputs(
+    r_a: NDArray[np.float64],
+    L: NDArray[np.float64],
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    Maa: NDArray[np.float64],
+    Ms: NDArray[np.float64],
+    Mdd: NDArray[np.float64],
+    pts: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+) -> bool:
     """True when every input of the cycle is finite."""
     for p in range(pts.shape[0]):
         if not (
@@ -216,7 +114,21 @@ def _finite_inputs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh):
 
 
 @njit(**_OPT)
-def _pfl_table(w_a, dw, Maa, Ms, Mdd, C, mh_vals, mh_idx, work, chain, b1, b2, roots):
+def _pfl_table(
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    Maa: NDArray[np.float64],
+    Ms: NDArray[np.float64],
+    Mdd: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh_vals: NDArray[np.float64],
+    mh_idx: NDArray[np.int64],
+    work: NDArray[np.float64],
+    chain: NDArray[np.float64],
+    b1: NDArray[np.float64],
+    b2: NDArray[np.float64],
+    roots: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float, int]:
     """Pure PFL per (segment, distinct m_H^-1): (U_max, s_star, PFL-alone utilisation, n_fb)."""
     S = w_a.shape[0]
     M = mh_vals.shape[0]
@@ -238,7 +150,26 @@ def _pfl_table(w_a, dw, Maa, Ms, Mdd, C, mh_vals, mh_idx, work, chain, b1, b2, r
 
 
 @njit(**_OPT)
-def _thresholds(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, pk, pp, work, chain, b1, b2, roots):
+def _thresholds(
+    r_a: NDArray[np.float64],
+    L: NDArray[np.float64],
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    Maa: NDArray[np.float64],
+    Ms: NDArray[np.float64],
+    Mdd: NDArray[np.float64],
+    pts: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    T: float,
+    pk: NDArray[np.int64],
+    pp: NDArray[np.int64],
+    work: NDArray[np.float64],
+    chain: NDArray[np.float64],
+    b1: NDArray[np.float64],
+    b2: NDArray[np.float64],
+    roots: NDArray[np.float64],
+) -> tuple[float, float]:
     """Cull thresholds (1 - CULL_SLACK) x the exact maxima (combined, SSM-alone) of the picks:
     true lower bounds of the cycle's maxima; -inf where no pick is positive."""
     lower_c = -np.inf
@@ -262,7 +193,23 @@ def _thresholds(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, pk, pp, work, chai
 
 
 @njit(**_OPT)
-def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh_idx):
+def cycle(
+    r_a: NDArray[np.float64],
+    L: NDArray[np.float64],
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    Maa: NDArray[np.float64],
+    Ms: NDArray[np.float64],
+    Mdd: NDArray[np.float64],
+    pts: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    T: float,
+    d_min: float,
+    cull: bool,
+    mh_vals: NDArray[np.float64],
+    mh_idx: NDArray[np.int64],
+) -> tuple[int, float, float, int, int, float, float, float, float, int, int, float, int, int]:
     """One cycle. mh_vals/mh_idx: distinct m_H^-1 and each point's column (empty: computed here).
 
     Returns (status, min_distance, u_comb, seg, point, s, u_ssm, u_pfl, close_u, close_seg,
@@ -397,116 +344,6 @@ def cycle(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, d_min, cull, mh_vals, mh
     n_fb += res[7]
     n_exact += res[8]
     return 0, min_d, best_c, ck, cp, cs, best_s, u_pfl, close_u, cl_k, cl_p, cl_s, n_fb, n_exact
-
-
-# ----------------------------------------------------------------------------- per-cycle setup
-
-
-@njit(**_OPT)
-def segment_arrays(r_a, r_b, J_a, J_b, B_inv, qd, rigidity_tolerance):
-    """terms.segment_terms without numpy overhead: (L, w_a, dw, M_aa, M_s, M_dd, bad), bad the
-    first segment failing the rigidity check (J_b - J_a)^T L = 0 (terms.check_rigid), or -1."""
-    S = r_a.shape[0]
-    n = qd.shape[0]
-    L = np.empty((S, 3))
-    w_a = np.empty((S, 3))
-    dw = np.empty((S, 3))
-    Maa = np.empty((S, 3, 3))
-    Mad = np.empty((S, 3, 3))
-    Mdd = np.empty((S, 3, 3))
-    Ms = np.empty((S, 3, 3))
-    dJ = np.empty((3, n))
-    JaB = np.empty((3, n))
-    dJB = np.empty((3, n))
-    bad = -1
-    for k in range(S):
-        for i in range(3):
-            L[k, i] = r_b[k, i] - r_a[k, i]
-            wa = 0.0
-            wd = 0.0
-            for j in range(n):
-                dJ[i, j] = J_b[k, i, j] - J_a[k, i, j]
-                wa += J_a[k, i, j] * qd[j]
-                wd += dJ[i, j] * qd[j]
-            w_a[k, i] = wa
-            dw[k, i] = wd
-        for i in range(3):
-            for j in range(n):
-                xa = 0.0
-                xd = 0.0
-                for m in range(n):
-                    xa += J_a[k, i, m] * B_inv[m, j]
-                    xd += dJ[i, m] * B_inv[m, j]
-                JaB[i, j] = xa
-                dJB[i, j] = xd
-        for i in range(3):
-            for j in range(3):
-                aa = 0.0
-                ad = 0.0
-                dd = 0.0
-                for m in range(n):
-                    aa += JaB[i, m] * J_a[k, j, m]
-                    ad += JaB[i, m] * dJ[j, m]
-                    dd += dJB[i, m] * dJ[j, m]
-                Maa[k, i, j] = aa
-                Mad[k, i, j] = ad
-                Mdd[k, i, j] = dd
-        for i in range(3):
-            for j in range(3):
-                Ms[k, i, j] = Mad[k, i, j] + Mad[k, j, i]
-        res2 = 0.0
-        fro2 = 0.0
-        for j in range(n):
-            r = dJ[0, j] * L[k, 0] + dJ[1, j] * L[k, 1] + dJ[2, j] * L[k, 2]
-            res2 += r * r
-            for i in range(3):
-                fro2 += dJ[i, j] * dJ[i, j]
-        scale = math.sqrt(L[k, 0] ** 2 + L[k, 1] ** 2 + L[k, 2] ** 2) * (math.sqrt(fro2) + 1e-12)
-        if bad < 0 and math.sqrt(res2) > rigidity_tolerance * scale + 1e-12:
-            bad = k
-    return L, w_a, dw, Maa, Mad, Ms, Mdd, bad
-
-
-@njit(**_OPT)
-def binding_speeds(r_a, L, w_a, dw, Maa, Ms, Mdd, k, px, py, pz, C, mh, T, s, pfl):
-    """engine.binding_speeds: (v, allowed) [m/s] at the binding pair."""
-    w0 = w_a[k, 0] + s * dw[k, 0]
-    w1 = w_a[k, 1] + s * dw[k, 1]
-    w2 = w_a[k, 2] + s * dw[k, 2]
-    M = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            M[i, j] = Maa[k, i, j] + s * (Ms[k, i, j] + s * Mdd[k, i, j])
-    if pfl:
-        speed = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        if speed == 0:
-            return 0.0, np.nan
-        u0, u1, u2 = w0 / speed, w1 / speed, w2 / speed
-        return speed, C * math.sqrt(max(_form(M, u0, u1, u2) + mh, 0.0))
-    e0 = px - (r_a[k, 0] + s * L[k, 0])
-    e1 = py - (r_a[k, 1] + s * L[k, 1])
-    e2 = pz - (r_a[k, 2] + s * L[k, 2])
-    d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-    if d == 0:
-        nl = math.sqrt(L[k, 0] ** 2 + L[k, 1] ** 2 + L[k, 2] ** 2)
-        if nl > 0:
-            n0, n1, n2 = L[k, 0] / nl, L[k, 1] / nl, L[k, 2] / nl
-        else:
-            n0, n1, n2 = 0.0, 0.0, 0.0
-        v = abs(n0 * w0 + n1 * w1 + n2 * w2)
-        return v, C * math.sqrt(max(_form(M, n0, n1, n2) + mh, 0.0))
-    n0, n1, n2 = e0 / d, e1 / d, e2 / d
-    v = n0 * w0 + n1 * w1 + n2 * w2
-    return v, d / T + C * math.sqrt(max(_form(M, n0, n1, n2) + mh, 0.0))
-
-
-@njit(**_OPT)
-def _form(M, x0, x1, x2):
-    return (
-        x0 * (M[0, 0] * x0 + M[0, 1] * x1 + M[0, 2] * x2)
-        + x1 * (M[1, 0] * x0 + M[1, 1] * x1 + M[1, 2] * x2)
-        + x2 * (M[2, 0] * x0 + M[2, 1] * x1 + M[2, 2] * x2)
-    )
 
 
 def warm_up() -> None:

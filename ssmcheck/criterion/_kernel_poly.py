@@ -8,13 +8,17 @@ true root only adds an evaluation point, which can never overestimate a maximum.
 
 from __future__ import annotations
 
-from numba import njit
+from typing import Any
 
-_OPT = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+_OPT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
 
 
 @njit(**_OPT)
-def _horner(c, n, x):
+def _horner(c: NDArray[np.float64], n: int, x: float) -> float:
     """c[0] + c[1] x + ... + c[n] x^n."""
     v = c[n]
     for i in range(n - 1, -1, -1):
@@ -23,7 +27,7 @@ def _horner(c, n, x):
 
 
 @njit(**_OPT)
-def _bracket_root(c, n, a, b, fa):
+def _bracket_root(c: NDArray[np.float64], n: int, a: float, b: float, fa: float) -> float:
     """Root of c (degree n) in [a, b], f(a) = fa and f(b) of opposite sign: safeguarded Newton."""
     x = 0.5 * (a + b)
     for _ in range(200):
@@ -51,7 +55,7 @@ def _bracket_root(c, n, a, b, fa):
 
 
 @njit(**_OPT)
-def _push(buf, count, x):
+def _push(buf: NDArray[np.float64], count: int, x: float) -> int:
     if count > 0 and buf[count - 1] == x:
         return count
     if count < buf.shape[0]:
@@ -61,7 +65,16 @@ def _push(buf, count, x):
 
 
 @njit(**_OPT)
-def _interval_roots(c, n, lo, hi, chain, prev, cur, out):
+def _interval_roots(
+    c: NDArray[np.float64],
+    n: int,
+    lo: float,
+    hi: float,
+    chain: NDArray[np.float64],
+    prev: NDArray[np.float64],
+    cur: NDArray[np.float64],
+    out: NDArray[np.float64],
+) -> int:
     """Real roots of c (degree <= n) in [lo, hi] and of its derivative, into out; returns count.
 
     The k-th derivative's roots split [lo, hi] into monotone pieces of the (k-1)-th; a piece

@@ -15,15 +15,8 @@ from numpy.typing import NDArray
 
 from .binding import binding_pair
 from .budget import PairBudget, clipped_approach, maximize_budget_pairs
-from .engine import (
-    PairGeometry,
-    _nothing,
-    _on_segment_limits,
-    _pfl_table,
-    _pfl_values,
-    delta_from_utilisation,
-    round_up,
-)
+from .engine import _nothing, _pfl_table, _pfl_values, delta_from_utilisation, round_up
+from .pairs import PairGeometry, _on_segment_limits
 from .rules import RuleParams
 from .terms import SegmentTerms, segment_terms
 from .types import CycleEvaluation, HumanPoints, RobotState

@@ -16,26 +16,27 @@ on a segment, non-finite inputs).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from types import ModuleType
 
 import numpy as np
+from numpy.typing import NDArray
 
 from . import _kernel
+from .cull import CULL_SLACK, _cull
+from .pairs import PairGeometry, _on_segment_limits
 from .pfl import maximize_pfl
 from .ratio import maximize_pairs
 from .terms import (
     RIGIDITY_TOLERANCE,
     NonRigidSegmentError,
     SegmentTerms,
-    closest_parameter,
-    ratio_at,
     segment_terms,
 )
 from .types import CycleEvaluation, HumanPoints, RobotState
 
 #: Relative round-up of every utilisation (so delta errs to the safe side).
 SAFETY_ROUNDING = 4e-12
-#: Culling keeps every pair whose upper bound is within this fraction of the lower bound.
-CULL_SLACK = 1e-6
 
 
 def delta_from_utilisation(u: float) -> float:
@@ -115,7 +116,9 @@ _EMPTY_VALUES = np.zeros(0)
 _EMPTY_INDEX = np.zeros(0, dtype=np.int64)
 
 
-def _compiled_segment_terms(kernel, state: RobotState, qd):
+def _compiled_segment_terms(
+    kernel: ModuleType, state: RobotState, qd: NDArray[np.float64]
+) -> tuple[SegmentTerms, NDArray[np.float64]] | None:
     """(SegmentTerms, M_s) through the compiled kernel, or None when the shapes do not fit (the
     numpy path then reports the problem). Raises NonRigidSegmentError like segment_terms."""
     c = np.ascontiguousarray
@@ -140,7 +143,17 @@ def _compiled_segment_terms(kernel, state: RobotState, qd):
     return SegmentTerms(r_a=r_a, L=L, w_a=w_a, dw=dw, M_aa=M_aa, M_ad=M_ad, M_dd=M_dd), M_s
 
 
-def _evaluate_compiled(kernel, seg: SegmentTerms, M_s, pts, C, mh, T: float, d_min: float, cull: bool):
+def _evaluate_compiled(
+    kernel: ModuleType,
+    seg: SegmentTerms,
+    M_s: NDArray[np.float64],
+    pts: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    T: float,
+    d_min: float,
+    cull: bool,
+) -> CycleEvaluation | None:
     """The cycle through the compiled kernel (_kernel_numba.cycle); None: use the numpy path
     (a point exactly on a segment)."""
     c = np.ascontiguousarray
@@ -171,7 +184,7 @@ def _evaluate_compiled(kernel, seg: SegmentTerms, M_s, pts, C, mh, T: float, d_m
     if close_u > u_comb:
         u_comb, kind, binding = float(close_u), "pfl", (int(lk), int(lp), float(ls))
 
-    def speeds(si, pj, s, kind):
+    def speeds(si: int, pj: int, s: float, kind: str) -> tuple[float, float]:
         return kernel.binding_speeds(
             args[0],
             args[1],
@@ -196,48 +209,15 @@ def _evaluate_compiled(kernel, seg: SegmentTerms, M_s, pts, C, mh, T: float, d_m
     )
 
 
-class PairGeometry:
-    """Exact per-pair quantities for all (segment, point) pairs, as (S, P) arrays.
-
-    e0 = p - r_a (three coordinate arrays), D_min the squared distance to the segment [m^2],
-    dist [m], a_max = max(alpha(0), alpha(1)) [m^2/s] (alpha is linear: its max over [0, 1]).
-    """
-
-    __slots__ = ("ex", "ey", "ez", "D_min", "dist", "a_max", "on_segment")
-
-    @classmethod
-    def build(cls, seg: SegmentTerms, pts: np.ndarray) -> PairGeometry:
-        self = cls()
-        ra, L = seg.r_a, seg.L
-        self.ex = pts[None, :, 0] - ra[:, 0:1]
-        self.ey = pts[None, :, 1] - ra[:, 1:2]
-        self.ez = pts[None, :, 2] - ra[:, 2:3]
-        LL = np.sum(L * L, axis=1)
-        inv_LL = np.where(LL > 0, 1.0 / np.where(LL > 0, LL, 1.0), 0.0)[:, None]
-        eL = self.dot(L)
-        s_cl = np.clip(eL * inv_LL, 0.0, 1.0)
-        cx = self.ex - s_cl * L[:, 0:1]
-        cy = self.ey - s_cl * L[:, 1:2]
-        cz = self.ez - s_cl * L[:, 2:3]
-        self.D_min = cx * cx + cy * cy + cz * cz
-        self.dist = np.sqrt(self.D_min)
-        w_b = seg.w_a + seg.dw
-        alpha0 = self.dot(seg.w_a)
-        alpha1 = self.dot(w_b) - np.sum(L * w_b, axis=1)[:, None]
-        self.a_max = np.maximum(alpha0, alpha1)
-        self.on_segment = self.D_min == 0.0
-        return self
-
-    def dot(self, v: np.ndarray) -> np.ndarray:
-        """e0 . v[s] for a per-segment vector v (S, 3) -> (S, P)."""
-        return self.ex * v[:, 0:1] + self.ey * v[:, 1:2] + self.ez * v[:, 2:3]
-
-    def e0(self, si: np.ndarray, pj: np.ndarray) -> np.ndarray:
-        """e0 of selected pairs, (K, 3)."""
-        return np.stack([self.ex[si, pj], self.ey[si, pj], self.ez[si, pj]], axis=1)
-
-
-def _pfl_values(pfl_u, pfl_s, pfl_rows, C, mh, close, dist):
+def _pfl_values(
+    pfl_u: NDArray[np.float64],
+    pfl_s: NDArray[np.float64],
+    pfl_rows: NDArray[np.int64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    close: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+) -> tuple[float, float, tuple[int, int, float] | None]:
     """PFL-alone utilisation, and the close-range PFL candidate with its binding.
 
     PFL does not depend on the point, only on its segment and region (C, m_H^-1): the
@@ -268,7 +248,9 @@ def _nothing(min_distance: float) -> CycleEvaluation:
     return CycleEvaluation(0.0, 1.0, nan, -1, -1, nan, nan, nan, min_distance, 0.0, 1.0, 0.0, 1.0)
 
 
-def _pfl_table(seg: SegmentTerms, mh: np.ndarray):
+def _pfl_table(
+    seg: SegmentTerms, mh: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64], int]:
     """U_max per (segment, distinct m_H^-1); rows maps each point to its m_H^-1 column."""
     values, rows = np.unique(mh, return_inverse=True)
     S, M = seg.L.shape[0], values.size
@@ -278,14 +260,23 @@ def _pfl_table(seg: SegmentTerms, mh: np.ndarray):
     return u.reshape(S, M), s_star.reshape(S, M), rows.reshape(-1), nfb
 
 
-def _pairs_max(seg, pairs: PairGeometry, C, mh, T, cull):
+def _pairs_max(
+    seg: SegmentTerms,
+    pairs: PairGeometry,
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    T: float,
+    cull: bool,
+) -> tuple[
+    tuple[float, str, tuple[int, int, float] | None], tuple[float, str, tuple[int, int, float] | None], int
+]:
     """Combined and SSM-alone maxima over all pairs, culled, solved in one exact batch.
 
     Returns ((u, "combined", binding), (u_ssm, "ssm", binding_ssm), n_fallback); binding is
     (segment, point, s) or None when nothing approaches.
     """
     zeros = np.zeros_like(C)
-    limits = [(-np.inf, None), (-np.inf, None)]
+    limits: list[tuple[float, tuple[int, int, float] | None]] = [(-np.inf, None), (-np.inf, None)]
     if np.any(pairs.on_segment):
         limits = [
             _on_segment_limits(seg, pairs, C, mh, False),
@@ -330,109 +321,20 @@ def _pairs_max(seg, pairs: PairGeometry, C, mh, T, cull):
     return out[0], out[1], nfb
 
 
-def _lower_bound(seg, pairs: PairGeometry, C, mh, T, score: np.ndarray) -> float:
-    """A true lower bound of the maximum: the ratio evaluated at a few s for a few likely pairs
-    (largest bound, nearest approaching pair, fastest approach)."""
-    finite = np.isfinite(score)
-    if not np.any(finite):
-        return 0.0
-    picks = {
-        int(np.argmax(np.where(finite, score, -np.inf))),
-        int(np.argmin(np.where(finite, pairs.D_min, np.inf))),
-        int(np.argmax(np.where(finite, pairs.a_max, -np.inf))),
-    }
-    si, pj = np.unravel_index(np.array(sorted(picks)), score.shape)
-    e0 = pairs.e0(si, pj)
-    s_cl = closest_parameter(e0, seg.L[si])
-    s_eval = np.stack([np.zeros_like(s_cl), np.ones_like(s_cl), s_cl, np.full_like(s_cl, 0.5)], 1)
-    r, *_ = ratio_at(seg, si, e0, C[pj], mh[pj], s_eval, T)
-    r = np.where(np.isnan(r), -np.inf, r)
-    return float(np.max(r))
-
-
-def _cull(seg, pairs: PairGeometry, C, mh, T, cand, ub1, ssm):
-    """Pairs that can reach the cycle's maximum: two bounds, the cheap one on every pair.
-
-    Stage 1: ratio <= ub1 = T a_max / D_min (the combined denominator is at least D/T). Stage 2,
-    on the survivors: ratio <= a_max / (D_min/T + C sqrt(Q_min)), Q_min a lower bound of Q.
-    """
-    lower = _lower_bound(seg, pairs, C, mh, T, ub1)
-    if not lower > 0:
-        return np.nonzero(cand)
-    threshold = lower * (1.0 - CULL_SLACK)
-    si, pj = np.nonzero(ub1 >= threshold)
-    if ssm or si.size == 0:
-        return si, pj
-    ub2 = _q_upper_bound(
-        seg, si, pairs.e0(si, pj), C[pj], mh[pj], T, pairs.a_max[si, pj], pairs.D_min[si, pj]
-    )
-    keep = ub2 >= threshold
-    return si[keep], pj[keep]
-
-
-def _q_upper_bound(seg, si, e0, C, mh, T, a_max, D_min) -> np.ndarray:
-    """Upper bound a_max / (D_min/T + C sqrt(Q_min)) for K pairs, Q_min rounded down."""
-    L = seg.L[si]
-    d0 = np.sum(e0 * e0, axis=1)
-    d1 = -2.0 * np.sum(e0 * L, axis=1)
-    d2 = np.sum(L * L, axis=1)
-    Maa, Ms, Mdd = seg.M_aa[si], seg.M_s[si], seg.M_dd[si]
-    Me = np.einsum("kij,kj->ki", Maa, e0)
-    MaaL = np.einsum("kij,kj->ki", Maa, L)
-    MdaL = np.einsum("kji,kj->ki", seg.M_ad[si], L)
-    q0 = np.sum(e0 * Me, axis=1) + mh * d0
-    q1 = np.einsum("ki,kij,kj->k", e0, Ms, e0) - 2.0 * np.sum(e0 * MaaL, axis=1) + mh * d1
-    q2 = (
-        np.einsum("ki,kij,kj->k", e0, Mdd, e0)
-        - 2.0 * np.sum(e0 * MdaL, axis=1)
-        + np.sum(L * MaaL, axis=1)
-        + mh * d2
-    )
-    q_min = _quadratic_min(q0, q1, q2)
-    q_min = np.maximum(q_min - 1e-9 * (np.abs(q0) + np.abs(q1) + np.abs(q2)), 0.0)
-    den = D_min * (1.0 - 1e-9) / T + C * np.sqrt(q_min)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(den > 0, a_max / np.where(den > 0, den, 1.0), np.inf)
-
-
-def _quadratic_min(c0, c1, c2):
-    """Minimum over s in [0, 1] of c0 + c1 s + c2 s^2 (elementwise)."""
-    end = np.minimum(c0, c0 + c1 + c2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = np.where(c2 > 0, -c1 / (2.0 * np.where(c2 > 0, c2, 1.0)), -1.0)
-    inside = (v > 0) & (v < 1)
-    vertex = np.where(inside, c0 - c1 * c1 / (4.0 * np.where(c2 > 0, c2, 1.0)), np.inf)
-    return np.minimum(end, vertex)
-
-
-def _on_segment_limits(seg, pairs: PairGeometry, C, mh, ssm):
-    """One-sided limits of the ratio where a point lies exactly on a segment (d = 0).
-
-    Rare (an exact zero distance), so a loop over those pairs only.
-    """
-    best, binding = -np.inf, None
-    for si, pj in zip(*np.nonzero(pairs.on_segment)):
-        e0 = pairs.e0(np.array([si]), np.array([pj]))[0]
-        L = seg.L[si]
-        norm_L = float(np.linalg.norm(L))
-        s0 = float(np.dot(e0, L) / norm_L**2) if norm_L > 0 else 0.0
-        w = seg.w_a[si] + s0 * seg.dw[si]
-        speed = float(np.linalg.norm(w))
-        if ssm or C[pj] == 0 or norm_L == 0:
-            value = math.inf if (speed > 0 and (ssm or C[pj] == 0)) else 0.0
-        else:
-            Lh = L / norm_L
-            M = seg.M_aa[si] + s0 * (seg.M_s[si] + s0 * seg.M_dd[si])
-            den = C[pj] * math.sqrt(max(float(Lh @ M @ Lh) + mh[pj], 0.0))
-            along = abs(float(Lh @ w))
-            value = along / den if den > 0 else (math.inf if along > 0 else 0.0)
-        if value > best:
-            best, binding = value, (int(si), int(pj), s0)
-    return best, binding
-
-
 def _assemble(
-    seg, pts, C, mh, T, min_distance, u, kind, binding, u_ssm, u_pfl, fallbacks, speeds=None
+    seg: SegmentTerms,
+    pts: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    T: float,
+    min_distance: float,
+    u: float,
+    kind: str,
+    binding: tuple[int, int, float] | None,
+    u_ssm: float,
+    u_pfl: float,
+    fallbacks: int,
+    speeds: Callable[[int, int, float, str], tuple[float, float]] | None = None,
 ) -> CycleEvaluation:
     u_r, u_ssm_r, u_pfl_r = round_up(u), round_up(u_ssm), round_up(u_pfl)
     if binding is None or not u > 0:
@@ -479,7 +381,9 @@ def _assemble(
     )
 
 
-def binding_speeds(seg, si, p, C, mh, T, s, kind) -> tuple[float, float]:
+def binding_speeds(
+    seg: SegmentTerms, si: int, p: NDArray[np.float64], C: float, mh: float, T: float, s: float, kind: str
+) -> tuple[float, float]:
     """(v, allowed) [m/s] at the binding pair: approach speed and combined bound, or PFL speeds."""
     e = p - (seg.r_a[si] + s * seg.L[si])
     w = seg.w_a[si] + s * seg.dw[si]
@@ -499,3 +403,6 @@ def binding_speeds(seg, si, p, C, mh, T, s, kind) -> tuple[float, float]:
     n = e / d
     v = float(n @ w)
     return v, float(d / T + C * math.sqrt(max(float(n @ M @ n) + mh, 0.0)))
+
+
+__all__ = ["CULL_SLACK", "PairGeometry", "delta_from_utilisation", "evaluate_paper", "round_up"]

@@ -62,7 +62,9 @@ def evaluate_cycle(
     exponent = _velocity_exponent(qd)
     qd_s = np.ldexp(qd, -exponent) if exponent else qd
     for J in (state.J_a, state.J_b):
-        if not np.all(np.isfinite(np.asarray(J, dtype=float) @ qd_s)):
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
+            w = np.asarray(J, dtype=float) @ qd_s
+        if not np.all(np.isfinite(w)):
             raise NonFiniteError("non-finite segment velocity J qd (Jacobian or velocity too large)")
     radius = _radius(state)
     near, d_far = _far_points(state, humans)

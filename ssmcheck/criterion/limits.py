@@ -8,6 +8,7 @@ ssmcheck.report.limits_plot.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,7 +49,7 @@ def limit_curves(
     *,
     contact: str = "quasi-static",
     force_scale: float = 1.0,
-    distances: NDArray[np.float64] | None = None,
+    distances: Sequence[float] | NDArray[np.float64] | None = None,
 ) -> LimitCurves:
     """Compute the three curves; reflected_mass m_R [kg] > 0, stopping_time T_s [s] > 0."""
     if not reflected_mass > 0:
@@ -91,7 +92,7 @@ def rule_curve(
     region: BodyRegion,
     reflected_mass: float,
     rule: RuleParams,
-    distances: NDArray[np.float64],
+    distances: Sequence[float] | NDArray[np.float64],
     *,
     radius: float = 0.0,
     cloud_age: float = 0.0,

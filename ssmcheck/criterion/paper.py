@@ -24,9 +24,11 @@ Units: positions [m], velocities [m/s], T_s [s], B^-1 [1/kg], C [sqrt(N m)], m_H
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 VARIANTS = ("corrected", "misprint_gamma0", "misprint_gamma2", "misprint_derivative")
 
@@ -230,7 +232,7 @@ def _slack(pair: Pair, t: Terms, delta: float, s: float) -> tuple[float, float]:
     return A, m
 
 
-def _g_candidates(alpha, lo, hi) -> list[float]:
+def _g_candidates(alpha: Sequence[float], lo: float, hi: float) -> list[float]:
     a0, a1, a2 = alpha
     out = [lo, hi]
     if a2 != 0:
@@ -240,7 +242,7 @@ def _g_candidates(alpha, lo, hi) -> list[float]:
     return out
 
 
-def _poly(c, s: float) -> float:
+def _poly(c: Sequence[float] | NDArray[np.float64], s: float) -> float:
     """Ascending-coefficient polynomial at s (Horner)."""
     out = 0.0
     for x in reversed(list(c)):

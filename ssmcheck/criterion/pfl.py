@@ -11,6 +11,7 @@ not move (W = 0) imposes nothing.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .polyroots import newton_polish, poly_add, poly_derivative, poly_mul, root_candidates
 from .ratio import CHECK_GRID, CHECK_TOLERANCE, FALLBACK_GRID, FALLBACK_INFLATION
@@ -32,7 +33,7 @@ def pfl_polynomial(seg: SegmentTerms, si: np.ndarray, mh: np.ndarray) -> np.ndar
     W = np.stack([np.sum(wa * wa, 1), 2 * np.sum(wa * dw, 1), np.sum(dw * dw, 1)], axis=1)
     Maa, Ms, Mdd = seg.M_aa[si], seg.M_s[si], seg.M_dd[si]
 
-    def form(x, M, y):
+    def form(x: NDArray[np.float64], M: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.einsum("ki,kij,kj->k", x, M, y)
 
     # Z(s) = (wa + s dw)^T (Maa + s Ms + s^2 Mdd) (wa + s dw)

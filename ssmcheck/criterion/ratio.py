@@ -19,6 +19,7 @@ falls back to a bracketing search (dense grid + golden section), counted in n_fa
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .polyroots import newton_polish, poly_add, poly_mul, root_candidates
 from .terms import SegmentTerms, ratio_at
@@ -29,7 +30,11 @@ FALLBACK_GRID = np.linspace(0.0, 1.0, 513)
 FALLBACK_INFLATION = 1e-9
 
 
-def expansion(seg: SegmentTerms, si: np.ndarray, e0: np.ndarray, mh: np.ndarray):
+def expansion(
+    seg: SegmentTerms, si: NDArray[np.int64], e0: NDArray[np.float64], mh: NDArray[np.float64]
+) -> tuple[
+    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]
+]:
     """Coefficients of alpha, D, Q in tau about the closest line point; returns (s_c, h, a, d, q)."""
     L = seg.L[si]
     LL = np.sum(L * L, axis=1)
@@ -98,7 +103,16 @@ def maximize_pairs(
     return u, s_star, n_fb
 
 
-def cross_check(seg, si, e0, C, mh, T, u, s_star):
+def cross_check(
+    seg: SegmentTerms,
+    si: NDArray[np.int64],
+    e0: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    T: float,
+    u: NDArray[np.float64],
+    s_star: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
     """Grid cross-check of the exact maxima; pairs the grid beats go to the bracketing fallback."""
     k = si.shape[0]
     grid = np.broadcast_to(CHECK_GRID, (k, CHECK_GRID.size))
@@ -119,7 +133,15 @@ def cross_check(seg, si, e0, C, mh, T, u, s_star):
     return u, s_star, int(rows.size)
 
 
-def bracket_maximum(seg, si, e0, C, mh, T, iterations: int = 80):
+def bracket_maximum(
+    seg: SegmentTerms,
+    si: NDArray[np.int64],
+    e0: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    T: float,
+    iterations: int = 80,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Dense grid + golden-section refinement; the result is inflated to the safe side."""
     k = si.shape[0]
     grid = np.broadcast_to(FALLBACK_GRID, (k, FALLBACK_GRID.size))
