@@ -14,11 +14,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .binding import binding_pair
-from .budget import PairBudget, clipped_approach, maximize_budget_pairs
+from .budget import PairBudget, budget_ratio, clipped_approach, maximize_budget_pairs
+from .cull import CULL_SLACK, q_lower_bound
 from .engine import _nothing, _pfl_table, _pfl_values, delta_from_utilisation, round_up
 from .pairs import PairGeometry, _on_segment_limits
 from .rules import RuleParams
-from .terms import SegmentTerms, segment_terms
+from .terms import SegmentTerms, closest_parameter, segment_terms
 from .types import CycleEvaluation, HumanPoints, RobotState
 
 Array = NDArray[np.float64]
@@ -54,8 +55,10 @@ def evaluate_budget(
     radius: Array,
     d_min: float,
     cloud_age: float,
+    cull: bool = True,
 ) -> CycleEvaluation:
-    """The cycle under `rule` with segment radii (S,) [m] and the cloud's age [s]."""
+    """The cycle under `rule` with segment radii (S,) [m] and the cloud's age [s]; cull=False
+    maximises every approaching pair (same result, slower)."""
     seg = segment_terms(state, qd)
     S, P = seg.L.shape[0], humans.n_points
     if P == 0 or S == 0:
@@ -71,9 +74,9 @@ def evaluate_budget(
     u_pfl, _, _ = _pfl_values(pfl_u, pfl_s, rows, C, mh, close, pairs.dist)
     _, close_u, close_binding = _pfl_values(pfl_u, pfl_s, rows, C_rule, mh, close, pairs.dist)
     T = rule.ssm_time
-    u, binding, fb1 = _budget_max(seg, pairs, C_rule, mh, T, budget)
+    u, binding, fb1 = _budget_max(seg, pairs, C_rule, mh, T, budget, cull)
     zeros = np.zeros_like(C)
-    u_ssm, _, fb2 = _budget_max(seg, pairs, zeros, zeros, T, budget)
+    u_ssm, _, fb2 = _budget_max(seg, pairs, zeros, zeros, T, budget, cull)
     close_range = False
     if close_u > u:
         u, binding, close_range = close_u, close_binding, True
@@ -123,7 +126,7 @@ def evaluate_budget(
 
 
 def _budget_max(
-    seg: SegmentTerms, pairs: PairGeometry, C: Array, mh: Array, T: float, budget: CycleBudget
+    seg: SegmentTerms, pairs: PairGeometry, C: Array, mh: Array, T: float, budget: CycleBudget, cull: bool
 ) -> tuple[float, Binding | None, int]:
     """Max of the budgeted ratio over every pair: (u, (segment, point, s) or None, n_fallback).
 
@@ -138,13 +141,17 @@ def _budget_max(
     if si.size:
         pb = budget.pairs(si, pj)
         e0 = pairs.e0(si, pj)
-        u, s_star, n_fb = maximize_budget_pairs(seg, si, e0, C[pj], mh[pj], T, pb)
         no_pfl = C[pj] == 0
-        if np.any(no_pfl):
+        if np.any(no_pfl):  # an approach where d_eff <= 0 with no PFL term: inf, nothing to solve
             k = np.nonzero(no_pfl)[0]
-            flag, s_inf = clipped_approach(seg, si[k], e0[k], PairBudget(pb.near[k], pb.far[k], pb.split))
-            u[k[flag]] = math.inf
-            s_star[k[flag]] = s_inf[flag]
+            flag, _ = clipped_approach(seg, si[k], e0[k], PairBudget(pb.near[k], pb.far[k], pb.split))
+            if np.any(flag):
+                return math.inf, _smallest_d_eff(seg, pairs, budget), 0
+        if cull:
+            keep = _cull_budget(seg, pairs, si, pj, e0, C[pj], mh[pj], T, pb)
+            si, pj, e0 = si[keep], pj[keep], e0[keep]
+            pb = PairBudget(pb.near[keep], pb.far[keep], pb.split)
+        u, s_star, n_fb = maximize_budget_pairs(seg, si, e0, C[pj], mh[pj], T, pb)
         i = int(np.argmax(u))
         if u[i] > 0:
             best_u, binding = float(u[i]), (int(si[i]), int(pj[i]), float(s_star[i]))
@@ -168,3 +175,35 @@ def _smallest_d_eff(seg: SegmentTerms, pairs: PairGeometry, budget: CycleBudget)
     LL = float(L @ L)
     s = min(max(float(e0 @ L) / LL, 0.0), 1.0) if LL > 0 else 0.0
     return int(si), int(pj), s
+
+
+def _cull_budget(
+    seg: SegmentTerms,
+    pairs: PairGeometry,
+    si: NDArray[np.int64],
+    pj: NDArray[np.int64],
+    e0: Array,
+    C: Array,
+    mh: Array,
+    T: float,
+    pb: PairBudget,
+) -> NDArray[np.bool_]:
+    """Pairs that can reach the cycle's maximum under the budget (docs/method.md §11).
+
+    Upper bound per pair: alpha <= a_max, d >= d_min, b <= b_max, Q >= Q_min, so
+    ratio <= a_max / (max(d_min - b_max, 0) d_min / T + C sqrt(Q_min)), rounded to the safe side;
+    lower bound of the cycle maximum: the ratio itself at s = 0, 1/2, 1 and the closest point.
+    """
+    s_cl = closest_parameter(e0, seg.L[si])
+    s_eval = np.stack([np.zeros_like(s_cl), np.ones_like(s_cl), s_cl, np.full_like(s_cl, 0.5)], axis=1)
+    r, _, _ = budget_ratio(seg, si, e0, C, mh, s_eval, T, None, pb)
+    lower = float(np.max(np.where(np.isnan(r), -np.inf, r)))
+    if not lower > 0:
+        return np.ones(si.shape[0], dtype=bool)
+    d_min = pairs.dist[si, pj] * (1.0 - 1e-12)
+    b_max = np.maximum(pb.near, pb.far) * (1.0 + 1e-12)
+    q_min = q_lower_bound(seg, si, e0, mh)
+    den = np.maximum(d_min - b_max, 0.0) * d_min * (1.0 - 1e-9) / T + C * np.sqrt(q_min)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ub = np.where(den > 0, pairs.a_max[si, pj] / np.where(den > 0, den, 1.0), np.inf)
+    return np.asarray(ub >= lower * (1.0 - CULL_SLACK))

@@ -81,6 +81,29 @@ def _q_upper_bound(
     D_min: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """Upper bound a_max / (D_min/T + C sqrt(Q_min)) for K pairs, Q_min rounded down."""
+    q_min = q_lower_bound(seg, si, e0, mh)
+    den = D_min * (1.0 - 1e-9) / T + C * np.sqrt(q_min)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, a_max / np.where(den > 0, den, 1.0), np.inf)
+
+
+def _quadratic_min(
+    c0: NDArray[np.float64], c1: NDArray[np.float64], c2: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Minimum over s in [0, 1] of c0 + c1 s + c2 s^2 (elementwise)."""
+    end = np.minimum(c0, c0 + c1 + c2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.where(c2 > 0, -c1 / (2.0 * np.where(c2 > 0, c2, 1.0)), -1.0)
+    inside = (v > 0) & (v < 1)
+    vertex = np.where(inside, c0 - c1 * c1 / (4.0 * np.where(c2 > 0, c2, 1.0)), np.inf)
+    return np.minimum(end, vertex)
+
+
+def q_lower_bound(
+    seg: SegmentTerms, si: NDArray[np.int64], e0: NDArray[np.float64], mh: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """A lower bound (rounded down, >= 0) of Q(s) = e^T M(s) e + m_H^-1 D over s in [0, 1] for K
+    pairs (Q is quadratic in s for a rigid segment, docs/method.md §2)."""
     L = seg.L[si]
     d0 = np.sum(e0 * e0, axis=1)
     d1 = -2.0 * np.sum(e0 * L, axis=1)
@@ -98,19 +121,4 @@ def _q_upper_bound(
         + mh * d2
     )
     q_min = _quadratic_min(q0, q1, q2)
-    q_min = np.maximum(q_min - 1e-9 * (np.abs(q0) + np.abs(q1) + np.abs(q2)), 0.0)
-    den = D_min * (1.0 - 1e-9) / T + C * np.sqrt(q_min)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(den > 0, a_max / np.where(den > 0, den, 1.0), np.inf)
-
-
-def _quadratic_min(
-    c0: NDArray[np.float64], c1: NDArray[np.float64], c2: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Minimum over s in [0, 1] of c0 + c1 s + c2 s^2 (elementwise)."""
-    end = np.minimum(c0, c0 + c1 + c2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = np.where(c2 > 0, -c1 / (2.0 * np.where(c2 > 0, c2, 1.0)), -1.0)
-    inside = (v > 0) & (v < 1)
-    vertex = np.where(inside, c0 - c1 * c1 / (4.0 * np.where(c2 > 0, c2, 1.0)), np.inf)
-    return np.minimum(end, vertex)
+    return np.maximum(q_min - 1e-9 * (np.abs(q0) + np.abs(q1) + np.abs(q2)), 0.0)

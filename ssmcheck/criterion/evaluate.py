@@ -90,7 +90,7 @@ def _evaluate(
     cloud_age: float,
 ) -> CycleEvaluation:
     if not (rule.is_paper_default() and not np.any(radius)):
-        return evaluate_budget(state, qd, humans, rule, radius, d_min, cloud_age)
+        return evaluate_budget(state, qd, humans, rule, radius, d_min, cloud_age, cull)
     ev = evaluate_paper(state, qd, humans, T, d_min, cull=cull)
     if ev.segment < 0:
         return ev

@@ -185,3 +185,19 @@ def test_radius_is_moving_the_point_closer_along_n(seed, r):
         a = evaluate_cycle(capsule, qd, HumanPoints(p[None], C, mh, idx), 0.3, 0.0, rule=rule)
         b = evaluate_cycle(beam, qd, moved, 0.3, 0.0, rule=rule)
         assert a.utilisation == pytest.approx(b.utilisation, rel=1e-12, abs=1e-15), name
+
+
+@settings(max_examples=6, deadline=None, derandomize=True)
+@given(seed=SEEDS)
+def test_budget_culling_changes_nothing(seed):
+    """Whole cycles under random rules: culled and unculled results are identical."""
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        c = random_cycle(
+            rng, int(rng.integers(1, 5)), int(rng.integers(1, 25)), rng.random() < 0.5, "transient"
+        )
+        rule, radius, age = random_rule(rng, c.T)
+        state = replace(c.state, radius=np.full(c.state.n_segments, radius))
+        a = evaluate_cycle(state, c.qd, c.humans, c.T, c.d_min, rule=rule, cloud_age=age)
+        b = evaluate_cycle(state, c.qd, c.humans, c.T, c.d_min, rule=rule, cloud_age=age, cull=False)
+        assert a == b

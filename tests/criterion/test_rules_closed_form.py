@@ -207,3 +207,21 @@ def test_defaults_are_stated():
     slow = parse_rule({"rule": "iso15066-ssm", "reaction_time": 0.1, "human_speed": 1.0}, T_S)
     assert any("not conservative" in a for a in slow.assumptions)
     assert iso.resolved()["rule"] == "iso15066-ssm@1" and iso.resolved()["human_speed"] == "iso13855"
+
+
+def test_paper_path_returns_its_terms():
+    """lucci2020 defaults (the compiled/paper engine): the binding pair's terms by hand."""
+    d0 = 0.3
+    ev = evaluate_cycle(one_joint(0.0), np.array([0.7]), point(L + d0), T_S, 0.05)
+    b = ev.binding
+    assert ev.rule == "lucci2020@1" and b is not None and b.kind == "combined"
+    assert (b.approach_speed, b.allowed_speed) == (ev.approach_speed, ev.allowed_speed)
+    assert b.distance == pytest.approx(d0) and b.d_eff == b.distance and b.radius == 0.0
+    assert b.ssm_term == pytest.approx(d0 / T_S) and b.pfl_term == pytest.approx(C_ARM / math.sqrt(MASS))
+    assert (b.S_h, b.S_r) == (0.0, 0.0) and b.S_s == pytest.approx(0.7 * T_S)
+    assert b.allowed_speed == pytest.approx(b.ssm_term + b.pfl_term, rel=1e-12)
+
+
+def test_nothing_approaching_has_no_binding():
+    ev = evaluate_cycle(one_joint(0.0), np.array([-0.7]), point(L + 0.3), T_S, 0.05)
+    assert ev.utilisation == 0.0 and ev.binding is None and ev.segment == -1
