@@ -25,14 +25,17 @@ def binding_pair(
     rule: RuleParams,
     radius: float,
     cloud_age: float,
+    row: int | None = None,
 ) -> BindingPair:
     """The terms at s of pair (segment, point p): combined bound, or pure PFL at close range.
 
-    C [sqrt(N m)] and mh [1/kg] of the point's region; radius [m] of the segment; cloud_age [s].
+    C [sqrt(N m)] and mh [1/kg] of the point's region; radius [m] of the segment; cloud_age [s];
+    row: the segment's index in seg when seg holds a subset (default: segment).
     """
-    r_s = seg.r_a[segment] + s * seg.L[segment]
-    w = seg.w_a[segment] + s * seg.dw[segment]
-    M = seg.M_aa[segment] + s * (seg.M_s[segment] + s * seg.M_dd[segment])
+    i = segment if row is None else row
+    r_s = seg.r_a[i] + s * seg.L[i]
+    w = seg.w_a[i] + s * seg.dw[i]
+    M = seg.M_aa[i] + s * (seg.M_s[i] + s * seg.M_dd[i])
     e = p - r_s
     d = float(np.linalg.norm(e))
     near = d <= rule.split_distance
@@ -45,7 +48,7 @@ def binding_pair(
         mr_inv = float(u @ M @ u)
         v, ssm = speed, 0.0
     else:
-        n = e / d if d > 0 else _axis(seg.L[segment])
+        n = e / d if d > 0 else _axis(seg.L[i])
         mr_inv = float(n @ M @ n)
         v = abs(float(n @ w)) if d == 0 else float(n @ w)
         ssm = max(d_eff, 0.0) / rule.ssm_time

@@ -94,7 +94,11 @@ def _evaluate(
     ev = evaluate_paper(state, qd, humans, T, d_min, cull=cull)
     if ev.segment < 0:
         return ev
-    seg = segment_terms(state, qd)
+    k = ev.segment  # the binding segment's terms only (the compiled kernel computed the rest)
+    one = RobotState(
+        state.r_a[k : k + 1], state.r_b[k : k + 1], state.J_a[k : k + 1], state.J_b[k : k + 1], state.B_inv
+    )
+    seg = segment_terms(one, qd)
     p = np.asarray(humans.points, dtype=float)[ev.point]
     bp = binding_pair(
         seg,
@@ -108,6 +112,7 @@ def _evaluate(
         rule,
         0.0,
         cloud_age,
+        row=0,
     )
     # the engine's own v and allowed, so the flat fields and the pair agree bit for bit
     bp = replace(bp, approach_speed=ev.approach_speed, allowed_speed=ev.allowed_speed)
