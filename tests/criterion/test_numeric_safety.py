@@ -122,3 +122,33 @@ def test_non_finite_point_is_unverifiable(kernel, bad):
     pts = np.vstack([VIOLATING, [[bad, 0.0, 0.0]]])
     with pytest.raises(NonFiniteError):
         evaluate_cycle(prismatic(), np.array([1.0]), humans(pts), T_S, 0.05)
+
+
+@settings(
+    max_examples=25,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(seed=st.integers(0, 2**32 - 1), extra=coords)
+def test_random_robots_keep_their_violation_beside_extreme_points(kernel, seed, extra):
+    """Random multi-segment cycles: extreme finite points never lower the utilisation nor make NaN."""
+    from .cases import random_cycle
+
+    rng = np.random.default_rng(seed)
+    c = random_cycle(rng, int(rng.integers(1, 4)), int(rng.integers(1, 6)), rng.random() < 0.5, "transient")
+    base = evaluate_cycle(c.state, c.qd, c.humans, c.T, c.d_min)
+    X = np.array(extra, dtype=float)
+    k = X.shape[0]
+    h = HumanPoints(
+        np.vstack([c.humans.points, X]),
+        np.concatenate([c.humans.C, np.full(k, C_ARM)]),
+        np.concatenate([c.humans.mh_inv, np.zeros(k)]),
+        np.concatenate([c.humans.region, np.zeros(k, dtype=np.int64)]),
+    )
+    with np.errstate(all="ignore"):
+        ev = evaluate_cycle(c.state, c.qd, h, c.T, c.d_min)
+    for name in ("utilisation", "delta", "utilisation_ssm", "utilisation_pfl", "min_distance"):
+        assert not math.isnan(getattr(ev, name)), name
+    assert ev.utilisation >= base.utilisation * (1 - 1e-12)
+    assert ev.delta <= base.delta
