@@ -201,3 +201,42 @@ def test_budget_culling_changes_nothing(seed):
         a = evaluate_cycle(state, c.qd, c.humans, c.T, c.d_min, rule=rule, cloud_age=age)
         b = evaluate_cycle(state, c.qd, c.humans, c.T, c.d_min, rule=rule, cloud_age=age, cull=False)
         assert a == b
+
+
+@settings(max_examples=8, deadline=None, derandomize=True)
+@given(seed=SEEDS)
+def test_budget_cycles_match_the_reference(seed):
+    """Whole cycles (close range, SSM alone, PFL alone) under random rules vs brute force."""
+    from .reference import min_distance, pfl_ratio, sampled_max
+
+    rng = np.random.default_rng(seed)
+    for _ in range(4):
+        c = random_cycle(rng, int(rng.integers(1, 4)), int(rng.integers(1, 5)), True, "quasi-static")
+        rule, radius, age = random_rule(rng, c.T)
+        state = replace(c.state, radius=np.full(c.state.n_segments, radius))
+        ev = evaluate_cycle(state, c.qd, c.humans, c.T, c.d_min, rule=rule, cloud_age=age)
+        split = rule.split_distance if rule.piecewise else math.inf
+        bn, bf = rule.budget(radius, age, True), rule.budget(radius, age, False)
+        u = u_ssm = u_pfl = 0.0
+        for si in range(state.n_segments):
+            seg = (state.r_a[si], state.r_b[si], state.J_a[si], state.J_b[si])
+            for pj in range(c.humans.n_points):
+                p, C, mh = c.humans.points[pj], float(c.humans.C[pj]), float(c.humans.mh_inv[pj])
+                C_rule = C if rule.has_pfl else 0.0
+                args = (*seg, state.B_inv, c.qd, p)
+                comb = budget_sampled_max(*args, C_rule, mh, rule.ssm_time, bn, bf, split)
+                pure, _ = sampled_max(lambda x: pfl_ratio(x, *seg, state.B_inv, c.qd, C, mh))  # noqa: B023
+                if min_distance(seg[0], seg[1], p) < c.d_min:
+                    if C_rule > 0:
+                        comb = max(comb, pure)
+                    elif pure > 0:
+                        comb = math.inf  # no PFL allowance at close range
+                u = max(u, comb)
+                u_ssm = max(u_ssm, budget_sampled_max(*args, 0.0, 0.0, rule.ssm_time, bn, bf, split))
+                u_pfl = max(u_pfl, pure)
+        for got, want in ((ev.utilisation, u), (ev.utilisation_ssm, u_ssm), (ev.utilisation_pfl, u_pfl)):
+            assert got >= want * (1 - 1e-12), (got, want, rule)
+            if math.isinf(got):
+                assert want > 1e6, (got, want, rule)
+            else:
+                assert got <= want * (1 + REL) + 1e-13, (got, want, rule)
