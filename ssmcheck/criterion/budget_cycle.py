@@ -80,6 +80,10 @@ def evaluate_budget(
     close_range = False
     if close_u > u:
         u, binding, close_range = close_u, close_binding, True
+    if math.isinf(u):  # the terms of the approaching pair with the smallest d_eff (CONTRACT §4)
+        nearest = _smallest_d_eff(seg, pairs, budget)
+        if nearest is not None:
+            binding, close_range = nearest, bool(close[nearest[0], nearest[1]])
     u_r, u_ssm_r, u_pfl_r = round_up(u), round_up(u_ssm), round_up(u_pfl)
     n_fallback = n_fb + fb1 + fb2
     if binding is None or not u > 0:
