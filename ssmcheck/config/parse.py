@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from ..criterion.regions import CONTACT_MODES, BodyRegion
+from ..criterion.rules import RULE_KEYS, parse_rule
 from ..errors import ConfigError
 from .files import read_input_file
 from .labels import parse_labels, parse_regions
@@ -90,17 +91,26 @@ def _parse_robot(r: Reader, base: Path) -> RobotConfig:
         raise r.fail("builtin", f"unknown built-in robot {builtin!r} (known: {', '.join(BUILTIN_ROBOTS)})")
     urdf_path = (base / urdf).resolve() if urdf else None
     segments = None
+    radii = None
     if "segments" in r.table:
         raw = r.table["segments"]
         if (
             not isinstance(raw, list)
             or not raw
             or not all(
-                isinstance(s, list) and len(s) == 2 and all(isinstance(f, str) and f for f in s) for s in raw
+                isinstance(s, list)
+                and len(s) in (2, 3)
+                and all(isinstance(f, str) and f for f in s[:2])
+                and (len(s) == 2 or _is_radius(s[2]))
+                for s in raw
             )
         ):
-            raise r.fail("segments", "expected a non-empty list of [frame_a, frame_b] string pairs")
-        segments = tuple((a, b) for a, b in raw)
+            raise r.fail(
+                "segments",
+                "expected a non-empty list of [frame_a, frame_b] or [frame_a, frame_b, radius >= 0]",
+            )
+        segments = tuple((s[0], s[1]) for s in raw)
+        radii = tuple(float(s[2]) if len(s) == 3 else 0.0 for s in raw)
     joint_map = _string_map(r, "joint_map")
     fixed = r.sub("fixed_joints")
     fixed_joints = {k: fixed.required_number(k) for k in fixed.table}
@@ -129,6 +139,7 @@ def _parse_robot(r: Reader, base: Path) -> RobotConfig:
         tool_frame=r.string("tool_frame"),
         armature=armature,
         payload=payload,
+        segment_radii=radii,
         assume_massless=tuple(dict.fromkeys(massless)),
         package_paths={k: (base / v).resolve() for k, v in _string_map(r, "package_paths").items()},
     )
@@ -192,6 +203,7 @@ def _parse_safety(r: Reader) -> SafetyConfig:
             "max_command_age",
             "max_cloud_period",
             "velocity_from_positions",
+            *RULE_KEYS,
         }
     )
     from_positions = r.table.get("velocity_from_positions", False)
@@ -228,6 +240,17 @@ def _parse_safety(r: Reader) -> SafetyConfig:
         max_state_age=values["max_state_age"],
         max_command_age=values["max_command_age"],
         max_cloud_period=values["max_cloud_period"],
+        rule=parse_rule(r.table, ts, file=r.file, prefix=r.prefix),
+    )
+
+
+def _is_radius(value: Any) -> bool:
+    """A capsule radius [m]: a finite number >= 0."""
+    return (
+        not isinstance(value, bool)
+        and isinstance(value, (int, float))
+        and math.isfinite(value)
+        and value >= 0
     )
 
 

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..criterion.regions import BodyRegion, region_constant, region_inverse_mass
+from ..criterion.rules import RuleParams
 
 STRICTEST = "strictest"
 BUILTIN_ROBOTS = ("panda", "ur3", "ur5", "ur10", "kinova", "xarm7")
@@ -40,6 +41,7 @@ class RobotConfig:
     tool_frame: str | None
     armature: tuple[float, ...] | None
     payload: Payload | None
+    segment_radii: tuple[float, ...] | None = None  # [m] per configured segment (capsules)
     #: links allowed to carry no mass (CONTRACT §3), stated as an assumption in the verdict
     assume_massless: tuple[str, ...] = ()
     package_paths: Mapping[str, Path] = field(default_factory=dict)  # ROS package -> directory
@@ -83,6 +85,7 @@ class SafetyConfig:
     max_cloud_period: float = 0.5
     #: the measured velocity is the central difference of the positions (CONTRACT §2)
     velocity_from_positions: bool = False
+    rule: RuleParams | None = None  # the rule and its budget (criterion.rules); None: lucci2020
 
 
 @dataclass(frozen=True)
@@ -150,7 +153,7 @@ class CellConfig:
                 "urdf": str(self.robot.urdf) if self.robot.urdf else None,
                 "builtin": self.robot.builtin,
                 "base_frame": self.robot.base_frame,
-                "segments": [list(s) for s in self.robot.segments] if self.robot.segments else None,
+                "segments": self._resolved_segments(),
                 "joint_map": dict(self.robot.joint_map),
                 "fixed_joints": dict(self.robot.fixed_joints),
                 "tool_frame": self.robot.tool_frame,
@@ -189,6 +192,7 @@ class CellConfig:
                 "max_command_age": self.safety.max_command_age,
                 "max_cloud_period": self.safety.max_cloud_period,
                 "velocity_from_positions": self.safety.velocity_from_positions,
+                **(self.safety.rule.resolved() if self.safety.rule is not None else {}),
             },
             "labels": {str(k): v for k, v in sorted(self.labels.items())},
             "ignore_labels": sorted(self.ignore_labels),
@@ -213,6 +217,13 @@ class CellConfig:
             ),
             **({"cloud_unlabelled": self.cloud_unlabelled} if self.cloud_unlabelled else {}),
         }
+
+    def _resolved_segments(self) -> list[list[Any]] | None:
+        """Configured segments as [a, b] (beams) or [a, b, radius] (capsules, radius > 0)."""
+        if not self.robot.segments:
+            return None
+        radii = self.robot.segment_radii or (0.0,) * len(self.robot.segments)
+        return [[a, b, r] if r > 0 else [a, b] for (a, b), r in zip(self.robot.segments, radii)]
 
     def sha256(self) -> str:
         """SHA-256 of the canonical JSON of resolved()."""

@@ -1,12 +1,26 @@
-"""The combined SSM+PFL criterion: pure numpy, no robot model inside.
+"""The criterion (CONTRACT §4): rules, the distance budget, the exact engine; pure numpy/numba.
 
-Owns: the bound of Lucci et al. (RA-L 2020) with ISO/TS 15066 Annex A limits, evaluated per
-cycle (evaluate_cycle -> CycleEvaluation), its kernels (numba / numpy) and region constants.
-May import: ssmcheck.errors, ssmcheck.status; third party numpy, numba, scipy only (no
-pinocchio: importable and testable without it).
+Owns: the rule sets (rules.py), the evaluation of one cycle (evaluate.py -> engine.py for the
+paper's criterion, budget_cycle.py for budgets and the iso15066 rules), the allowed-speed curves
+(limits.py) and the ISO/TS 15066 body-region table (regions.py). May import numpy, numba and
+ssmcheck.errors and ssmcheck.status only: no pinocchio, nothing from audit, logs, robot, report or cli.
 """
 
-from .engine import delta_from_utilisation, evaluate_cycle
-from .types import CycleEvaluation, HumanPoints, RobotState
+from .engine import delta_from_utilisation
+from .evaluate import evaluate_cycle
+from .rules import RULES, RuleParams, SafetyRule, parse_rule
+from .types import BindingPair, CycleEvaluation, HumanPoints, NonFiniteError, RobotState
 
-__all__ = ["evaluate_cycle", "delta_from_utilisation", "CycleEvaluation", "HumanPoints", "RobotState"]
+__all__ = [
+    "evaluate_cycle",
+    "delta_from_utilisation",
+    "BindingPair",
+    "CycleEvaluation",
+    "HumanPoints",
+    "NonFiniteError",
+    "RobotState",
+    "RULES",
+    "RuleParams",
+    "SafetyRule",
+    "parse_rule",
+]
