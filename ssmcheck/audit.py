@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import math
 import multiprocessing
+import re
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -405,8 +406,13 @@ def window_pool(config_path: Path | str | None, jobs: int) -> Iterator[Any]:
 
 
 def _expected_cycles(info: RecordingInfo, cfg: CellConfig) -> int | None:
-    st = info.topics.get(cfg.topics.human_cloud) if info.topics else None
-    return int(st["count"]) if st and st.get("count") else None
+    """Upper bound on the cycles: every cloud, command and state message (shared stamps merge)."""
+    t = cfg.topics
+    counts = [
+        (info.topics or {}).get(x or "", {}).get("count")
+        for x in (t.human_cloud, t.joint_command, t.joint_states)
+    ]
+    return sum(int(c) for c in counts if c) or None
 
 
 def evaluate_task(task: tuple) -> tuple[CycleEvaluation | None, CycleEvaluation | None, str | None, Any]:
@@ -465,6 +471,7 @@ class _CycleAuditor:
         self.n_fallback = 0
         self.pool = pool
         self.jobs = getattr(pool, "_max_workers", 1) if pool is not None else 1
+        self._held_humans: tuple[np.ndarray, HumanPoints] | None = None
 
     def run(self, cycles: Iterator[Cycle]) -> Iterator[tuple[Cycle, dict[str, Any], RobotState | None]]:
         pending: list[tuple[list, Any]] = []
@@ -575,10 +582,17 @@ class _CycleAuditor:
         return (v if v is not None and np.all(np.isfinite(v)) else None), "measured"
 
     def _humans(self, c: Cycle) -> HumanPoints:
+        # the cycles holding one cloud share its arrays: built once per cloud (and the shared
+        # objects are pickled once per batch sent to a pool)
+        held = self._held_humans
+        if held is not None and held[0] is c.points:
+            return held[1]
         region = np.asarray(c.region, dtype=np.int16 if len(self.region_names) < 32000 else np.intp)
-        return HumanPoints(
+        humans = HumanPoints(
             points=np.asarray(c.points, dtype=float), C=self.C[region], mh_inv=self.mh[region], region=region
         )
+        self._held_humans = (c.points, humans)
+        return humans
 
     def _fill(self, row, c, ev: CycleEvaluation, ev_meas, humans, state, source) -> None:
         u = ev.utilisation
@@ -667,6 +681,9 @@ def empty_row(name: str, c: Cycle, first_ns: int) -> dict[str, Any]:
         n_points=int(len(c.points)),
         n_dropped=int(c.n_dropped),
         close_range=False,
+        event=c.event,
+        cloud_stamp_ns=int(c.stamp_ns if c.cloud_stamp_ns is None else c.cloud_stamp_ns),
+        cloud_age=0.0 if c.cloud_age is None else float(c.cloud_age),
         binding_velocity="",
         binding_point=-1,
         binding_link_xyz=None,
@@ -706,10 +723,19 @@ def cycles_frame(rows: list[dict[str, Any]] | pd.DataFrame, first_ns: int) -> pd
     df = rows.copy() if isinstance(rows, pd.DataFrame) else _frame(rows)
     if len(df):
         df["t"] = (df["stamp_ns"].astype("int64") - int(first_ns)) / 1e9
-    for col in ("stamp_ns", "cycle", "n_points", "n_dropped", "binding_point"):
+    for col in ("stamp_ns", "cycle", "n_points", "n_dropped", "binding_point", "cloud_stamp_ns"):
         df[col] = df[col].astype("int64")
     df["close_range"] = df["close_range"].astype(bool)
-    for col in ("status", "segment", "body_region", "reason", "checked_velocity", "binding_velocity", "log"):
+    for col in (
+        "status",
+        "segment",
+        "body_region",
+        "reason",
+        "checked_velocity",
+        "binding_velocity",
+        "log",
+        "event",
+    ):
         df[col] = df[col].astype(object)
     return df
 
@@ -746,7 +772,14 @@ def unverifiable_intervals(
     """Runs of unverifiable cycles (split by reason) and the reader's gaps, in time order."""
     out: list[UnverifiableInterval] = []
     mask = df["status"] == "unverifiable"
-    for block in _runs(df, mask, by=df["reason"]):
+    gaps = list(info.gaps)
+    inside = [0] * len(gaps)  # cycles in each gap held a cloud too old (counted there, not twice)
+    for block in _runs(df, mask, by=df["reason"].map(_reason_kind) if len(df) else None):
+        lo, hi = int(block["stamp_ns"].iloc[0]), int(block["stamp_ns"].iloc[-1])
+        g = next((k for k, x in enumerate(gaps) if x.start_ns <= lo and hi <= x.end_ns), None)
+        if g is not None and str(block["reason"].iloc[0]).startswith("cloud too old"):
+            inside[g] += len(block)
+            continue
         out.append(
             UnverifiableInterval(
                 start_t=float(block["t"].iloc[0]),
@@ -757,18 +790,26 @@ def unverifiable_intervals(
                 reason=str(block["reason"].iloc[0]),
             )
         )
-    for gap in info.gaps:
+    for gap, n_inside in zip(gaps, inside):
         out.append(
             UnverifiableInterval(
                 start_t=(gap.start_ns - first_ns) / 1e9,
                 end_t=(gap.end_ns - first_ns) / 1e9,
                 start_ns=int(gap.start_ns),
                 end_ns=int(gap.end_ns),
-                n_cycles=0,
+                n_cycles=n_inside,
                 reason=gap.reason,
             )
         )
     return sorted(out, key=lambda u: (u.start_ns, u.end_ns, u.reason))
+
+
+_NUMBER = re.compile(r"\d+(\.\d+)?")
+
+
+def _reason_kind(reason: object) -> str:
+    """The reason with its numbers masked: consecutive cycles differing only in an age make one run."""
+    return _NUMBER.sub("#", str(reason))
 
 
 def _runs(df: pd.DataFrame, mask: pd.Series, by: pd.Series | None = None) -> Iterator[pd.DataFrame]:

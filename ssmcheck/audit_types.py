@@ -46,7 +46,13 @@ CYCLE_COLUMNS = (
     "close_range",
     "checked_velocity",
     "reason",
+    "event",
+    "cloud_stamp_ns",
+    "cloud_age",
 )
+
+#: The streams a cycle can be an instant of (the `event` column joins them with "+").
+EVENTS = ("cloud", "command", "state")
 
 
 @dataclass(frozen=True)
@@ -95,6 +101,14 @@ class RecordingResult:
     assumptions: list[str] = field(default_factory=list)
     exit_status: int = 0
     error: str | None = None
+
+    def event_counts(self) -> dict[str, int]:
+        """Cycles per stream: how many have a cloud, command or joint-state message at their stamp."""
+        df = self.cycles
+        if not len(df) or "event" not in df:
+            return dict.fromkeys(EVENTS, 0)
+        parts = df["event"].astype(str).str.split("+")
+        return {e: int(parts.map(lambda p, e=e: e in p).sum()) for e in EVENTS}
 
     def counts(self) -> dict[str, int]:
         """cycles, ok, violations, unverifiable, no_human (ok cycles with an empty cloud)."""

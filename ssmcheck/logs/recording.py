@@ -31,12 +31,16 @@ Window = tuple[int | None, int | None]
 class JointMapper:
     """Log joint names -> model order, per distinct name list (cached)."""
 
-    def __init__(self, cfg: CellConfig, joint_names: Sequence[str], topic: str) -> None:
+    def __init__(
+        self, cfg: CellConfig, joint_names: Sequence[str], topic: str, partial: bool = False
+    ) -> None:
         self.model = list(joint_names)
         self.joint_map = dict(cfg.robot.joint_map)
         self.fixed = dict(cfg.robot.fixed_joints)
         self.topic = topic
+        self.partial = partial  # messages may name a subset of the joints (merged by JointStates)
         self._cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._joints: dict[tuple[str, ...], tuple[int, ...]] = {}
         self.notes: list[str] = []
 
     def layout(self, names: tuple[str, ...], file: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -49,7 +53,9 @@ class JointMapper:
             model_name = self.joint_map.get(n, n)
             if model_name in where:
                 raise InputError(
-                    f"joint names {names[where[model_name]]!r} and {n!r} both map to "
+                    f"joint {n!r} named twice in one message"
+                    if names[where[model_name]] == n
+                    else f"joint names {names[where[model_name]]!r} and {n!r} both map to "
                     f"model joint {model_name!r}",
                     file=file,
                     where=self.topic,
@@ -65,7 +71,7 @@ class JointMapper:
                 fixed[j] = self.fixed[m]
             else:
                 missing.append(m)
-        if missing:
+        if missing and not self.partial:
             raise InputError(
                 f"no value for model joint(s) {', '.join(missing)} (log names: "
                 f"{', '.join(names) or 'none'}; map them with [robot] joint_map)",
@@ -76,7 +82,23 @@ class JointMapper:
         if extra:
             self.notes.append(f"{self.topic}: log joints not in the model ignored: {', '.join(extra)}")
         self._cache[names] = (idx, fixed, idx < 0)
+        self._joints[names] = tuple(j for j, m in enumerate(self.model) if m in where or m in self.fixed)
         return self._cache[names]
+
+    def unseen(self) -> list[str]:
+        """Model joints no message has carried (fixed joints excepted)."""
+        have = {j for joints in self._joints.values() for j in joints}
+        return [m for j, m in enumerate(self.model) if j not in have]
+
+    def missing_error(self, file: str) -> InputError:
+        """The input error for joints no message carried (see unseen)."""
+        names = ", ".join(dict.fromkeys(n for k in self._joints for n in k)) or "none"
+        return InputError(
+            f"no value for model joint(s) {', '.join(self.unseen())} (log names: {names}; "
+            "map them with [robot] joint_map)",
+            file=file,
+            where=self.topic,
+        )
 
     def map(self, s: JointSample, file: str) -> Sample:
         """The sample's positions and velocities in model order (fixed joints: value, speed 0)."""
@@ -86,7 +108,7 @@ class JointMapper:
         v = None
         if s.velocity is not None:
             v = np.where(mask, 0.0, s.velocity[safe])
-        return Sample(s.stamp_ns, q, v)
+        return Sample(s.stamp_ns, q, v, self._joints[s.names] if self.partial else None)
 
 
 class CloudProcessor:
@@ -365,6 +387,7 @@ def merge_windows(rec: Recording, reports: Sequence[WindowReport]) -> RecordingI
     gaps = [g for r in reports for g in r.gaps]
     gaps += edge_gaps(info.first_ns, info.last_ns, first_cloud, reports[-1].last_emitted, period)
     info.gaps = sorted(gaps, key=lambda g: (g.start_ns, g.end_ns))
+    info.before_first_cloud_ns = _before(info.first_ns, first_cloud)
     notes = [n for i in range(len(reports[0].notes)) for r in reports for n in r.notes[i]]
     dropped, out_of_order = sum(r.dropped for r in reports), sum(r.out_of_order for r in reports)
     if dropped:
@@ -376,6 +399,11 @@ def merge_windows(rec: Recording, reports: Sequence[WindowReport]) -> RecordingI
     info.notes = list(dict.fromkeys(notes))
     info.damage = list(dict.fromkeys(d for r in reports for d in r.damage))
     return info
+
+
+def _before(first_ns: int | None, first_cloud: int | None) -> int | None:
+    """Time [ns] from the first message to the first cloud (not audited); None without a cloud."""
+    return None if first_ns is None or first_cloud is None else max(0, first_cloud - first_ns)
 
 
 def _merge_topics(into: dict[str, dict], part: dict[str, dict]) -> None:
@@ -487,7 +515,7 @@ class _Run:
         self.dec = Decoders(rec._file_names)
         t = self.cfg.topics
         self.roles = _roles(self.cfg)
-        self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states)
+        self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states, partial=True)
         self.commands = JointMapper(self.cfg, rec.joint_names, t.joint_command or "")
         self.asm = CycleAssembler(
             self.cfg.safety,
@@ -496,6 +524,7 @@ class _Run:
             t.scaling is not None,
             t.joint_states,
             t.joint_command or "",
+            rec.joint_names,
         )
         self.damage: dict[int, list[Damage]] = {}
         # range of (stamp - log time) [ns] over the messages: damage found in log time is widened
@@ -523,6 +552,8 @@ class _Run:
             raise
         yield from self._count(self.asm.flush())
         self._finish(tree)
+        if self.states.unseen() and self.info.topics.get(self.cfg.topics.joint_states):
+            raise self.states.missing_error(self.rec._file_names[0])
 
     def run_window(self, lo: int | None, hi: int | None) -> Iterator[Cycle]:
         """The cycles emitted while reading messages with log time in [lo, hi) (see Recording)."""
@@ -586,7 +617,7 @@ class _Run:
 
     def _count(self, cycles: Iterator[Cycle]) -> Iterator[Cycle]:
         for c in cycles:
-            self.dropped += c.n_dropped
+            self.dropped += c.n_dropped if c.event.startswith("cloud") else 0  # once per cloud
             self._behind_floor(c.stamp_ns, 0)
             if self.report is not None:
                 self.report.n_cycles += 1
@@ -624,10 +655,10 @@ class _Run:
             if role == "joint":
                 s = self.states.map(js, file)
                 self.info.has_measured_velocity |= self.counting and s.velocity is not None
-                self.asm.states.add(s)
+                self.asm.add_state(s, msg.log_time)
             else:
                 s = self.commands.map(js, file)
-                self.asm.commands.add(Sample(stamp, s.values, s.velocity))
+                self.asm.add_command(Sample(stamp, s.values, s.velocity), msg.log_time)
         if self.counting:
             self._stat(msg, stamp)
 
@@ -660,6 +691,7 @@ class _Run:
         gaps = list(self.asm.gaps) + self.asm.edge_gaps(info.first_ns, info.last_ns)
         gaps += self._damage_gaps()
         info.gaps = sorted(gaps, key=lambda g: (g.start_ns, g.end_ns))
+        info.before_first_cloud_ns = _before(info.first_ns, self.asm.first_cloud)
         notes = self.states.notes + self.commands.notes + self.clouds.notes + tree.notes
         if self.dropped:
             notes.append(f"{self.dropped} cloud points dropped (non-finite or ignored labels)")

@@ -28,7 +28,7 @@ class Interval:
 
 @dataclass
 class Cycle:
-    """One cycle: one human-cloud message at its stamp (CONTRACT §3).
+    """One cycle: one control instant, the stamp of a cloud, command or joint state (CONTRACT §3).
 
     q: (n,) joint positions in the model's joint order [rad or m], interpolated; None when
     unavailable. qd_cmd / qd_meas: (n,) commanded / measured joint velocities [rad/s or m/s].
@@ -36,6 +36,10 @@ class Cycle:
     into CellConfig.region_names(). n_dropped: points dropped (non-finite or ignored label).
     delta_applied: the online scaling held at the stamp (None without a scaling topic).
     reason: None when the cycle can be checked; otherwise why it is unverifiable.
+    event: the streams with a message at this stamp, "cloud", "command", "state" joined by "+"
+    in that order. points / region / n_dropped / frame_id are those of the held cloud (the
+    latest at or before the stamp, stamped cloud_stamp_ns [ns], cloud_age [s] old): every cycle
+    holding one cloud shares its arrays (the same objects, never copied; do not modify them).
     """
 
     index: int
@@ -49,6 +53,9 @@ class Cycle:
     delta_applied: float | None = None
     reason: str | None = None
     frame_id: str = ""
+    event: str = "cloud"
+    cloud_stamp_ns: int | None = None
+    cloud_age: float | None = None
 
 
 @dataclass
@@ -60,6 +67,8 @@ class RecordingInfo:
     damage: descriptions of damage found (truncation, CRC); non-empty means exit 2.
     gaps: unverifiable intervals between cycles (camera dropout, salvaged tail, ...).
     notes: informational findings (ignored extra joints, dropped points, ...).
+    before_first_cloud_ns: time from the first message to the first cloud [ns], not audited
+    (None: no cloud).
     """
 
     name: str
@@ -73,3 +82,4 @@ class RecordingInfo:
     gaps: list[Interval] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     topics: dict[str, dict] = field(default_factory=dict)
+    before_first_cloud_ns: int | None = None

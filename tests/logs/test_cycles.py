@@ -28,7 +28,10 @@ def test_q_at_cloud_stamp_matches_trajectory(make_log, names, base):
     path = make_log(names=names, base=base, cloud_kwargs={})
     cfg = cell(names=names, base=base)
     rec, cycles = read(path, cfg, names)
-    assert len(cycles) == 31 and all(c.reason is None for c in cycles)
+    # one cycle per state / command stamp (100 Hz over 3 s), the 31 clouds among them
+    assert len(cycles) == 301 and all(c.reason is None for c in cycles)
+    assert sum(c.event == "cloud+command+state" for c in cycles) == 31
+    assert {c.event for c in cycles} == {"cloud+command+state", "command+state"}
     for c in cycles:
         assert np.allclose(c.q, traj(t_of(c), len(names)), atol=1e-12)
         assert np.allclose(c.qd_cmd, traj_d(t_of(c), len(names)), atol=1e-12)
@@ -168,8 +171,13 @@ def test_camera_dropout_is_unverifiable_interval(make_log):
     gaps = [g for g in rec.info.gaps if "camera dropout" in g.reason]
     assert len(gaps) == 1
     g = gaps[0]
-    assert g.start_ns == T0 + 1_000_000_000 and g.end_ns == T0 + 3_000_000_000
+    # unverifiable from the last cloud + max_cloud_period (0.5 s, held until then) to the next cloud
+    assert g.start_ns == T0 + 1_500_000_000 and g.end_ns == T0 + 3_000_000_000
     assert "2.00 s" in g.reason
+    for c in cycles:
+        old = c.stamp_ns - c.cloud_stamp_ns > 500_000_000
+        assert old == (g.start_ns < c.stamp_ns < g.end_ns)
+        assert (c.reason is not None and c.reason.startswith("cloud too old")) == old
 
 
 def test_no_command_topic_uses_measured_velocity(make_log):

@@ -25,9 +25,15 @@ def test_truncated_log_yields_cycles_before_cut(tmp_path):
     rec, cycles = read(cut)
     assert 0 < len(cycles) < len(all_cycles)
     assert rec.info.damage, "truncation must be reported"
-    # the salvaged cycles are the first ones of the intact log, unchanged
+    # the salvaged cycles are the first ones of the intact log, unchanged; only the last ones
+    # (their neighbours lost in the cut: no extrapolation, a held cloud) are unverifiable there
+    last = cycles[-1].stamp_ns
     for a, b in zip(cycles, all_cycles):
-        assert a.stamp_ns == b.stamp_ns and (a.q == b.q).all()
+        assert a.stamp_ns == b.stamp_ns
+        if a.reason is None:
+            assert (a.q == b.q).all() and (a.qd_cmd == b.qd_cmd).all()
+        else:
+            assert last - a.stamp_ns <= 200_000_000, a.reason
     assert any(g.reason.startswith("log damaged") for g in rec.info.gaps)
 
 
@@ -83,6 +89,8 @@ def test_split_bag_reads_as_one_timeline(tmp_path):
     cycles = list(rec.cycles())
     assert rec.info.name == "bag" and len(rec.info.files) == 2
     stamps = [c.stamp_ns for c in cycles]
-    assert stamps == sorted(stamps) and len(stamps) == 41
+    # a cycle per state / command stamp (100 Hz over 4 s), 41 of them clouds
+    assert stamps == sorted(stamps) and len(stamps) == 401
+    assert sum(c.event.startswith("cloud") for c in cycles) == 41
     assert all(c.reason is None for c in cycles), [c.reason for c in cycles if c.reason]
     assert not rec.info.gaps and rec.info.first_ns == T0

@@ -34,8 +34,10 @@ def test_doc_example_reads_as_cycles(tmp_path, monkeypatch):
     path = run_doc_example(tmp_path, monkeypatch)
     rec = open_recording([path], cell(), PANDA, [False] * 7)
     cycles = list(rec.cycles())
-    assert len(cycles) == 21 and all(c.reason is None for c in cycles)
-    c = cycles[3]
+    assert len(cycles) == 201 and all(c.reason is None for c in cycles)  # every state / command stamp
+    clouds = [c for c in cycles if c.event.startswith("cloud")]
+    assert len(clouds) == 21 and all(c.cloud_age == 0 for c in clouds)
+    c = clouds[3]
     t = (c.stamp_ns - rec.info.first_ns) / 1e9
     assert np.allclose(c.q, [0.5 * np.sin(t + i) for i in range(7)])
     assert c.points.shape == (20, 3) and np.allclose(c.points[:, 0], 0.6)
