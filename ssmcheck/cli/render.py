@@ -55,9 +55,10 @@ def print_summary(results: list[Any], verdict: dict[str, Any]) -> None:
     """Cycles, ok, violations, unverifiable, worst utilisation (time, segment, region), verdict."""
     for result, rec in zip(results, verdict["recordings"]):
         status = int(rec["exit_status"])  # the verdict's: evidence can only make it stricter
-        c = result.counts()
+        c, e = result.counts(), result.event_counts()
         click.echo(
-            f"{result.name}: {c['cycles']} cycles, {c['ok']} ok ({c['no_human']} without a human), "
+            f"{result.name}: {c['cycles']} cycles (checked: {e['command']} commands, {e['state']} joint "
+            f"states, {e['cloud']} clouds), {c['ok']} ok ({c['no_human']} without a human), "
             f"{c['violations']} violations, {c['unverifiable']} unverifiable, "
             f"{len(result.unverifiable)} unverifiable intervals"
         )

@@ -256,6 +256,7 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "first_stamp_ns": _int(info.first_ns),
         "last_stamp_ns": _int(info.last_ns),
         "counts": {k: int(v) for k, v in result.counts().items()},
+        "events": result.event_counts(),
         "worst_cycle": _worst(result),
         "max_utilisation_measured": _column_stat(result.cycles, "utilisation_measured", "max"),
         "min_delta": {c: _column_stat(result.cycles, c, "min") for c in ("delta", "delta_ssm", "delta_pfl")},

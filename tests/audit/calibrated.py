@@ -79,7 +79,9 @@ def write_calibrated_log(
     writer = Writer(str(path))
     js = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_DEF)
     pc = writer.register_msgdef("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)
-    duration = cloud_period * (len(targets) + 1)
+    # joint states until 50 ms after the last cloud: every state cycle is a cycle too (CONTRACT
+    # §3), and one more than max_command_age (0.1 s) after the last command would be unverifiable
+    duration = cloud_period * (len(targets) - 0.5) + 0.05
     events = []
     for k in range(int(round(duration * 100)) + 1):
         ns = T0 + k * 10_000_000

@@ -156,4 +156,8 @@ def test_input_error_mid_log_keeps_the_cycles_before_it(logs, tmp_path):
     assert code == 2
     assert "99" in err and "label" in err and err.count("ssmcheck: error:") == 1
     rec = json.loads(out.read_text())["recordings"][0]
-    assert rec["counts"]["cycles"] == 4 and rec["counts"]["violations"] == 1
+    # the cycles read before the bad cloud (stamped 0.45 s): every 10 ms state stamp from the
+    # first cloud (0.05 s) to 0.45 s, 4 of them clouds; cloud 1's command (x1.3) is held for
+    # the 10 cycles from 0.15 s to 0.24 s
+    assert rec["events"] == {"cloud": 4, "command": 5, "state": 41}
+    assert rec["counts"]["cycles"] == 41 and rec["counts"]["violations"] == 10

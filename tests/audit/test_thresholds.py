@@ -31,22 +31,33 @@ def calibrated(tmp_path_factory):
     return folder, cell, cfg, model, log
 
 
+def held_targets(df) -> np.ndarray:
+    """The target of the command each row holds: the one sent with the row's held cloud."""
+    clouds = df.loc[df["event"].str.startswith("cloud"), "stamp_ns"].to_numpy()
+    assert len(clouds) == len(TARGETS)
+    return np.asarray(TARGETS)[np.searchsorted(clouds, df["cloud_stamp_ns"].to_numpy())]
+
+
 def test_exactly_the_injected_cycles_are_flagged(calibrated):
     _, _, cfg, model, log = calibrated
     result = audit_recording([log], cfg, model)
     df = result.cycles
-    assert list(df["status"]) == ["violation" if t > 1 else "ok" for t in TARGETS]
-    np.testing.assert_allclose(df["utilisation"].to_numpy(), TARGETS, rtol=1e-9, atol=1e-12)
+    # every 10 ms joint state is a cycle: the command and the cloud are held between clouds
+    targets = held_targets(df)
+    assert len(df) > len(TARGETS) and set(df["event"]) == {"cloud+command+state", "state"}
+    assert list(df["status"]) == ["violation" if t > 1 else "ok" for t in targets]
+    np.testing.assert_allclose(df["utilisation"].to_numpy(), targets, rtol=1e-9, atol=1e-12)
     assert result.exit_status == 1
-    # intervals: [2], [4, 5], [8]
-    assert [v.n_cycles for v in result.violations] == [1, 2, 1]
+    # intervals: clouds [2], [4, 5], [8], each with the state cycles holding them
+    per_cloud = [int((targets == t).sum()) for t in (1.001, 1.01)]
+    assert [v.n_cycles for v in result.violations] == [per_cloud[0] // 3, 2 * per_cloud[0] // 3, per_cloud[1]]
     assert result.violations[2].peak_utilisation == pytest.approx(1.01, rel=1e-9)
 
 
 def test_delta_is_the_inverse_utilisation_rounded_down(calibrated):
     _, _, cfg, model, log = calibrated
     df = audit_recording([log], cfg, model).cycles
-    for t, d in zip(TARGETS, df["delta"]):
+    for t, d in zip(held_targets(df), df["delta"]):
         expected = min(1.0, 1.0 / t) if t > 0 else 1.0
         assert d == pytest.approx(expected, rel=1e-9)
         assert d <= expected * (1 + 1e-15)
