@@ -1,7 +1,12 @@
 """End-to-end `verify` throughput and memory on simulated Panda logs (issue 8).
 
     .venv/bin/python benchmarks/bench_verify.py [--duration 60] [--cloud-rate 30] [--jobs 1 2] [--rrd]
-                                                [--memory-scaling]
+                                                [--memory-scaling] [--state-rate 200]
+
+--state-rate sets the joint-state and joint-command rate [Hz] of the simulated log (the
+simulator publishes both at every control tick); every state and command stamp is a cycle
+(CONTRACT §3). The "control rate" figure of docs/performance.md:
+`--duration 60 --cloud-rate 10 --state-rate 200 --jobs 1` (5,000-6,000 points per cloud).
 
 --memory-scaling also measures the same log made 10x longer by benchmarks/stretch_log.py
 (repeated with shifted stamps).
@@ -40,36 +45,31 @@ if rrd != "-":
 t0 = time.perf_counter()
 result = audit_recording([Path(log)], cfg, model, sinks=sinks, options=AuditOptions(jobs=jobs))
 dt = time.perf_counter() - t0
-print(json.dumps({"cycles": len(result.cycles), "seconds": dt, "exit": result.exit_status,
+events = result.event_counts()
+print(json.dumps({"cycles": len(result.cycles), "seconds": dt, "exit": result.exit_status, "events": events,
                   "duration_s": float(result.cycles["t"].max() - result.cycles["t"].min()),
                   "points": float(result.cycles["n_points"].mean()),
                   "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
 
-def ensure_log(duration: float, rate: float) -> tuple[Path, Path]:
+SIMULATE = r"""
+import sys
+from ssmcheck.simulate.run import SimSpec, simulate
+out, duration, cloud_rate, state_rate = sys.argv[1], *map(float, sys.argv[2:5])
+simulate(SimSpec(scenario="handover", policy="mixed", seed=1, duration=duration,
+                 cloud_rate=cloud_rate, state_rate=state_rate), out)
+"""
+
+
+def ensure_log(duration: float, rate: float, state_rate: float = 200.0) -> tuple[Path, Path]:
     OUT.mkdir(exist_ok=True)
-    log = OUT / f"handover_{duration:g}s_{rate:g}hz.mcap"
+    suffix = "" if state_rate == 200.0 else f"_{state_rate:g}hz_states"
+    log = OUT / f"handover_{duration:g}s_{rate:g}hz{suffix}.mcap"
     if not log.exists():
         t = time.perf_counter()
         subprocess.run(
-            [
-                str(REPO / ".venv/bin/ssmcheck"),
-                "simulate",
-                "-o",
-                str(log),
-                "--scenario",
-                "handover",
-                "--policy",
-                "mixed",
-                "--seed",
-                "1",
-                "--duration",
-                str(duration),
-                "--cloud-rate",
-                str(rate),
-            ],
-            check=True,
+            [sys.executable, "-c", SIMULATE, str(log), str(duration), str(rate), str(state_rate)], check=True
         )
         print(f"simulated {log.name} in {time.perf_counter() - t:.1f} s", flush=True)
     return log, log.with_suffix(".toml")
@@ -95,6 +95,7 @@ def measure(log: Path, cell: Path, jobs: int, rrd: bool) -> dict:
 def show(m: dict) -> None:
     print(
         f"{m['log']:<28} jobs={m['jobs']} rrd={'yes' if m['rrd'] else 'no ':<3} cycles={m['cycles']:>6} "
+        f"(commands {m['events']['command']}, states {m['events']['state']}, clouds {m['events']['cloud']}) "
         f"points/cloud={m['points']:.0f}  audit {m['seconds']:.2f} s = {m['cycles_per_s']:.0f} cycles/s "
         f"({m['realtime_factor']:.1f}x real time)  whole command {m['wall']:.2f} s  "
         f"peak RSS {m['peak_rss_mb']:.0f} MB",
@@ -109,8 +110,9 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--rrd", action="store_true", help="also measure with --rrd (default decimation)")
     ap.add_argument("--memory-scaling", action="store_true", help="also a 10x longer log: peak RSS")
+    ap.add_argument("--state-rate", type=float, default=200.0, help="joint state and command rate [Hz]")
     args = ap.parse_args()
-    log, cell = ensure_log(args.duration, args.cloud_rate)
+    log, cell = ensure_log(args.duration, args.cloud_rate, args.state_rate)
     results = []
     for jobs in args.jobs:
         results.append(measure(log, cell, jobs, False))

@@ -131,6 +131,7 @@ def cell_parameters(result: RecordingResult) -> dict[str, Any]:
 def comparison_context(df: pd.DataFrame) -> tuple[dict[str, Any], dict[str, dict[str, np.ndarray]]]:
     """Tables of the SSM / PFL / combined comparison, and the samples for its figure."""
     comp = stats.comparison(df)
+    df = stats.cloud_rows(df)  # per cloud, as in the paper (see stats.cloud_rows)
     checked = df[df["status"].isin(["ok", "violation"])] if "status" in df else df
     sampled = stats.sample_every(checked, comp["period_s"])
     samples = {m: stats.criterion_samples(sampled, m) for m in ("r", "tool_speed")}

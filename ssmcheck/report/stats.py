@@ -99,13 +99,26 @@ def delta_samples(df: pd.DataFrame) -> dict[str, np.ndarray]:
     return {name: _finite(df[col]) if col in df else np.array([]) for name, col in CRITERIA.items()}
 
 
+def cloud_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """The cycles at a cloud's stamp (event "cloud", "cloud+command", ...): the paper's samples.
+
+    The productivity analysis stays per cloud as in Lucci et al.: the cycles between clouds
+    (commands, joint states) hold the same human points and are checked for compliance only.
+    A table without an `event` column (one cycle per cloud) is returned as it is.
+    """
+    if "event" not in df or not len(df):
+        return df
+    return df[df["event"].astype(str).str.startswith("cloud")]
+
+
 def comparison(df: pd.DataFrame, period_s: float = 0.12) -> dict[str, Any]:
-    """The whole comparison for one recording's cycles.
+    """The whole comparison for one recording's cycles (its cloud cycles only, see cloud_rows).
 
     Keys: "deltas" (Table I of delta over every checked cycle, not sampled), "r" and
     "tool_speed" (Table I on samples `period_s` apart), "tests" (one-sided Mann-Whitney of
     combined > SSM only and combined > PFL only, for r and tool_speed), "n_sampled".
     """
+    df = cloud_rows(df)
     checked = df[df["status"].isin(["ok", "violation"])] if "status" in df else df
     sampled = sample_every(checked, period_s)
     out: dict[str, Any] = {

@@ -69,8 +69,13 @@ class Comparison:
 
 
 def run_samples(path: Path, cfg: CellConfig, model, period: float = PERIOD) -> tuple[pd.DataFrame, int]:
-    """Cycles of one log sampled every `period` [s], then filtered (r defined)."""
+    """Cloud cycles of one log sampled every `period` [s], then filtered (r defined).
+
+    Only the cycles at a cloud's stamp (event "cloud..."), as in Lucci et al.: the cycles
+    between clouds hold the same human points and would weigh each cloud by the control rate.
+    """
     df = cycle_metrics([path], cfg, model, evaluate=False)
+    df = df[df["event"].str.startswith("cloud")] if len(df) else df  # per cloud, as in the paper
     if df.empty:
         return df, 0
     sampled = sample_every(df, period)

@@ -54,6 +54,7 @@ def cycle_metrics(paths: Sequence[str | Path], cfg: CellConfig, model, evaluate:
             "n_points": len(cyc.points),
             "delta_applied": cyc.delta_applied,
             "reason": cyc.reason,
+            "event": cyc.event,
         }
         if cyc.reason is not None or cyc.q is None or cyc.qd_cmd is None:
             rows.append({**row, "status": "unverifiable"})
