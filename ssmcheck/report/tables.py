@@ -35,11 +35,14 @@ CONTRACT_COLUMNS = (
     "n_points",
     "n_dropped",
     "reason",
+    "event",
+    "cloud_stamp_ns",
+    "cloud_age",
 )
 
-INT_COLUMNS = ("cycle", "stamp_ns", "n_points", "n_dropped")
+INT_COLUMNS = ("cycle", "stamp_ns", "n_points", "n_dropped", "cloud_stamp_ns")
 BOOL_COLUMNS = ("close_range",)
-TEXT_COLUMNS = ("log", "status", "segment", "body_region", "checked_velocity", "reason")
+TEXT_COLUMNS = ("log", "status", "segment", "body_region", "checked_velocity", "reason", "event")
 SUFFIXES = (".csv", ".parquet")
 
 
