@@ -203,6 +203,8 @@ def make_result(
     df.loc[unv, "close_range"] = None
     df.loc[unv, check_cols] = np.nan
     df.loc[unv, ["segment", "body_region"]] = ""
+    # one cycle per cloud here (the timeline columns of CONTRACT §5: every cycle a cloud's own)
+    df["event"], df["cloud_stamp_ns"], df["cloud_age"] = "cloud", df["stamp_ns"], 0.0
     df = df[list(CYCLE_COLUMNS)]
     files = [FileInfo(tmp / f"{name}", 123456, hashlib.sha256(name.encode()).hexdigest())]
     info = RecordingInfo(
