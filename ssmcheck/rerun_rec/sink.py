@@ -141,6 +141,8 @@ class RerunSink:
         if cycle.q is not None and state is not None:
             values = self.model.urdf_joint_values(cycle.q)
         self.robot.add(index, stamp_ns, values)
+        if not cycle.event.startswith("cloud"):
+            return  # a held cloud (CONTRACT §3): logged at its own cycle, the viewer still shows it
         points = np.asarray(cycle.points, dtype=float).reshape(-1, 3)
         region = np.asarray(cycle.region, dtype=np.int64).reshape(-1)
         for decision in self.selector.push(index, stamp_ns, points, region, violation):

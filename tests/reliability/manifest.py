@@ -116,7 +116,11 @@ CASES: dict[str, Expect] = {
     "nan_state_spec": Expect(3, ("non-finite joint position",)),
     # ---- joint names
     "state_duplicate_names": Expect(2, ("{log}", "/joint_states", "duplicate joint names", "panda_joint1")),
-    "state_missing_joint": Expect(2, ("{log}", "/joint_states", "no value for model joint(s) panda_joint7")),
+    # JointState messages naming different joints are merged (CONTRACT §3): panda_joint7 stops
+    # at message 30, the cycles after its last state are unverifiable (no extrapolation)
+    "state_missing_joint": Expect(
+        3, ("no joint state on /joint_states (panda_joint7) after the cycle stamp",)
+    ),
     "state_names_positions_mismatch": Expect(2, ("{log}", "/joint_states", "7 joint names but 5 positions")),
     # ---- stamps
     "state_stamps_backwards": Expect(

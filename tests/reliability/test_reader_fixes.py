@@ -36,7 +36,9 @@ def test_cloud_with_repeated_or_backward_stamp_is_unverifiable():
     for stamp in (100 * MS, 200 * MS, 200 * MS, 150 * MS):
         asm.add_cloud(PendingCloud(stamp, 0, stamp, "base", pts, reg, n_raw=1))
     reasons = [c.reason for c in asm.flush()]
-    assert reasons[0] is None and reasons.count(None) == 2
+    # one cycle per distinct stamp (CONTRACT §3): the two clouds stamped 200 ms make one cycle,
+    # which holds the later one (same stamp twice); the one at 150 ms went back
+    assert reasons[0] is None and reasons.count(None) == 1 and len(reasons) == 3
     assert sum("not after the previous cloud" in (r or "") for r in reasons) == 2
 
 

@@ -40,26 +40,33 @@ def test_violating_log_recording(logs, tmp_path):
     ents = read_rrd(out)
     stamps = np.array(logs["stamps"], dtype=np.int64)
     clouds = ents["/world/human"].rows_with("Points3D:positions")
-    assert [r["cycle"] for r in clouds] == list(range(len(TARGETS)))
+    # every 10 ms joint state is a cycle (CONTRACT §3): cloud k is cycle 10 k, held 10 cycles;
+    # a cloud is logged at its own cycle only (the viewer keeps showing it)
+    per_cloud = 10
+    assert [r["cycle"] for r in clouds] == [per_cloud * k for k in range(len(TARGETS))]
     assert np.array_equal(stamps_ns([r["stamp"] for r in clouds]), stamps)
     upper_arm = logs["cfg"].region_names().index("upper_arm")
     skull = logs["cfg"].region_names().index("skull_forehead")
     assert clouds[0]["Points3D:class_ids"] == [upper_arm, upper_arm, skull, upper_arm]
     np.testing.assert_allclose(clouds[0]["Points3D:positions"], HUMAN, atol=1e-6)
-    util = [r["Scalars:scalars"][0] for r in ents["/metrics/utilisation/combined"].rows]
-    np.testing.assert_allclose(util, TARGETS, rtol=1e-3)
-    assert np.array_equal(stamps_ns([r["stamp"] for r in ents["/metrics/utilisation/combined"].rows]), stamps)
+    rows = ents["/metrics/utilisation/combined"].rows
+    at_cloud = np.isin(stamps_ns([r["stamp"] for r in rows]), stamps)
+    util = np.array([r["Scalars:scalars"][0] for r in rows])
+    np.testing.assert_allclose(util[at_cloud], TARGETS, rtol=1e-3)
+    held = np.array(TARGETS)[np.minimum(np.arange(len(rows)) // per_cloud, len(TARGETS) - 1)]
+    np.testing.assert_allclose(util, held, rtol=1e-3)  # the state cycles hold the command
     warn = ents["/events/violations"].rows
     assert len(warn) == 2 and all(r["TextLog:level"] == ["WARN"] for r in warn)
     assert stamps_ns([r["stamp"] for r in warn]).tolist() == [stamps[1], stamps[5]]
-    assert [r["cycle"] for r in ents["/world/violation"].rows_with("Arrows3D:origins")] == [1, 2, 5]
+    violating = [i for i in range(len(rows)) if held[i] > 1]
+    assert [r["cycle"] for r in ents["/world/violation"].rows_with("Arrows3D:origins")] == violating
     assert any("Asset3D:blob" in e.static for p, e in ents.items() if "/visual_geometries/" in p)
     # the binding arrow ends on one of the logged human points
     tips = [
         np.add(r["Arrows3D:origins"][0], r["Arrows3D:vectors"][0])
         for r in ents["/world/binding"].rows_with("Arrows3D:origins")
     ]
-    assert len(tips) == len(TARGETS)
+    assert len(tips) == len(rows)
     for tip in tips:
         assert np.min(np.linalg.norm(HUMAN - tip, axis=1)) < 1e-5
 
@@ -101,5 +108,5 @@ def test_decimation_options(logs, tmp_path):
     assert code == 0, stderr
     human = read_rrd(out)["/world/human"]
     sizes = {r["cycle"]: len(r["Points3D:positions"]) for r in human.rows_with("Points3D:positions")}
-    assert sizes == {0: 2, 2: 2}
-    assert [r["cycle"] for r in human.rows_with("Clear:is_recursive")] == [1]
+    assert sizes == {0: 2, 20: 2}  # clouds at cycles 0, 10, 20 (every 10 ms state is a cycle)
+    assert [r["cycle"] for r in human.rows_with("Clear:is_recursive")] == [10]
