@@ -25,6 +25,7 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 
+from ..config import SafetyConfig
 from .series import KEEP_NS, CloudBuffer, JointStates, PendingCloud, Sample, Series, interpolate
 from .types import Cycle, Interval
 
@@ -60,7 +61,7 @@ class CycleAssembler:
 
     def __init__(
         self,
-        safety,
+        safety: SafetyConfig,
         continuous: Sequence[bool],
         has_command: bool,
         has_scaling: bool,
@@ -304,7 +305,7 @@ class CycleAssembler:
         return min(lows) - REORDER_WINDOW_NS if lows else None
 
 
-def _hash_cloud(h: hashlib._Hash, c: PendingCloud) -> None:
+def _hash_cloud(h: hashlib.blake2b, c: PendingCloud) -> None:
     h.update(
         repr(
             (
@@ -325,7 +326,7 @@ def _hash_cloud(h: hashlib._Hash, c: PendingCloud) -> None:
     h.update(np.ascontiguousarray(c.region).tobytes())
 
 
-def _hash_series(h: hashlib._Hash, series: Series, floor: int | None) -> None:
+def _hash_series(h: hashlib.blake2b, series: Series, floor: int | None) -> None:
     suspect = [x for x in series.suspect if floor is None or x[1] >= floor]
     h.update(repr((len(series.stamps), series.max_stamp, suspect)).encode())
     h.update(np.asarray(series.stamps, dtype=np.int64).tobytes())

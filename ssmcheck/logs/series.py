@@ -69,9 +69,10 @@ class Series:
         last = self.samples[-1] if self.samples else None
         if last is None or last.stamp_ns != s.stamp_ns:
             return False
-        same_v = (last.velocity is None) == (s.velocity is None) and (
-            s.velocity is None or np.array_equal(last.velocity, s.velocity, equal_nan=True)
-        )
+        if last.velocity is None or s.velocity is None:
+            same_v = last.velocity is None and s.velocity is None
+        else:
+            same_v = np.array_equal(last.velocity, s.velocity, equal_nan=True)
         return same_v and np.array_equal(last.values, s.values, equal_nan=True)
 
     def _mark(self, stamp: int, newest: int) -> None:

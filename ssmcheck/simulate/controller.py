@@ -2,9 +2,12 @@
 
 On each camera cloud (stamp t_k) the controller chooses the delta it commands from
 t_k + reaction_delay until the next update. That delta is audited (CONTRACT §3) at every
-later cloud stamp t_m whose held command (or measured velocity, one tick behind it) carries
-it: t_m - t_k <= period + reaction_delay + 3 ticks, the *horizon* H. The controller makes the
-delta safe on every such cloud by construction:
+control tick whose command (or measured velocity, one tick behind it) carries it, each against
+the cloud held there: cloud k itself until t_{k+1}, then cloud k+1 until the delta changes, so
+every audited instant t_m lies within t_m - t_k <= period + reaction_delay + 3 ticks, the
+*horizon* H, of the cloud the delta was decided on. The controller makes the delta safe at
+every such instant by construction (it scales at the camera rate, but is safe at the control
+rate: the whole horizon is covered, not only the next cloud stamp):
 
 - **robot**: the path is known and delta <= 1, so the path parameter at an audited stamp lies
   in [sigma_k, sigma_k + reaction_delay x (the largest delta in effect or queued) + period +
