@@ -244,6 +244,7 @@ def test_partial_joint_states_merge_each_joint_from_its_own_messages(tmp_path):
         assert np.allclose(c.q[:7], 0.1 * t, atol=1e-12)
         assert c.q[7] == pytest.approx(0.01 + 0.02 * (t - 0.003), abs=1e-12)
     assert not rec.info.damage
+    assert rec.info.before_first_cloud_ns == 7 * MS  # first message at T0, first cloud at T0 + 7 ms
 
 
 def test_each_joint_has_its_own_max_state_age(tmp_path):

@@ -158,6 +158,9 @@ def same_cycle(a, b) -> bool:
 
     return (
         a.stamp_ns == b.stamp_ns
+        and a.event == b.event
+        and a.cloud_stamp_ns == b.cloud_stamp_ns
+        and a.cloud_age == b.cloud_age
         and a.reason == b.reason
         and a.n_dropped == b.n_dropped
         and a.frame_id == b.frame_id
@@ -209,6 +212,7 @@ def test_windows_reproduce_the_single_pass(rich, window_s):
         "damage",
         "velocity_source",
         "has_scaling",
+        "before_first_cloud_ns",
     ):
         assert getattr(merged, key) == getattr(info, key), key
     assert sum(r.n_cycles for r in reports) == len(cycles)
