@@ -178,9 +178,13 @@ class CycleAssembler:
 
     def _emit(self, s: int, flags: int) -> Cycle | None:
         cloud = self.clouds.held(s)
-        if cloud is None:  # before the first cloud: not audited (its length is stated)
+        late = cloud is None and self.first_cloud is not None and s > self.first_cloud
+        if cloud is None and not late:  # before the first cloud: not audited (its length is stated)
             self.before_first_cloud += 1
             return None
+        if cloud is None:  # a stamp behind the cycles already emitted, its cloud no longer kept
+            cloud = PendingCloud(s, -1, 0, "", np.zeros((0, 3)), np.zeros(0, dtype=np.int64))
+            cloud.stamp_problem = "stamp behind the cycles already checked: its held cloud is not known"
         if flags & CLOUD:
             self._track_gap(s)
         st = self.states.at(s, self.n_joints)

@@ -280,3 +280,17 @@ def test_a_joint_never_published_is_an_input_error_naming_it(tmp_path):
     rec = open_recording([path], cell(), ARM + [FINGER, "panda_finger_joint2"], [False] * 9)
     with pytest.raises(InputError, match="panda_finger_joint2"):
         list(rec.cycles())
+
+
+def test_a_late_stamp_behind_the_checked_cycles_is_unverifiable_not_dropped():
+    asm = assembler()
+    for k in range(31):
+        state(asm, k * 10 * MS)
+        command(asm, k * 10 * MS)
+    asm.add_cloud(cloud(0))
+    asm.add_cloud(cloud(150 * MS))
+    first = list(asm.ready(10**12))  # everything emitted, the first cloud pruned
+    asm.add_command(Sample(105 * MS, q_of(105 * MS), QD.copy()), 10**12)  # the clock went back
+    (late,) = list(asm.flush())
+    assert len(first) == 31 and late.stamp_ns == 105 * MS and late.reason
+    assert "behind the cycles already checked" in late.reason or "non-monotonic" in late.reason
