@@ -173,6 +173,10 @@ class JointStates:
 
     def at(self, s: int, n: int) -> StateAt:
         """Positions and measured velocities of n model joints at stamp s [ns]."""
+        if len(self.groups) == 1:  # every message names every joint: no merging to do
+            ((key, series),) = self.groups.items()
+            if len(key) == n and series.at_or_before(s) is not None:
+                return self._finite(self._bracket(series, s, None))
         owners = self._owners(s, n)
         missing = [self.names[j] for j in range(n) if owners[j] is None]
         if missing:
@@ -197,11 +201,17 @@ class JointStates:
                 has_qd = False
             else:
                 qd[own] = part.qd[own]
-        if not np.all(np.isfinite(q)):
+        return self._finite(StateAt(q, qd if has_qd else None))
+
+    def _finite(self, st: StateAt) -> StateAt:
+        """st, or why its positions / velocities are not finite."""
+        if st.q is None:
+            return st
+        if not np.all(np.isfinite(st.q)):
             return StateAt(None, None, (f"non-finite joint position on {self.topic}",))
-        if has_qd and not np.all(np.isfinite(qd)):
-            return StateAt(q, None, (f"non-finite measured joint velocity on {self.topic}",))
-        return StateAt(q, qd if has_qd else None)
+        if st.qd is not None and not np.all(np.isfinite(st.qd)):
+            return StateAt(st.q, None, (f"non-finite measured joint velocity on {self.topic}",))
+        return st
 
     def _owners(self, s: int, n: int) -> list[Series | None]:
         """Per joint, the group whose newest sample at or before s is the latest (None: none)."""
