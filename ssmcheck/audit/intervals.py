@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator
 
 import numpy as np
@@ -43,7 +44,14 @@ def unverifiable_intervals(
     """Runs of unverifiable cycles (split by reason) and the reader's gaps, in time order."""
     out: list[UnverifiableInterval] = []
     mask = df["status"] == "unverifiable"
-    for block in _runs(df, mask, by=df["reason"]):
+    gaps = list(info.gaps)
+    inside = [0] * len(gaps)  # cycles in each gap held a cloud too old (counted there, not twice)
+    for block in _runs(df, mask, by=df["reason"].map(_reason_kind) if len(df) else None):
+        lo, hi = int(block["stamp_ns"].iloc[0]), int(block["stamp_ns"].iloc[-1])
+        g = next((k for k, x in enumerate(gaps) if x.start_ns <= lo and hi <= x.end_ns), None)
+        if g is not None and str(block["reason"].iloc[0]).startswith("cloud too old"):
+            inside[g] += len(block)
+            continue
         out.append(
             UnverifiableInterval(
                 start_t=float(block["t"].iloc[0]),
@@ -54,18 +62,26 @@ def unverifiable_intervals(
                 reason=str(block["reason"].iloc[0]),
             )
         )
-    for gap in info.gaps:
+    for gap, n_inside in zip(gaps, inside):
         out.append(
             UnverifiableInterval(
                 start_t=(gap.start_ns - first_ns) / 1e9,
                 end_t=(gap.end_ns - first_ns) / 1e9,
                 start_ns=int(gap.start_ns),
                 end_ns=int(gap.end_ns),
-                n_cycles=0,
+                n_cycles=n_inside,
                 reason=gap.reason,
             )
         )
     return sorted(out, key=lambda u: (u.start_ns, u.end_ns, u.reason))
+
+
+_NUMBER = re.compile(r"\d+(\.\d+)?")
+
+
+def _reason_kind(reason: object) -> str:
+    """The reason with its numbers masked: consecutive cycles differing only in an age make one run."""
+    return _NUMBER.sub("#", str(reason))
 
 
 def _runs(df: pd.DataFrame, mask: pd.Series, by: pd.Series | None = None) -> Iterator[pd.DataFrame]:

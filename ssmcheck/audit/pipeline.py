@@ -107,6 +107,11 @@ def engine_pool(jobs: int, given: Executor | None = None) -> Iterator[Executor |
 
 
 def _expected_cycles(info: RecordingInfo, cfg: CellConfig) -> int | None:
-    """The cloud topic's message count from the summary (for the progress bar), if known."""
-    st = info.topics.get(cfg.topics.human_cloud) if info.topics else None
-    return int(st["count"]) if st and st.get("count") else None
+    """Upper bound on the cycles (for the progress bar): every cloud, command and state message
+    in the summary (shared stamps merge), if known."""
+    t = cfg.topics
+    counts = [
+        (info.topics or {}).get(x or "", {}).get("count")
+        for x in (t.human_cloud, t.joint_command, t.joint_states)
+    ]
+    return sum(int(c) for c in counts if c) or None

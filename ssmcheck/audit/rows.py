@@ -81,6 +81,9 @@ def empty_row(name: str, c: Cycle, first_ns: int) -> Row:
         n_points=int(len(c.points)),
         n_dropped=int(c.n_dropped),
         close_range=False,
+        event=c.event,
+        cloud_stamp_ns=int(c.stamp_ns if c.cloud_stamp_ns is None else c.cloud_stamp_ns),
+        cloud_age=0.0 if c.cloud_age is None else float(c.cloud_age),
         binding_velocity="",
         binding_point=-1,
         binding_link_xyz=None,
@@ -200,9 +203,18 @@ def cycles_frame(rows: Sequence[Row] | pd.DataFrame, first_ns: int) -> pd.DataFr
     df = rows.copy() if isinstance(rows, pd.DataFrame) else rows_frame(rows)
     if len(df):
         df["t"] = (df["stamp_ns"].astype("int64") - int(first_ns)) / 1e9
-    for col in ("stamp_ns", "cycle", "n_points", "n_dropped", "binding_point"):
+    for col in ("stamp_ns", "cycle", "n_points", "n_dropped", "binding_point", "cloud_stamp_ns"):
         df[col] = df[col].astype("int64")
     df["close_range"] = df["close_range"].astype(bool)
-    for col in ("status", "segment", "body_region", "reason", "checked_velocity", "binding_velocity", "log"):
+    for col in (
+        "status",
+        "segment",
+        "body_region",
+        "reason",
+        "checked_velocity",
+        "binding_velocity",
+        "log",
+        "event",
+    ):
         df[col] = df[col].astype(object)
     return df

@@ -93,6 +93,7 @@ class Timeline:
         self.cfg, self.model, self.info = cfg, model, info
         self.C, self.mh = cfg.region_constants()
         self.region_names = cfg.region_names()
+        self._held_humans: tuple[np.ndarray, HumanPoints] | None = None
 
     def inputs(self, batch: Sequence[Cycle]) -> list[CycleInput]:
         """The inputs of a batch, in order; robot states and tool poses computed in one batch."""
@@ -130,7 +131,14 @@ class Timeline:
 
     def humans(self, c: Cycle) -> HumanPoints:
         """The cycle's human points with the C and m_H^-1 of each point's region."""
+        # the cycles holding one cloud share its arrays: built once per cloud (and the shared
+        # objects are pickled once per batch sent to a pool)
+        held = self._held_humans
+        if held is not None and held[0] is c.points:
+            return held[1]
         region = np.asarray(c.region, dtype=np.int16 if len(self.region_names) < 32000 else np.intp)
-        return HumanPoints(
+        humans = HumanPoints(
             points=np.asarray(c.points, dtype=float), C=self.C[region], mh_inv=self.mh[region], region=region
         )
+        self._held_humans = (c.points, humans)
+        return humans

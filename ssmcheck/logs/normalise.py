@@ -26,12 +26,16 @@ UNRESOLVED = -2
 class JointMapper:
     """Log joint names -> model order, per distinct name list (cached)."""
 
-    def __init__(self, cfg: CellConfig, joint_names: Sequence[str], topic: str) -> None:
+    def __init__(
+        self, cfg: CellConfig, joint_names: Sequence[str], topic: str, partial: bool = False
+    ) -> None:
         self.model = list(joint_names)
         self.joint_map = dict(cfg.robot.joint_map)
         self.fixed = dict(cfg.robot.fixed_joints)
         self.topic = topic
+        self.partial = partial  # messages may name a subset of the joints (merged by JointStates)
         self._cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._joints: dict[tuple[str, ...], tuple[int, ...]] = {}
         self.notes: list[str] = []
 
     def layout(self, names: tuple[str, ...], file: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -44,7 +48,9 @@ class JointMapper:
             model_name = self.joint_map.get(n, n)
             if model_name in where:
                 raise InputError(
-                    f"joint names {names[where[model_name]]!r} and {n!r} both map to "
+                    f"joint {n!r} named twice in one message"
+                    if names[where[model_name]] == n
+                    else f"joint names {names[where[model_name]]!r} and {n!r} both map to "
                     f"model joint {model_name!r}",
                     file=file,
                     where=self.topic,
@@ -60,7 +66,7 @@ class JointMapper:
                 fixed[j] = self.fixed[m]
             else:
                 missing.append(m)
-        if missing:
+        if missing and not self.partial:
             raise InputError(
                 f"no value for model joint(s) {', '.join(missing)} (log names: "
                 f"{', '.join(names) or 'none'}; map them with [robot] joint_map)",
@@ -78,7 +84,23 @@ class JointMapper:
                 f"(mimic followers or joints the model lacks): {', '.join(other)}"
             )
         self._cache[names] = (idx, fixed, idx < 0)
+        self._joints[names] = tuple(j for j, m in enumerate(self.model) if m in where or m in self.fixed)
         return self._cache[names]
+
+    def unseen(self) -> list[str]:
+        """Model joints no message has carried (fixed joints excepted)."""
+        have = {j for joints in self._joints.values() for j in joints}
+        return [m for j, m in enumerate(self.model) if j not in have]
+
+    def missing_error(self, file: str) -> InputError:
+        """The input error for joints no message carried (see unseen)."""
+        names = ", ".join(dict.fromkeys(n for k in self._joints for n in k)) or "none"
+        return InputError(
+            f"no value for model joint(s) {', '.join(self.unseen())} (log names: {names}; "
+            "map them with [robot] joint_map)",
+            file=file,
+            where=self.topic,
+        )
 
     def map(self, s: JointSample, file: str) -> Sample:
         """The sample's positions and velocities in model order (fixed joints: value, speed 0)."""
@@ -88,7 +110,7 @@ class JointMapper:
         v = None
         if s.velocity is not None:
             v = np.where(mask, 0.0, s.velocity[safe])
-        return Sample(s.stamp_ns, q, v)
+        return Sample(s.stamp_ns, q, v, self._joints[s.names] if self.partial else None)
 
 
 class CloudProcessor:

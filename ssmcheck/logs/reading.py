@@ -22,7 +22,7 @@ from .pointcloud import decode_cloud
 from .source import Damage, McapFile, RawMessage
 from .storage import merged_messages
 from .types import Cycle, Interval
-from .windowing import WindowReport, window_messages
+from .windowing import WindowReport, time_before, window_messages
 
 if TYPE_CHECKING:
     from .recording import Recording
@@ -49,7 +49,7 @@ class MessagePass:
         self.dec = Decoders(rec._file_names, self.cfg.topics.command_joints)
         t = self.cfg.topics
         self.roles = roles(self.cfg)
-        self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states)
+        self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states, partial=True)
         self.commands = JointMapper(self.cfg, rec.joint_names, t.joint_command or "")
         robot, from_positions = self.cfg.robot, self.cfg.safety.velocity_from_positions
         self.gate = StateGate(
@@ -68,6 +68,7 @@ class MessagePass:
             t.scaling is not None,
             t.joint_states,
             t.joint_command or "",
+            rec.joint_names,
         )
         self.damage: dict[int, list[Damage]] = {}
         # range of (stamp - log time) [ns] over the messages: damage found in log time is widened
@@ -93,10 +94,12 @@ class MessagePass:
             yield from self._count(self.asm.flush())
             self._finish(tree)
             raise
-        for st in self.gate.finish():  # the last state of a velocity taken from positions
-            self.asm.states.add(Sample(*st))
+        for g in self.gate.finish():  # the last state of a velocity taken from positions
+            self.asm.add_state(Sample(g.state.stamp_ns, g.state.q, g.state.qd, g.joints), g.state.stamp_ns)
         yield from self._count(self.asm.flush())
         self._finish(tree)
+        if self.states.unseen() and self.info.topics.get(self.cfg.topics.joint_states):
+            raise self.states.missing_error(self.rec._file_names[0])
 
     def run_window(self, lo: int | None, hi: int | None) -> Iterator[Cycle]:
         """The cycles emitted while reading messages with log time in [lo, hi) (see Recording)."""
@@ -162,7 +165,7 @@ class MessagePass:
 
     def _count(self, cycles: Iterator[Cycle]) -> Iterator[Cycle]:
         for c in cycles:
-            self.dropped += c.n_dropped
+            self.dropped += c.n_dropped if c.event.startswith("cloud") else 0  # once per cloud
             self._behind_floor(c.stamp_ns, 0)
             if self.report is not None:
                 self.report.n_cycles += 1
@@ -202,11 +205,13 @@ class MessagePass:
             if role == "joint":
                 s = self.states.map(js, file)
                 self.info.has_measured_velocity |= self.counting and s.velocity is not None
-                for st in self.gate.add(s.stamp_ns, s.values, s.velocity, (js.names, js.position), file):
-                    self.asm.states.add(Sample(*st))  # through the motion plausibility gate
+                log = (js.names, js.position)
+                for g in self.gate.add(s.stamp_ns, s.values, s.velocity, log, file, s.joints):
+                    state = Sample(g.state.stamp_ns, g.state.q, g.state.qd, g.joints)
+                    self.asm.add_state(state, msg.log_time)  # through the motion plausibility gate
             else:
                 s = self.commands.map(js, file)
-                self.asm.commands.add(Sample(stamp, s.values, s.velocity))
+                self.asm.add_command(Sample(stamp, s.values, s.velocity), msg.log_time)
         if self.counting:
             self._stat(msg, stamp)
 
@@ -239,6 +244,7 @@ class MessagePass:
         gaps = list(self.asm.gaps) + self.asm.edge_gaps(info.first_ns, info.last_ns)
         gaps += self._damage_gaps()
         info.gaps = sorted(gaps, key=lambda g: (g.start_ns, g.end_ns))
+        info.before_first_cloud_ns = time_before(info.first_ns, self.asm.first_cloud)
         notes = self.states.notes + self.commands.notes + self.clouds.notes + tree.notes
         info.limit_excesses = self.gate.excesses()
         if self.dropped:

@@ -91,6 +91,7 @@ def merge_windows(rec: Recording, reports: Sequence[WindowReport]) -> RecordingI
     gaps = [g for r in reports for g in r.gaps]
     gaps += edge_gaps(info.first_ns, info.last_ns, first_cloud, reports[-1].last_emitted, period)
     info.gaps = sorted(gaps, key=lambda g: (g.start_ns, g.end_ns))
+    info.before_first_cloud_ns = time_before(info.first_ns, first_cloud)
     notes = [n for i in range(len(reports[0].notes)) for r in reports for n in r.notes[i]]
     dropped, out_of_order = sum(r.dropped for r in reports), sum(r.out_of_order for r in reports)
     if dropped:
@@ -103,6 +104,11 @@ def merge_windows(rec: Recording, reports: Sequence[WindowReport]) -> RecordingI
     info.limit_excesses = merge_excesses([r.limit_excesses for r in reports])
     info.damage = list(dict.fromkeys(d for r in reports for d in r.damage))
     return info
+
+
+def time_before(first_ns: int | None, first_cloud: int | None) -> int | None:
+    """Time [ns] from the first message to the first cloud (not audited); None without a cloud."""
+    return None if first_ns is None or first_cloud is None else max(0, first_cloud - first_ns)
 
 
 def _merge_topics(into: dict[str, dict[str, Any]], part: dict[str, dict[str, Any]]) -> None:

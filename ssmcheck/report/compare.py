@@ -39,8 +39,14 @@ class Comparison:
 
 
 def run_samples(result: RecordingResult, period: float = PERIOD) -> tuple[pd.DataFrame, int]:
-    """The audited cycles of one run sampled every `period` [s], then filtered (r defined)."""
+    """The audited cloud cycles of one run sampled every `period` [s], then filtered (r defined).
+
+    Only the cycles at a cloud's stamp (event "cloud..."), as in Lucci et al.: the cycles
+    between clouds hold the same human points and would weigh each cloud by the control rate.
+    """
     df = result.cycles
+    if len(df):
+        df = df[df["event"].astype(str).str.startswith("cloud")]
     if df.empty:
         return df, 0
     sampled = sample_every(df, period)
