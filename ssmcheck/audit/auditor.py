@@ -91,7 +91,9 @@ class CycleAuditor:
         self.info, self.name, self.options = info, name, options
         self.timeline = Timeline(cfg, model, info)
         C, mh = cfg.region_constants()
-        self.constants = EngineConstants(C, mh, cfg.safety.stopping_time, cfg.safety.d_min, options.cull)
+        self.constants = EngineConstants(
+            C, mh, cfg.safety.stopping_time, cfg.safety.d_min, options.cull, cfg.safety.rule
+        )
         self.labels = RowLabels(model.segment_labels, cfg.region_names(), cfg.safety.stopping_time)
         self.first_ns: int | None = None
         self.pool = pool

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..criterion import HumanPoints, evaluate_cycle
+from ..criterion import HumanPoints, RuleParams, evaluate_cycle
 from ..criterion.terms import NonRigidSegmentError
 from ..criterion.types import CycleEvaluation, RobotState
 from .timeline import CycleInput
@@ -31,13 +31,15 @@ def is_violation(utilisation: float) -> bool:
 @dataclass(frozen=True)
 class EngineConstants:
     """What every task of one cell shares: region tables (C [m/s], m_H^-1 [1/kg]), T_s [s],
-    d_min [m], and whether the engine culls (results identical either way)."""
+    d_min [m], whether the engine culls (results identical either way), and the rule with its
+    distance budget (None: lucci2020 without budget, the paper's criterion)."""
 
     C_table: np.ndarray
     mh_table: np.ndarray
     stopping_time: float
     d_min: float
     cull: bool
+    rule: RuleParams | None = None
 
 
 @dataclass(frozen=True)
@@ -54,6 +56,7 @@ class CycleTask:
     constants: EngineConstants
     tool_position: np.ndarray | None
     tool_velocity: np.ndarray | None
+    cloud_age: float = 0.0  # [s] t - the held cloud's stamp (enters the budget through v_h)
 
 
 class ToolMetric(NamedTuple):
@@ -90,6 +93,7 @@ def cycle_task(inp: CycleInput, constants: EngineConstants) -> CycleTask | None:
         constants,
         tool_position,
         tool_velocity,
+        0.0 if inp.cycle.cloud_age is None else max(0.0, float(inp.cycle.cloud_age)),
     )
 
 
@@ -116,13 +120,20 @@ def evaluate_task(task: CycleTask) -> EngineOutcome:
     )
     tool = tool_metric(task.points, task.tool_position, task.tool_velocity)
     try:
-        ev = evaluate_cycle(task.state, task.checked, humans, k.stopping_time, k.d_min, cull=k.cull)
-        ev_meas = None
-        if task.measured is not None:
-            ev_meas = evaluate_cycle(task.state, task.measured, humans, k.stopping_time, k.d_min, cull=k.cull)
-    except (NonRigidSegmentError, FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
+        ev = _evaluate(task, task.checked, humans)
+        ev_meas = None if task.measured is None else _evaluate(task, task.measured, humans)
+    # numeric trouble in the input is unverifiable (NonFiniteError is a FloatingPointError);
+    # anything else is a bug and reaches the CLI as an internal error (exit 4)
+    except (NonRigidSegmentError, FloatingPointError, np.linalg.LinAlgError) as exc:
         return EngineOutcome(None, None, f"engine could not evaluate: {exc}", None)
     return EngineOutcome(ev, ev_meas, None, tool)
+
+
+def _evaluate(task: CycleTask, qd: np.ndarray, humans: HumanPoints) -> CycleEvaluation:
+    k = task.constants
+    return evaluate_cycle(
+        task.state, qd, humans, k.stopping_time, k.d_min, cull=k.cull, rule=k.rule, cloud_age=task.cloud_age
+    )
 
 
 def evaluate_batch(tasks: Sequence[CycleTask]) -> list[EngineOutcome]:

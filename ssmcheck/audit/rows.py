@@ -130,8 +130,20 @@ def fill_row(row: Row, inp: CycleInput, outcome: EngineOutcome, labels: RowLabel
     if ref.segment >= 0:
         geo = binding_geometry(inp.state, inp.humans.points, ref, labels.stopping_time)
         row["binding_link_xyz"], row["binding_point_xyz"] = geo.link_xyz, geo.point_xyz
-        row["binding_distance"] = geo.distance
-        row["pfl_speed"] = geo.pfl_speed
+        b = ref.binding
+        if b is None:  # no pair the criterion could describe (a point beyond 1e6 m binds)
+            row["binding_distance"], row["pfl_speed"] = geo.distance, geo.pfl_speed
+        else:  # the terms as the criterion computed them (CONTRACT §4, §5)
+            row.update(
+                binding_distance=b.distance,
+                d_eff=b.d_eff,
+                S_h=b.S_h,
+                S_r=b.S_r,
+                S_s=b.S_s,
+                radius=b.radius,
+                v_pfl=b.pfl_term,
+                pfl_speed=b.pfl_term,
+            )
 
 
 def _fill_scaling(row: Row, c: Cycle, u: float) -> None:

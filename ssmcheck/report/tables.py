@@ -38,6 +38,13 @@ CONTRACT_COLUMNS = (
     "event",
     "cloud_stamp_ns",
     "cloud_age",
+    "binding_distance",
+    "d_eff",
+    "S_h",
+    "S_r",
+    "S_s",
+    "radius",
+    "v_pfl",
 )
 
 INT_COLUMNS = ("cycle", "stamp_ns", "n_points", "n_dropped", "cloud_stamp_ns")

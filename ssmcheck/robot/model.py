@@ -48,6 +48,7 @@ class RobotModel:
         payload: Payload | None = None,
         config_file: str | None = None,
         assume_massless: Sequence[str] = (),
+        segment_radii: Sequence[float] | None = None,
     ) -> None:
         self.urdf_path = info.path
         self.builtin = builtin
@@ -67,7 +68,9 @@ class RobotModel:
         self.armature = self._armature(armature)
         probe = FrameProbe(self.model, self.coords)
         self.base_frame, base = self._base(probe, base_frame)
-        segset = self._segments(probe, segments, tool_frame)
+        segset = self._segments(probe, segments, tool_frame, segment_radii)
+        #: (S,) capsule radius of each segment [m] (0: a beam; derived segments are beams)
+        self.segment_radii = segset.radius_array()
         self.segments: tuple[tuple[str, str], ...] = tuple(segset.segments)
         self.segment_labels = tuple(f"{a}->{b}" for a, b in self.segments)
         self.segments_derived = segset.derived
@@ -105,6 +108,7 @@ class RobotModel:
             builtin=r.builtin,
             base_frame=r.base_frame,
             segments=r.segments,
+            segment_radii=r.segment_radii,
             joint_map=r.joint_map,
             fixed_joints=r.fixed_joints,
             tool_frame=r.tool_frame,
@@ -144,7 +148,11 @@ class RobotModel:
         """RobotState for every row of Q (N, n) [rad or m] in joint_names order (batch path)."""
         P, J, Binv = self._eval.evaluate(self._check_q(Q, 2))
         ra, rb, Ja, Jb = P[:, self._ia], P[:, self._ib], J[:, self._ia], J[:, self._ib]
-        return [RobotState(r_a=ra[i], r_b=rb[i], J_a=Ja[i], J_b=Jb[i], B_inv=Binv[i]) for i in range(len(P))]
+        radius = self.segment_radii if np.any(self.segment_radii > 0) else None  # None: beams, the fast path
+        return [
+            RobotState(r_a=ra[i], r_b=rb[i], J_a=Ja[i], J_b=Jb[i], B_inv=Binv[i], radius=radius)
+            for i in range(len(P))
+        ]
 
     def state(self, q: np.ndarray) -> RobotState:
         """RobotState of one configuration q (n,)."""
@@ -262,12 +270,17 @@ class RobotModel:
         return name, BaseTransform(R=oMb.rotation.copy(), p=oMb.translation.copy())
 
     def _segments(
-        self, probe: FrameProbe, segments: Sequence[Sequence[str]] | None, tool_frame: str | None
+        self,
+        probe: FrameProbe,
+        segments: Sequence[Sequence[str]] | None,
+        tool_frame: str | None,
+        radii: Sequence[float] | None,
     ) -> SegmentSet:
         if tool_frame is not None:
             require_frame(self.model, tool_frame, self._file, "robot.tool_frame", "tool_frame")
         if segments:
-            return explicit_segments(probe, tuple((a, b) for a, b in segments), tool_frame, self._file)
+            pairs = tuple((a, b) for a, b in segments)
+            return explicit_segments(probe, pairs, tool_frame, self._file, tuple(radii) if radii else None)
         return derive_segments(probe, self._info.root_link, tool_frame, self._file)
 
     def _check_masses(self) -> list[str]:

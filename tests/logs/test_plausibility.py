@@ -178,7 +178,7 @@ def test_gate_with_velocity_from_positions_skips_the_check_and_says_so():
     for s, a, b in zip(stamps, q, qd):
         out += gate.add(int(s), a, b, (list(NAMES), a))
     out += gate.finish()
-    assert len(out) == len(stamps) and abs(out[100].qd[0] - 2.4 * math.cos(0.2)) < 1e-4
+    assert len(out) == len(stamps) and abs(out[100].state.qd[0] - 2.4 * math.cos(0.2)) < 1e-4
     assert gate.excesses() == {}  # the verdict's assumption line comes from the audit (tests/audit)
 
 
@@ -260,7 +260,9 @@ def test_the_same_log_in_radians_passes_with_limits(tmp_path, panda_model):
     rec = open_recording(
         [path], cell(command=False), panda_model.joint_names, panda_model.continuous, limits=limits
     )
-    assert len(list(rec.cycles())) == 6
+    cycles = list(rec.cycles())  # every joint state (1 kHz) from the first cloud on, 6 clouds
+    assert len(cycles) == 501 and sum("cloud" in c.event for c in cycles) == 6
+    assert all(c.reason is None for c in cycles)
     assert not [n for n in rec.info.notes if "outside its URDF limit" in n]
 
 
@@ -269,3 +271,21 @@ def panda_model():
     from ssmcheck.robot import RobotModel
 
     return RobotModel.from_builtin("panda", fixed_joints={"panda_finger_joint1": 0.02})
+
+
+def test_gate_checks_each_joint_group_of_partial_messages_on_its_own():
+    """An arm message and a gripper message on one topic: each group's velocity is checked
+    against its own positions; the joints a message does not carry are not read as 0."""
+    gate = StateGate(NAMES, LIMITS, (False, False), {}, {}, "/js", velocity_from_positions=False)
+    for k in range(200):
+        t = k / 1000
+        q = np.array([0.5 * math.sin(t), 0.0])
+        qd = np.array([0.5 * math.cos(t), 0.0])
+        gate.add(T0 + k * 1_000_000, q, qd, ([NAMES[0]], q[:1]), joints=(0,))
+        q2 = np.array([0.0, 0.3 + 0.1 * t])
+        gate.add(T0 + k * 1_000_000 + 500_000, q2, np.array([0.0, 0.1]), ([NAMES[1]], q2[1:]), joints=(1,))
+    # a group whose velocity is zero while it moves is still caught
+    with pytest.raises(InputError, match="disagrees with its positions"):
+        for k in range(200):
+            q2 = np.array([0.0, 0.3 + 2.0 * k / 1000])
+            gate.add(T0 + 10**9 + k * 1_000_000, q2, np.zeros(2), ([NAMES[1]], q2[1:]), joints=(1,))
