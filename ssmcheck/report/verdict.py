@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..audit_types import RecordingResult, UnverifiableInterval, ViolationInterval, worst_cycle
+from .coverage import coverage
 
 #: Identifies the layout of the verdict document; bump on incompatible changes.
 FORMAT = "ssmcheck-verdict/1"
@@ -262,6 +263,7 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "violations": [_violation(v) for v in result.violations],
         "unverifiable": [_unverifiable(u) for u in result.unverifiable],
         "productivity": productivity(result),
+        "coverage": coverage(result).as_json(),
         "damage": [str(d) for d in info.damage],
         "notes": [str(n) for n in info.notes],
         "assumptions": [str(a) for a in result.assumptions],
@@ -306,10 +308,23 @@ def build_verdict(
         "exit_status": status,
         "exit_meaning": EXIT_MEANING[status],
     }
+    verdict["report_id"] = report_id(verdict)
     if include_time:
         now = _dt.datetime.now(_dt.UTC).replace(microsecond=0)
         verdict["generated_at"] = now.isoformat().replace("+00:00", "Z")
     return verdict
+
+
+def report_id(verdict: dict[str, Any]) -> str:
+    """A short document id derived from what was audited: every input's SHA-256, each
+    resolved configuration's and model's hash, and the tool version ("SSM-" + 16 hex digits).
+    The same inputs with the same tool give the same id; any change gives another."""
+    import hashlib
+
+    parts = [str(verdict["tool"]["version"])]
+    for rec in verdict["recordings"]:
+        parts += [f["sha256"] for f in rec["files"]] + [rec["config_sha256"], rec["model"]["sha256"]]
+    return "SSM-" + hashlib.sha256("\n".join(parts).encode()).hexdigest()[:16].upper()
 
 
 def dumps(verdict: dict[str, Any]) -> str:
