@@ -80,6 +80,31 @@ class UnverifiableInterval:
     reason: str
 
 
+@dataclass(frozen=True)
+class PeakSnapshot:
+    """The scene at the peak cycle of one violation interval (kept by report.peaks.PeakSink).
+
+    stamp_ns: the peak cycle's stamp. r_a, r_b: (S, 3) segment ends [m] in the base frame;
+    segments: their labels. points: (P, 3) the cloud [m] (subsampled, binding point kept),
+    region: (P,) region names' indices. link_xyz / point_xyz: the binding pair [m] (None when
+    no pair binds). q [rad or m], qd [rad/s or m/s] (the checked velocity), its source.
+    """
+
+    stamp_ns: int
+    utilisation: float
+    r_a: np.ndarray
+    r_b: np.ndarray
+    segments: tuple[str, ...]
+    points: np.ndarray
+    region: np.ndarray
+    link_xyz: np.ndarray | None
+    point_xyz: np.ndarray | None
+    joint_names: tuple[str, ...]
+    q: np.ndarray | None
+    qd: np.ndarray | None
+    velocity_source: str
+
+
 @dataclass
 class RecordingResult:
     """Everything known about one audited recording."""
@@ -95,6 +120,8 @@ class RecordingResult:
     assumptions: list[str] = field(default_factory=list)
     exit_status: int = 0
     error: str | None = None
+    #: the scene at each violation interval's peak, when a PeakSink ran (report evidence)
+    peaks: list[PeakSnapshot] = field(default_factory=list)
 
     def counts(self) -> dict[str, int]:
         """cycles, ok, violations, unverifiable, no_human (ok cycles with an empty cloud)."""

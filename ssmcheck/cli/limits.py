@@ -54,8 +54,11 @@ def limits(
 
     \b
     SSM:      v <= d / T_s
-    PFL:      v <= C sqrt(m_R^-1 + m_H^-1),  C = F_max / sqrt(1000 k)  (k in N/mm)
-    combined: v <= d / T_s + C sqrt(m_R^-1 + m_H^-1)
+    PFL:      v <= C sqrt(m_R^-1)              quasi-static contact (the default)
+              v <= C sqrt(m_R^-1 + m_H^-1)     transient contact (F_max doubled; skull/forehead
+                                               and face keep the quasi-static limit)
+              C = force_scale F_max / sqrt(1000 k)  (k in N/mm)
+    combined: v <= d / T_s + the PFL term of the contact model
 
     \b
     Examples:

@@ -13,6 +13,7 @@ import click
 from ..errors import SsmcheckError, UsageError
 from . import guarded, main
 from .render import print_summary, progress_context
+from .report_out import report_options
 
 
 def _log_paths(ctx_logs: Sequence[str]) -> list[Path]:
@@ -41,6 +42,7 @@ def audit_one(
     show_progress: bool,
     jobs: int = 1,
     pool: Any = None,
+    peaks: bool = False,
 ) -> Any:
     """Audit one LOG (in this process or a worker); input errors become a failed result.
 
@@ -55,11 +57,15 @@ def audit_one(
 
     cfg = load_config(config_path)
     model = RobotModel.from_config(cfg)
-    sinks = []
+    sinks: list[Any] = []
     if rrd is not None:
         from ..rerun_rec import RerunSink
 
         sinks.append(RerunSink(rrd, cfg, model, cloud_every=cloud_every, max_points=max_points))
+    if peaks:  # the report's evidence cards: the scene at each violation's peak
+        from ..report.peaks import PeakSink
+
+        sinks.append(PeakSink(model.segment_labels, model.joint_names))
     try:
         with progress_context(show_progress, log.name) as progress:
             result = audit_recording(
@@ -96,14 +102,16 @@ def run_audits(
     quiet: bool,
     cloud_every: int | None = None,
     max_points: int | None = None,
+    peaks: bool = False,
 ) -> list[Any]:
-    """Audit every LOG (in parallel with jobs > 1), in argument order."""
+    """Audit every LOG (in parallel with jobs > 1), in argument order (peaks: keep the scene
+    at each violation's peak, for the report)."""
     if jobs > 1 and len(logs) == 1:
         from ..audit import window_pool
 
         with window_pool(config, jobs) as pool:  # workers load the model while this process does
-            return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, pool)
-    return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, None)
+            return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, pool, peaks)
+    return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, None, peaks)
 
 
 def _run_audits(
@@ -115,6 +123,7 @@ def _run_audits(
     cloud_every: int | None,
     max_points: int | None,
     pool: Any,
+    peaks: bool = False,
 ) -> list[Any]:
     from ..config import load_config
     from ..robot import RobotModel
@@ -132,13 +141,15 @@ def _run_audits(
             max_points,
             show and (jobs <= 1 or not several),
             inner_jobs,
+            None,
+            peaks,
         )
         for log in logs
     ]
     if jobs > 1 and several:
         with ProcessPoolExecutor(max_workers=min(jobs, len(logs))) as pool:
             return list(pool.map(audit_one, *zip(*args)))
-    return [audit_one(*a, pool=pool) for a in args]
+    return [audit_one(*a[:7], pool=pool, peaks=peaks) for a in args]
 
 
 def write_outputs(
@@ -147,8 +158,12 @@ def write_outputs(
     cycles_path: str | None,
     report_dir: str | None,
     argv: list[str],
+    doc: Any = None,
+    pdf: bool = False,
+    chromium: Path | None = None,
 ) -> dict[str, Any]:
-    """Build the verdict; write the JSON, the cycles table and the report where asked."""
+    """Build the verdict; write the JSON, the cycles table and the report where asked
+    (doc: the report's document control; pdf: also DIR/report.pdf)."""
     from ..report.verdict import build_verdict, write_verdict
 
     verdict = build_verdict(results, command=argv)
@@ -159,9 +174,9 @@ def write_outputs(
 
         write_cycles(cycles_path, results)
     if report_dir:
-        from ..report.html import write_report
+        from .report_out import write_report_outputs
 
-        write_report(report_dir, results, verdict)
+        write_report_outputs(report_dir, results, verdict, doc, pdf, chromium)
     return verdict
 
 
@@ -174,6 +189,17 @@ def command_line(name: str, logs: Sequence[str], options: dict[str, Any]) -> lis
         flag = "--" + key.replace("_", "-")
         argv += [flag] if value is True else [flag, str(value)]
     return argv
+
+
+def _document(assessor: str, site: str, reference: str) -> Any:
+    from ..report.docctl import DocumentInfo
+
+    return DocumentInfo(assessor=assessor, site=site, reference=reference)
+
+
+def _doc_options(assessor: str, site: str, reference: str, pdf: bool) -> dict[str, Any]:
+    """The document-control options for the recorded command line (omitted when not given)."""
+    return {"assessor": assessor or None, "site": site or None, "reference": reference or None, "pdf": pdf}
 
 
 LOG_ARG = click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=str))
@@ -221,6 +247,7 @@ CONFIG_OPT = click.option(
     help="Parallel worker processes: over the cycles of one log, or over several logs.",
 )
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
+@report_options
 @guarded
 def verify(
     logs: tuple[str, ...],
@@ -233,6 +260,11 @@ def verify(
     max_points: int | None,
     jobs: int,
     quiet: bool,
+    assessor: str,
+    site: str,
+    reference: str,
+    pdf: bool,
+    chromium: Path | None,
 ) -> None:
     """Check every cycle of each LOG against the combined SSM+PFL bound.
 
@@ -250,7 +282,9 @@ def verify(
       ssmcheck verify shift1/ shift2/ --config cell.toml --jobs 2 --json fleet.json
     """
     paths = _log_paths(logs)
-    results = run_audits(paths, config, rrd, jobs, quiet, cloud_every, max_points)
+    if (pdf or assessor or site or reference) and not report_dir:
+        raise UsageError("--pdf, --assessor, --site and --reference need --report DIR")
+    results = run_audits(paths, config, rrd, jobs, quiet, cloud_every, max_points, peaks=bool(report_dir))
     argv = command_line(
         "verify",
         logs,
@@ -264,9 +298,11 @@ def verify(
             "max_points": max_points,
             "jobs": jobs,
             "quiet": quiet,
+            **_doc_options(assessor, site, reference, pdf),
         },
     )
-    verdict = write_outputs(results, json_path, cycles_path, report_dir, argv)
+    doc = _document(assessor, site, reference)
+    verdict = write_outputs(results, json_path, cycles_path, report_dir, argv, doc, pdf, chromium)
     if not quiet:
         print_summary(results, verdict)
     sys.exit(int(verdict["exit_status"]))
@@ -284,20 +320,42 @@ def verify(
     help="Directory for index.html and its figures.",
 )
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
+@report_options
 @guarded
-def report(log: str, config: Path, out_dir: str, quiet: bool) -> None:
+def report(
+    log: str,
+    config: Path,
+    out_dir: str,
+    quiet: bool,
+    assessor: str,
+    site: str,
+    reference: str,
+    pdf: bool,
+    chromium: Path | None,
+) -> None:
     """Write the compliance report of LOG (index.html, figures, cycles table) to a directory.
 
     Exits with the same status as `verify`.
 
     \b
-    Example:
+    Per violation interval, DIR/evidence/ holds a scene snapshot (PNG) and an evidence MCAP
+    (every configured topic from 1 s before to 1 s after, plus /tf_static).
+
+    \b
+    Examples:
       ssmcheck report run.mcap --config cell.toml -o report/
+      ssmcheck report run.mcap --config cell.toml -o report/ --pdf \\
+          --assessor "J. Doe" --site "cell 4" --reference RA-2026-017
     """
     paths = _log_paths([log])
-    results = run_audits(paths, config, None, 1, quiet)
-    argv = command_line("report", [log], {"config": config, "output": out_dir, "quiet": quiet})
-    verdict = write_outputs(results, None, None, out_dir, argv)
+    results = run_audits(paths, config, None, 1, quiet, peaks=True)
+    argv = command_line(
+        "report",
+        [log],
+        {"config": config, "output": out_dir, "quiet": quiet, **_doc_options(assessor, site, reference, pdf)},
+    )
+    doc = _document(assessor, site, reference)
+    verdict = write_outputs(results, None, None, out_dir, argv, doc, pdf, chromium)
     if not quiet:
         print_summary(results, verdict)
         click.echo(f"report: {Path(out_dir) / 'index.html'}")

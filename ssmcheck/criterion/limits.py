@@ -70,7 +70,9 @@ def plot_curves(curves: LimitCurves, path: str) -> None:
     ssm = d / curves.stopping_time
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
     ax.plot(d, ssm, color="tab:red", label="SSM  d / T_s")
-    ax.plot(d, np.full_like(d, curves.pfl_speed), color="tab:blue", label="PFL  C sqrt(m_R^-1 + m_H^-1)")
+    # quasi-static contact: m_H^-1 does not enter (criterion.regions.region_inverse_mass)
+    pfl = "C sqrt(m_R^-1 + m_H^-1)" if curves.contact == "transient" else "C sqrt(m_R^-1)"
+    ax.plot(d, np.full_like(d, curves.pfl_speed), color="tab:blue", label=f"PFL  {pfl}")
     ax.plot(d, ssm + curves.pfl_speed, "k--", label="combined (Lucci et al. 2020)")
     ax.axvline(curves.crossover_distance, color="0.6", lw=0.8, ls=":")
     ax.set_xlabel("separating distance d [m]")

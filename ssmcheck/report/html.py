@@ -11,6 +11,7 @@ from __future__ import annotations
 import base64
 import math
 import re
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +23,11 @@ import pandas as pd
 from ..audit_types import RecordingResult
 from ..errors import UsageError
 from . import plots, stats
+from .coverage import coverage
+from .docctl import DocumentInfo, coverage_context, title_block
+from .evidence import write_cards
 from .tables import write_cycles
+from .timefmt import seconds, utc
 from .verdict import EXIT_MEANING, VERDICT_TEXT
 
 TEMPLATES = Path(__file__).parent / "templates"
@@ -73,6 +78,8 @@ def _environment() -> jinja2.Environment:
     )
     env.filters["fmt"] = fmt
     env.filters["fmt_p"] = fmt_p
+    env.filters["utc"] = utc
+    env.filters["secs"] = seconds
     env.globals["css"] = markupsafe.Markup((TEMPLATES / "_style.css").read_text(encoding="utf-8"))
     return env
 
@@ -161,7 +168,7 @@ def render_figures(result: RecordingResult, samples: dict[str, dict[str, np.ndar
     ts = result.config.safety.stopping_time
     return {
         "timeline": plots.timeline(df, result.violations, result.unverifiable),
-        "speed_distance": plots.speed_distance(df, ts),
+        "speed_distance": plots.speed_distance(df, ts, result.config.safety.contact),
         "breakdown": plots.breakdown(df),
         "comparison": plots.comparison(samples),
     }
@@ -173,11 +180,18 @@ def recording_context(
     verdict: dict[str, Any],
     figures: dict[str, bytes],
     comp: dict[str, Any],
+    doc: DocumentInfo | None = None,
+    cards: list[dict[str, Any]] | None = None,
 ) -> dict[str, Any]:
     """Everything the recording template shows (comp: from comparison_context, {} if no cycle)."""
     status = int(rec["exit_status"])
     _, pfl_origin = plots.pfl_term(result.cycles, result.config.safety.stopping_time)
+    doc = (doc or DocumentInfo()).stamped()
     return {
+        "title": title_block(doc, verdict, rec),
+        "coverage": coverage_context(coverage(result), rec),
+        "cards": cards or [],
+        "transient": result.config.safety.contact == "transient",
         "rec": rec,
         "verdict": verdict,
         "status": status,
@@ -206,6 +220,8 @@ def _write_recording(
     rec: dict[str, Any],
     verdict: dict[str, Any],
     env: jinja2.Environment,
+    doc: DocumentInfo,
+    mcaps: Sequence[str],
 ) -> None:
     (folder / "figures").mkdir(parents=True, exist_ok=True)
     if len(result.cycles):
@@ -216,8 +232,9 @@ def _write_recording(
     for key, png in figures.items():
         (folder / "figures" / f"{key}.png").write_bytes(png)
     write_cycles(folder / "cycles.csv", [result])
+    cards = write_cards(folder, result, mcaps)
     html = env.get_template("recording.html.j2").render(
-        **recording_context(result, rec, verdict, figures, comp)
+        **recording_context(result, rec, verdict, figures, comp, doc, cards)
     )
     (folder / "index.html").write_text(html, encoding="utf-8")
 
@@ -228,6 +245,7 @@ def _write_index(
     verdict: dict[str, Any],
     folders: list[str],
     env: jinja2.Environment,
+    doc: DocumentInfo,
 ) -> None:
     status = int(verdict["exit_status"])
     entries = [
@@ -246,26 +264,47 @@ def _write_index(
         verdict_class=VERDICT_CLASS[status],
         exit_meaning=EXIT_MEANING[status],
         entries=entries,
+        title=title_block(doc, verdict, verdict["recordings"][0]) if verdict["recordings"] else None,
+        n_unverifiable_intervals=sum(len(r["unverifiable"]) for r in verdict["recordings"]),
     )
     (out / "index.html").write_text(html, encoding="utf-8")
     write_cycles(out / "cycles.csv", results)
 
 
-def write_report(out_dir: str | Path, results: list[RecordingResult], verdict: dict[str, Any]) -> Path:
-    """Write the report into `out_dir` (created); returns the path of the top `index.html`."""
+def recording_folders(out_dir: str | Path, results: list[RecordingResult]) -> list[Path]:
+    """Where each recording's page goes: out_dir itself for one, 01_<name>/ ... for several."""
+    out = Path(out_dir)
+    if len(results) == 1:
+        return [out]
+    return [out / f"{i + 1:02d}_{slug(r.name)}" for i, r in enumerate(results)]
+
+
+def write_report(
+    out_dir: str | Path,
+    results: list[RecordingResult],
+    verdict: dict[str, Any],
+    doc: DocumentInfo | None = None,
+    evidence_logs: Sequence[Sequence[str]] | None = None,
+) -> Path:
+    """Write the report into `out_dir` (created); returns the path of the top `index.html`.
+
+    doc: the document control (assessor, site, reference; generated now when not given).
+    evidence_logs: per recording, per violation interval, the evidence MCAP's path relative to
+    the recording's folder ("" when none was written).
+    """
     out = Path(out_dir)
     if len(verdict.get("recordings", [])) != len(results):
         raise ValueError("the verdict does not describe the given results")
+    doc = (doc or DocumentInfo()).stamped()
+    mcaps = list(evidence_logs) if evidence_logs is not None else [[] for _ in results]
     try:
         out.mkdir(parents=True, exist_ok=True)
         env = _environment()
-        if len(results) == 1:
-            _write_recording(out, results[0], verdict["recordings"][0], verdict, env)
-            return out / "index.html"
-        folders = [f"{i + 1:02d}_{slug(r.name)}" for i, r in enumerate(results)]
-        for result, rec, folder in zip(results, verdict["recordings"], folders):
-            _write_recording(out / folder, result, rec, verdict, env)
-        _write_index(out, results, verdict, folders, env)
+        folders = recording_folders(out, results)
+        for result, rec, folder, logs in zip(results, verdict["recordings"], folders, mcaps):
+            _write_recording(folder, result, rec, verdict, env, doc, logs)
+        if len(results) > 1:
+            _write_index(out, results, verdict, [f.name for f in folders], env, doc)
         return out / "index.html"
     except OSError as exc:
         raise UsageError(f"cannot write the report: {exc.strerror or exc}", file=str(out)) from None

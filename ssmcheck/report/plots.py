@@ -23,7 +23,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from ..audit_types import UnverifiableInterval, ViolationInterval  # noqa: E402
 
 DPI = 110
-RC = {
+RC: Any = {  # matplotlib types rc keys as Literals
     "text.parse_math": False,
     "text.usetex": False,
     "svg.hashsalt": "ssmcheck",
@@ -136,6 +136,10 @@ def timeline(
         return _png(fig)
 
 
+#: The PFL term as computed, by contact model (quasi-static: m_H^-1 does not enter).
+PFL_FORMULA = {"quasi-static": "C·√(m_R⁻¹)", "transient": "C·√(m_R⁻¹+m_H⁻¹)"}
+
+
 def pfl_term(df: pd.DataFrame, stopping_time: float) -> tuple[float | None, str]:
     """The PFL allowance C sqrt(m_R^-1 + m_H^-1) [m/s] for drawing Fig. 1, and its origin.
 
@@ -160,8 +164,11 @@ def pfl_term(df: pd.DataFrame, stopping_time: float) -> tuple[float | None, str]
     return max(float(allowed[i]) - d / stopping_time, 0.0), f"estimated as allowed − d/Tₛ {where}"
 
 
-def speed_distance(df: pd.DataFrame, stopping_time: float) -> bytes:
-    """Approach speed against distance at the binding pair, with the SSM, PFL, combined curves."""
+def speed_distance(df: pd.DataFrame, stopping_time: float, contact: str = "quasi-static") -> bytes:
+    """Approach speed against distance at the binding pair, with the SSM, PFL, combined curves.
+
+    contact: the configured contact model; it decides the PFL formula of the legend.
+    """
     with matplotlib.rc_context(RC):
         fig, ax = _figure(9.0, 4.6)
         xcol = "binding_distance" if "binding_distance" in df else "min_distance"
@@ -190,7 +197,7 @@ def speed_distance(df: pd.DataFrame, stopping_time: float) -> bytes:
                 np.full_like(grid, term),
                 color=COLOURS["pfl"],
                 lw=1.5,
-                label=f"PFL: C·√(m_R⁻¹+m_H⁻¹)\n= {term:.3g} m/s",
+                label=f"PFL: {PFL_FORMULA.get(contact, PFL_FORMULA['transient'])}\n= {term:.3g} m/s",
             )
             ax.plot(
                 grid,

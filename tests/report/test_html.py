@@ -8,6 +8,7 @@ from html.parser import HTMLParser
 import pytest
 
 from ssmcheck.report import verdict as V
+from ssmcheck.report.docctl import DocumentInfo
 from ssmcheck.report.html import write_report
 
 from .conftest import HOSTILE_REASON, HOSTILE_REGION, HOSTILE_SEGMENT, HOSTILE_TOPIC, IMG, SCRIPT
@@ -42,6 +43,10 @@ ALLOWED_TAGS = {
     "sub",
     "sup",
     "br",
+    "header",
+    "pre",
+    "svg",  # the coverage strip: rectangles with a <title> each, nothing else
+    "rect",
 }
 
 
@@ -84,7 +89,13 @@ def _audit(html: str) -> _Audit:
 def _report(result_factory, tmp_path, results=None, name="rep"):
     results = results or [result_factory(violate=[(40, 46)], unverifiable=[(100, 115)], inf_at=250)]
     verdict = V.build_verdict(results, command=["ssmcheck", "verify", "run.mcap"])
-    index = write_report(tmp_path / name, results, verdict)
+    doc = DocumentInfo(
+        assessor=f"A. Assessor {SCRIPT}",
+        site=f"cell 4 {IMG}",
+        reference="RA-2026/17",
+        generated_at="2026-12-17T12:00:00Z",
+    )
+    index = write_report(tmp_path / name, results, verdict, doc=doc)
     return index, verdict
 
 

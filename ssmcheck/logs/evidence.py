@@ -1,0 +1,125 @@
+"""Evidence MCAPs: the raw records of a log around one violation, for an assessor to re-check.
+
+`write_evidence(log_paths, out, start_ns, end_ns, topics)` copies, byte for byte, every message
+of the configured topics whose log time lies within [start_ns - margin, end_ns + margin], plus
+every /tf_static message (whenever it was sent: the static frames hold for the whole log; its
+record is logged at the window's start), from the CRC-validated reader into a new indexed MCAP. `ssmcheck verify` on that file
+re-finds the same violation: the same cycles, with the same robot state, command and cloud.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from mcap.writer import CompressionType, Writer
+
+from ..errors import UsageError
+from .source import RawMessage, merged_messages, open_files
+
+#: Time copied before the first and after the last violating instant [ns].
+MARGIN_NS = 1_000_000_000
+TF_STATIC = "/tf_static"
+
+
+@dataclass(frozen=True)
+class EvidenceFile:
+    """What was written: the path, the copied log-time window [ns] and the message count."""
+
+    path: Path
+    start_ns: int
+    end_ns: int
+    n_messages: int
+
+
+class _Copier:
+    """Registers each source schema and channel once in the writer, then copies messages."""
+
+    def __init__(self, writer: Writer) -> None:
+        self.writer = writer
+        self.schemas: dict[tuple[int, int], int] = {}
+        self.channels: dict[tuple[int, int], int] = {}
+        self.sequence = 0
+
+    def channel_id(self, msg: RawMessage) -> int:
+        key = (msg.file_index, msg.channel.id)
+        if key not in self.channels:
+            schema_id = 0
+            if msg.schema is not None:
+                skey = (msg.file_index, msg.schema.id)
+                if skey not in self.schemas:
+                    self.schemas[skey] = self.writer.register_schema(
+                        msg.schema.name, msg.schema.encoding, msg.schema.data
+                    )
+                schema_id = self.schemas[skey]
+            self.channels[key] = self.writer.register_channel(
+                msg.channel.topic, msg.channel.message_encoding, schema_id, dict(msg.channel.metadata)
+            )
+        return self.channels[key]
+
+    def copy(self, msg: RawMessage) -> None:
+        self.sequence += 1
+        self.writer.add_message(
+            self.channel_id(msg),
+            log_time=msg.log_time,
+            data=msg.data,
+            publish_time=msg.log_time,
+            sequence=self.sequence,
+        )
+
+
+def _profile(messages: Sequence[RawMessage]) -> str:
+    encodings = {m.schema.encoding for m in messages if m.schema is not None}
+    return "ros2" if "ros2msg" in encodings or "ros2idl" in encodings else ""
+
+
+def select_messages(
+    log_paths: Sequence[Path], start_ns: int, end_ns: int, topics: Iterable[str], margin_ns: int = MARGIN_NS
+) -> list[RawMessage]:
+    """The messages to copy, in log-time order (static transforms first, whenever sent)."""
+    _, files = open_files([Path(p) for p in log_paths])
+    wanted = set(topics) | {TF_STATIC}
+    lo, hi = start_ns - margin_ns, end_ns + margin_ns
+    static: list[RawMessage] = []
+    window: list[RawMessage] = []
+    for msg in merged_messages(files, wanted):
+        if msg.channel.topic == TF_STATIC:
+            static.append(msg)
+        elif lo <= msg.log_time <= hi:
+            window.append(msg)
+        elif msg.log_time > hi and all(f.indexed for f in files):
+            break  # indexed files are read in log-time order: nothing later can be inside
+    first = min((m.log_time for m in window), default=lo)
+    # static transforms hold for the whole log: their records are logged at the window's start
+    # (the payload is unchanged) so that they precede every cycle and t = 0 is the window's
+    static = [m._replace(log_time=first) for m in static]
+    return static + window
+
+
+def write_evidence(
+    log_paths: Sequence[Path],
+    out: Path,
+    start_ns: int,
+    end_ns: int,
+    topics: Iterable[str],
+    margin_ns: int = MARGIN_NS,
+) -> EvidenceFile:
+    """Write the evidence MCAP of one interval [start_ns, end_ns] (log time) to `out`."""
+    messages = select_messages(log_paths, start_ns, end_ns, topics, margin_ns)
+    out = Path(out)
+    tmp = out.with_name(f".{out.name}.tmp")
+    try:
+        with open(tmp, "wb") as stream:
+            writer = Writer(stream, compression=CompressionType.ZSTD)
+            writer.start(profile=_profile(messages), library="ssmcheck evidence")
+            copier = _Copier(writer)
+            for msg in messages:
+                copier.copy(msg)
+            writer.finish()
+        os.replace(tmp, out)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise UsageError(f"cannot write the evidence log: {exc.strerror or exc}", file=str(out)) from None
+    return EvidenceFile(out, start_ns - margin_ns, end_ns + margin_ns, len(messages))

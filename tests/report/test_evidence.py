@@ -1,0 +1,154 @@
+"""Evidence: per-violation cards, scene snapshots and evidence MCAPs that re-verify to the same
+violation; the PDF; the document control on the command line."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from mcap.reader import make_reader
+
+from ssmcheck.cli import main
+from ssmcheck.report.cards import cycle_width_ns
+
+ROOT = Path(__file__).resolve().parents[2]
+LOG = ROOT / "sample_logs" / "handover_mixed_fault_sign.mcap"
+CELL = ROOT / "sample_logs" / "handover_mixed_fault_sign.toml"
+HAS_CHROMIUM = any(shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome"))
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("evidence") / "rep"
+    args = [
+        "verify",
+        str(LOG),
+        "--config",
+        str(CELL),
+        "--report",
+        str(out),
+        "--json",
+        str(out.parent / "v.json"),
+        "--cycles",
+        str(out.parent / "c.csv"),
+        "--assessor",
+        "J. Doe <script>",
+        "--site",
+        "cell & 4",
+        "--reference",
+        "RA-17",
+        "-q",
+    ]
+    if HAS_CHROMIUM:
+        args.append("--pdf")
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 1, res.output
+    return out
+
+
+def _verdict(path: Path) -> dict:
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def test_evidence_mcap_reverifies_to_the_same_violation(report_dir, tmp_path):
+    original = _verdict(report_dir.parent / "v.json")["recordings"][0]
+    assert original["violations"], "the sample log must violate"
+    for i, v in enumerate(original["violations"], start=1):
+        mcap = report_dir / "evidence" / f"violation-{i:02d}.mcap"
+        out = tmp_path / f"e{i}.json"
+        res = CliRunner().invoke(main, ["verify", str(mcap), "--config", str(CELL), "--json", str(out), "-q"])
+        assert res.exit_code == 1, res.output
+        again = [w for w in _verdict(out)["recordings"][0]["violations"] if w["start_ns"] == v["start_ns"]]
+        assert len(again) == 1, f"violation {i} not found again"
+        w = again[0]
+        assert (w["end_ns"], w["n_cycles"], w["segment"], w["body_region"]) == (
+            v["end_ns"],
+            v["n_cycles"],
+            v["segment"],
+            v["body_region"],
+        )
+        assert w["peak_utilisation"] == v["peak_utilisation"]
+
+
+def test_evidence_mcap_holds_the_window_and_tf_static(report_dir):
+    v = _verdict(report_dir.parent / "v.json")["recordings"][0]["violations"][0]
+    with open(LOG, "rb") as f:
+        source = list(make_reader(f, validate_crcs=True).iter_messages())
+    with open(report_dir / "evidence" / "violation-01.mcap", "rb") as f:
+        copied = list(make_reader(f, validate_crcs=True).iter_messages())
+    topics = {"/joint_states", "/human/points", "/joint_command", "/safety/scaling"}
+    lo, hi = v["start_ns"] - 1_000_000_000, v["end_ns"] + 1_000_000_000
+    expected = [(c.topic, m.data) for _, c, m in source if c.topic in topics and lo <= m.log_time <= hi]
+    got = [(c.topic, m.data) for _, c, m in copied if c.topic != "/tf_static"]
+    assert sorted(got) == sorted(expected) and expected
+    static_src = sorted(m.data for _, c, m in source if c.topic == "/tf_static")
+    assert sorted(m.data for _, c, m in copied if c.topic == "/tf_static") == static_src
+
+
+def test_cards_state_the_peak(report_dir):
+    html = (report_dir / "index.html").read_text(encoding="utf-8")
+    rec = _verdict(report_dir.parent / "v.json")["recordings"][0]
+    assert html.count('<section class="card"') == len(rec["violations"])
+    for i in range(1, len(rec["violations"]) + 1):
+        assert (report_dir / "evidence" / f"violation-{i:02d}.png").stat().st_size > 10_000
+        assert f"evidence/violation-{i:02d}.mcap" in html
+    assert "J. Doe &lt;script&gt;" in html and "cell &amp; 4" in html and "RA-17" in html
+    assert rec["coverage"]["audited_s"] > 0
+    assert "2024-05-31T16:08:38.213Z" in html  # the first violation's start in UTC
+
+
+def test_card_numbers_agree_with_the_cycles_table(report_dir):
+    import pandas as pd
+
+    df = pd.read_csv(report_dir.parent / "c.csv")
+    rec = _verdict(report_dir.parent / "v.json")["recordings"][0]
+    v = rec["violations"][0]
+    rows = df[(df.stamp_ns >= v["start_ns"]) & (df.stamp_ns <= v["end_ns"])]
+    peak = rows.loc[rows.utilisation.idxmax()]
+    # utilisation = approach / allowed at the binding pair, an independent relation
+    assert math.isclose(peak.approach_speed / peak.allowed_speed, v["peak_utilisation"], rel_tol=1e-9)
+    html = (report_dir / "index.html").read_text(encoding="utf-8")
+    assert f"{peak.approach_speed:.6g} m/s" in html and f"{peak.allowed_speed:.6g} m/s" in html
+    width = cycle_width_ns(df)
+    assert width == 100_000_000  # 10 Hz clouds
+
+
+@pytest.mark.skipif(not HAS_CHROMIUM, reason="chromium is not installed (apt-get install chromium)")
+def test_pdf_renders_a4_with_page_numbers(report_dir):
+    pdf = report_dir / "report.pdf"
+    data = pdf.read_bytes()
+    assert data.startswith(b"%PDF")
+    if shutil.which("pdftotext") and shutil.which("pdfinfo"):
+        import subprocess
+
+        info = subprocess.run(["pdfinfo", str(pdf)], capture_output=True, text=True, check=True).stdout
+        assert "A4" in info
+        pages = int(next(line.split()[-1] for line in info.splitlines() if line.startswith("Pages:")))
+        last = subprocess.run(
+            ["pdftotext", "-f", str(pages), "-l", str(pages), str(pdf), "-"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        assert "Sign-off" in last and f"page {pages} of {pages}" in last
+        # the sign-off block starts its own page: nothing of the methods before it on that page
+        assert "Not verified" not in last
+
+
+def test_pdf_without_browser_writes_html_and_says_how(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path))  # no browser on PATH
+    out = tmp_path / "rep"
+    res = CliRunner().invoke(main, ["report", str(LOG), "--config", str(CELL), "-o", str(out), "--pdf", "-q"])
+    assert res.exit_code == 1
+    assert (out / "index.html").is_file() and not (out / "report.pdf").exists()
+    lines = [ln for ln in res.output.splitlines() if "apt-get install chromium" in ln]
+    assert len(lines) == 1, res.output
+
+
+def test_document_options_need_a_report():
+    res = CliRunner().invoke(main, ["verify", str(LOG), "--config", str(CELL), "--pdf"])
+    assert res.exit_code == 2 and "--report" in res.output
