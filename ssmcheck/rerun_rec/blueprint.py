@@ -3,10 +3,36 @@
 from __future__ import annotations
 
 import rerun.blueprint as rrb
+from rerun.blueprint.components import AbsoluteTimeRange
+
+#: How long after the first violation interval the opening time selection runs [ns].
+FOCUS_AFTER_NS = 1_000_000_000
 
 
-def default_blueprint() -> rrb.Blueprint:
-    """3D view (robot, segments, human cloud, binding pair) left; plots and events right."""
+def time_panel(focus: tuple[int, int] | None = None) -> rrb.TimePanel:
+    """The time panel on the `stamp` timeline; with focus = (peak_ns, end_ns) of the first
+    violation, a time selection from its peak to 1 s after it, played in a loop.
+
+    The rerun 0.41 blueprint has no field for the time cursor; a selection played in a loop
+    puts the cursor at the selection's start (the peak) when the recording opens.
+    """
+    if focus is None:
+        return rrb.TimePanel(timeline="stamp")
+    peak_ns, end_ns = int(focus[0]), int(focus[1])
+    return rrb.TimePanel(
+        timeline="stamp",
+        time_selection=AbsoluteTimeRange(min=peak_ns, max=max(end_ns, peak_ns) + FOCUS_AFTER_NS),
+        loop_mode="selection",
+        play_state="playing",
+        playback_speed=0.25,
+    )
+
+
+def default_blueprint(focus: tuple[int, int] | None = None) -> rrb.Blueprint:
+    """3D view (robot, segments, human cloud, binding pair) left; plots and events right.
+
+    focus: (peak_ns, end_ns) of the first violation interval, where the recording opens.
+    """
     cell = rrb.Spatial3DView(name="cell", origin="/", contents=["+ /**", "- /metrics/**", "- /events/**"])
     plots = rrb.Vertical(
         rrb.TimeSeriesView(name="δ (combined, SSM, PFL)", origin="/metrics/delta"),
@@ -20,7 +46,7 @@ def default_blueprint() -> rrb.Blueprint:
     )
     return rrb.Blueprint(
         rrb.Horizontal(cell, plots, column_shares=[3, 2]),
-        rrb.TimePanel(timeline="stamp"),
+        time_panel(focus),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
         collapse_panels=False,

@@ -70,6 +70,21 @@ def _stamp(ns: int) -> np.datetime64:
     return np.datetime64(int(ns), "ns")
 
 
+def peak_stamp_ns(v: Any, first_ns: int) -> int:
+    """The stamp [ns] of a violation interval's peak (peak_t is seconds since first_ns)."""
+    stamp = int(first_ns) + int(round(float(v.peak_t) * 1e9))
+    return min(max(stamp, int(v.start_ns)), int(v.end_ns))
+
+
+def first_violation_focus(result: RecordingResult) -> tuple[int, int] | None:
+    """(peak_ns, end_ns) of the first violation interval, None without one."""
+    if not result.violations:
+        return None
+    first = result.info.first_ns if result.info.first_ns is not None else 0
+    v = result.violations[0]
+    return peak_stamp_ns(v, first), int(v.end_ns)
+
+
 class RerunSink:
     """Writes one recording; feed it with `add` per cycle (in order), then `close(result)`.
 
@@ -236,6 +251,9 @@ class RerunSink:
         self.series.flush()
         self.notes = list(self.robot.notes)
         self._log_events(result)
+        focus = first_violation_focus(result)
+        if focus is not None:  # open at the first violation's peak (replaces the default layout)
+            self.rec.send_blueprint(default_blueprint(focus), make_active=True, make_default=True)
         self.rec.flush()
         self.rec.disconnect()
         self.size_bytes = self.path.stat().st_size
@@ -254,6 +272,7 @@ class RerunSink:
                     level=rr.TextLogLevel.WARN,
                 ),
             )
+            self._mark_interval(k, v, start)
         for u in result.unverifiable:
             self.rec.set_time("stamp", timestamp=_stamp(u.start_ns))
             self.rec.log(
@@ -276,6 +295,12 @@ class RerunSink:
             self.rec.log(EV_RECORDING, rr.TextLog(f"damage: {text}", level=rr.TextLogLevel.ERROR))
         for text in list(result.assumptions) + self.notes:
             self.rec.log(EV_RECORDING, rr.TextLog(text, level=rr.TextLogLevel.INFO))
+
+    def _mark_interval(self, k: int, v: Any, first_ns: int) -> None:
+        """Mark the interval's peak and end on the timeline (its start carries the summary)."""
+        for stamp, text in ((peak_stamp_ns(v, first_ns), "peak"), (int(v.end_ns), "end")):
+            self.rec.set_time("stamp", timestamp=_stamp(stamp))
+            self.rec.log(EV_VIOLATIONS, rr.TextLog(f"violation {k}: {text}", level=rr.TextLogLevel.WARN))
 
     def abort(self) -> None:
         """Stop writing and remove the unfinished file (the audit failed before `close`)."""

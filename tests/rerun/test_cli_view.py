@@ -50,8 +50,11 @@ def test_violating_log_recording(logs, tmp_path):
     np.testing.assert_allclose(util, TARGETS, rtol=1e-3)
     assert np.array_equal(stamps_ns([r["stamp"] for r in ents["/metrics/utilisation/combined"].rows]), stamps)
     warn = ents["/events/violations"].rows
-    assert len(warn) == 2 and all(r["TextLog:level"] == ["WARN"] for r in warn)
-    assert stamps_ns([r["stamp"] for r in warn]).tolist() == [stamps[1], stamps[5]]
+    assert len(warn) == 6 and all(r["TextLog:level"] == ["WARN"] for r in warn)  # start, peak, end
+    summary = [r for r in warn if ": t=" in r["TextLog:text"][0]]
+    assert stamps_ns([r["stamp"] for r in summary]).tolist() == [stamps[1], stamps[5]]
+    ends = [r for r in warn if r["TextLog:text"][0].endswith(": end")]
+    assert stamps_ns([r["stamp"] for r in ends]).tolist() == [stamps[2], stamps[5]]
     assert [r["cycle"] for r in ents["/world/violation"].rows_with("Arrows3D:origins")] == [1, 2, 5]
     assert any("Asset3D:blob" in e.static for p, e in ents.items() if "/visual_geometries/" in p)
     # the binding arrow ends on one of the logged human points

@@ -135,14 +135,20 @@ def test_time_series(recorded):
         assert ent.static["SeriesLines:names"]
 
 
-def test_one_warn_textlog_per_violation_interval(recorded):
+def test_each_violation_interval_is_marked_at_start_peak_and_end(recorded):
     log, _, ents = recorded
     assert len(log.result.violations) == 2
     rows = ents["/events/violations"].rows
-    assert len(rows) == len(log.result.violations)
+    assert len(rows) == 3 * len(log.result.violations)
     assert all(r["TextLog:level"] == ["WARN"] for r in rows)
-    assert stamps_ns([r["stamp"] for r in rows]).tolist() == [v.start_ns for v in log.result.violations]
-    assert "violation 1" in rows[0]["TextLog:text"][0]
+    first = log.result.info.first_ns
+    expected = []
+    for v in log.result.violations:
+        expected += [v.start_ns, first + round(v.peak_t * 1e9), v.end_ns]
+    assert sorted(stamps_ns([r["stamp"] for r in rows]).tolist()) == sorted(expected)
+    texts = [r["TextLog:text"][0] for r in rows]
+    assert any(t.startswith("violation 1: t=") for t in texts)
+    assert "violation 1: peak" in texts and "violation 2: end" in texts
     unv = ents["/events/unverifiable"].rows
     assert len(unv) == 1 and "stale robot state" in unv[0]["TextLog:text"][0]
 
@@ -152,9 +158,29 @@ def test_blueprint_is_stored(recorded):
 
     _, sink, _ = recorded
     reader = RrdReader(sink.path)
-    assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
-    paths = {c.entity_path for c in reader.stream(store=reader.blueprints()[0])}
-    assert any("view" in p for p in paths)
+    # the default layout, and (the log violates) the one that opens at the first violation
+    assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 2
+    for store in reader.blueprints():
+        paths = {c.entity_path for c in reader.stream(store=store)}
+        assert any("view" in p for p in paths)
+
+
+def test_recording_opens_at_the_first_violation_peak(recorded):
+    from rerun.chunk import RrdReader
+
+    log, sink, _ = recorded
+    v = log.result.violations[0]
+    peak = log.result.info.first_ns + round(v.peak_t * 1e9)
+    reader = RrdReader(sink.path)
+    selections, loops = [], []
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store):
+            if chunk.entity_path == "/time_panel":
+                data = chunk.to_record_batch().to_pydict()
+                selections += [x for x in data.get("TimePanelBlueprint:time_selection", []) if x]
+                loops += [x for x in data.get("TimePanelBlueprint:loop_mode", []) if x]
+    assert selections == [[{"min": peak, "max": v.end_ns + 1_000_000_000}]]
+    assert loops  # looping in the selection puts the time cursor at the peak
 
 
 def test_stamps_are_the_log_stamps():
