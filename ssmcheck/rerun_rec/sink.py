@@ -181,7 +181,7 @@ class RerunSink:
     @staticmethod
     def _util(row: Mapping[str, Any]) -> float:
         try:
-            return float(row.get("utilisation"))
+            return float(row.get("utilisation", math.nan))
         except (TypeError, ValueError):
             return math.nan
 
