@@ -12,9 +12,33 @@ import click
 from ..report.verdict import VERDICT_TEXT
 
 
+def expected_cycles(log: Any, topic: str) -> int | None:
+    """Messages on `topic` (the cycles to come) from the MCAP summaries' statistics; None when
+    a file has no statistics or the log cannot be opened (the audit then reports the error)."""
+    from ..errors import SsmcheckError
+    from ..logs.source import open_files
+
+    try:
+        _, files = open_files([log])
+    except (SsmcheckError, OSError):
+        return None
+    total = 0
+    for f in files:
+        stats = f.summary.statistics if f.summary is not None else None
+        if stats is None:
+            return None
+        ids = [c.id for c in f.summary.channels.values() if c.topic == topic]  # type: ignore[union-attr]
+        total += sum(int(stats.channel_message_counts.get(i, 0)) for i in ids)
+    return total or None
+
+
 @contextlib.contextmanager
-def progress_context(enabled: bool, label: str) -> Iterator[Any]:
-    """A rich progress bar on stderr as a callback(n_done, total), or None when disabled."""
+def progress_context(enabled: bool, label: str, total: int | None = None) -> Iterator[Any]:
+    """A rich progress bar on stderr as a callback(n_done, total), or None when disabled.
+
+    total: the expected count (e.g. expected_cycles) when the callback does not know it; a
+    count that runs past it turns the bar indeterminate rather than wrong.
+    """
     if not enabled:
         yield None
         return
@@ -30,9 +54,13 @@ def progress_context(enabled: bool, label: str) -> Iterator[Any]:
         console=Console(stderr=True),
         transient=True,
     ) as bar:
-        task = bar.add_task(label, total=None)
+        known = total
+        task = bar.add_task(label, total=known)
 
         def update(done: int, total: int | None) -> None:
+            total = total if total is not None else known
+            if total is not None and done > total:
+                total = None
             if done % 64 == 0 or (total is not None and done >= total):
                 bar.update(task, completed=done, total=total)
 

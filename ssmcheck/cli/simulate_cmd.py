@@ -34,6 +34,17 @@ def _progress(enabled: bool) -> Iterator[Any]:
         yield lambda f: bar.update(task, completed=f)
 
 
+def _refuse_overwrite(output: Path, force: bool) -> None:
+    """Without --force an existing OUT.mcap or OUT.toml is a usage error (exit 2), nothing written."""
+    from ..errors import UsageError
+
+    for path in (output, output.with_suffix(".toml")):
+        if path.is_dir():
+            raise UsageError("is a directory, not a file", file=str(path))
+        if path.exists() and not force:
+            raise UsageError("exists; pass --force to overwrite it", file=str(path))
+
+
 @main.command("simulate")
 @click.option(
     "-o",
@@ -90,6 +101,7 @@ def _progress(enabled: bool) -> Iterator[Any]:
     help="Keep every n-th camera pixel per direction (1 = full 512x424 density, ~5,600 points).",
 )
 @click.option("--quiet", is_flag=True, help="No progress bar and no summary.")
+@click.option("--force", is_flag=True, help="Overwrite OUT.mcap / OUT.toml when they exist.")
 @guarded
 def simulate_command(
     output: Path,
@@ -102,6 +114,7 @@ def simulate_command(
     cloud_rate: float,
     decimation: int,
     quiet: bool,
+    force: bool,
 ) -> None:
     """Simulate a robot cell and write OUT.mcap as `ros2 bag record` would, plus OUT.toml.
 
@@ -131,6 +144,7 @@ def simulate_command(
     )
     if output.suffix != ".mcap":
         output = output.with_name(output.name + ".mcap")
+    _refuse_overwrite(output, force)
     with _progress(not quiet and sys.stderr.isatty()) as bar:
         summary = simulate(spec, output, progress=bar)
     if not quiet:

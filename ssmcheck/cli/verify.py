@@ -12,7 +12,7 @@ import click
 
 from ..errors import SsmcheckError, UsageError
 from . import guarded, main
-from .render import print_summary, progress_context
+from .render import expected_cycles, print_summary, progress_context
 from .report_out import report_options
 
 
@@ -67,7 +67,8 @@ def audit_one(
 
         sinks.append(PeakSink(model.segment_labels, model.joint_names))
     try:
-        with progress_context(show_progress, log.name) as progress:
+        total = expected_cycles(log, cfg.topics.human_cloud) if show_progress else None
+        with progress_context(show_progress, log.name, total) as progress:
             result = audit_recording(
                 [log], cfg, model, sinks=sinks, progress=progress, options=AuditOptions(jobs=jobs), pool=pool
             )

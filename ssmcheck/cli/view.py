@@ -10,6 +10,7 @@ from pathlib import Path
 import click
 
 from . import guarded, main
+from .render import expected_cycles, progress_context
 
 
 def _human_size(n: int) -> str:
@@ -58,6 +59,9 @@ def spawn_viewer(path: Path) -> str | None:
 )
 @click.option("--spawn", is_flag=True, help="Open the Rerun viewer on the recording when done.")
 @click.option(
+    "--quiet", "-q", is_flag=True, help="No progress bar and no summary (errors still go to stderr)."
+)
+@click.option(
     "--cloud-every",
     type=click.IntRange(min=1),
     default=None,
@@ -72,14 +76,22 @@ def spawn_viewer(path: Path) -> str | None:
 )
 @guarded
 def view(
-    log: Path, config_path: Path, output: Path, spawn: bool, cloud_every: int | None, max_points: int | None
+    log: Path,
+    config_path: Path,
+    output: Path,
+    spawn: bool,
+    quiet: bool,
+    cloud_every: int | None,
+    max_points: int | None,
 ) -> None:
     """Audit LOG and write a Rerun recording of it for review in the Rerun viewer.
 
     The recording holds the robot (URDF meshes) and its checked segments, the labelled human
     cloud, the binding link-point -> human-point pair per cycle, the time series of delta,
     utilisation, margin and minimum distance, and every violation interval as a warning.
-    Clouds within 1 s of a violation are always kept whole. Exits with the audit's status
+    Clouds within 1 s of a violation are always kept whole. With a violation the recording
+    opens at the first violation's peak. A progress bar (cycles done of the cloud messages in
+    the MCAP summary) shows on a terminal unless --quiet. Exits with the audit's status
     (0 ok, 1 violation, 2 unreadable input, 3 unverifiable cycles).
 
     \b
@@ -99,13 +111,20 @@ def view(
     sink = RerunSink(
         output, cfg, model, cloud_every=cloud_every, max_points=max_points, recording_name=log.name
     )
+    show = not quiet and sys.stderr.isatty()
+    total = expected_cycles(log, cfg.topics.human_cloud) if show else None
     try:
-        result = audit_recording([log], cfg, model, sinks=[sink])
+        with progress_context(show, log.name, total) as progress:
+            result = audit_recording([log], cfg, model, sinks=[sink], progress=progress)
     except BaseException:
         sink.abort()
         raise
     sink.close(result)  # idempotent: the audit may already have closed it
     counts = result.counts()
+    if result.error:
+        click.echo(f"ssmcheck: error: {result.error}", err=True)
+    if quiet:
+        sys.exit(result.exit_status)
     click.echo(
         f"wrote {output} ({_human_size(sink.size_bytes or 0)}): {counts['cycles']} cycles, "
         f"{sink.n_clouds} clouds, {counts['violations']} violating cycles in "

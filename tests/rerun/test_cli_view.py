@@ -106,3 +106,10 @@ def test_decimation_options(logs, tmp_path):
     sizes = {r["cycle"]: len(r["Points3D:positions"]) for r in human.rows_with("Points3D:positions")}
     assert sizes == {0: 2, 2: 2}
     assert [r["cycle"] for r in human.rows_with("Clear:is_recursive")] == [1]
+
+
+def test_quiet_prints_nothing_and_keeps_the_status(logs, tmp_path):
+    out = tmp_path / "bad.rrd"
+    code, stdout, stderr = run("view", str(logs["bad"]), "--config", str(logs["cell"]), "-o", str(out), "-q")
+    assert code == 1 and out.is_file()
+    assert stdout == "" and stderr == ""
