@@ -90,8 +90,13 @@ def write_report_outputs(
     if pdf:
         from ..report.pdf import PdfUnavailable, render_pdf
 
+        # several recordings: the summary page and each recording's page, one PDF each
+        pages = [(index, Path(report_dir) / "report.pdf")]
+        if len(results) > 1:
+            pages += [(f / "index.html", f / "report.pdf") for f in folders]
         try:
-            render_pdf(index, Path(report_dir) / "report.pdf", chromium)
+            for page, out in pages:
+                render_pdf(page, out, chromium)
         except PdfUnavailable as exc:
             click.echo(f"ssmcheck: {exc} (the HTML report was written: {index})", err=True)
     return index

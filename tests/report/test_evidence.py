@@ -152,3 +152,23 @@ def test_pdf_without_browser_writes_html_and_says_how(tmp_path, monkeypatch):
 def test_document_options_need_a_report():
     res = CliRunner().invoke(main, ["verify", str(LOG), "--config", str(CELL), "--pdf"])
     assert res.exit_code == 2 and "--report" in res.output
+
+
+def test_several_recordings_get_their_own_evidence_folder(tmp_path):
+    ok_log = ROOT / "sample_logs" / "handover_mixed.mcap"
+    out = tmp_path / "rep"
+    args = ["verify", str(LOG), str(ok_log), "--config", str(CELL), "--report", str(out), "-q"]
+    if HAS_CHROMIUM:
+        args.append("--pdf")
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 1, res.output
+    bad, good = out / "01_handover_mixed_fault_sign.mcap", out / "02_handover_mixed.mcap"
+    assert sorted(p.name for p in (bad / "evidence").iterdir())[:2] == [
+        "violation-01.mcap",
+        "violation-01.png",
+    ]
+    assert not (good / "evidence").exists()
+    top = (out / "index.html").read_text(encoding="utf-8")
+    assert "report id" in top
+    if HAS_CHROMIUM:
+        assert all((p / "report.pdf").is_file() for p in (out, bad, good))

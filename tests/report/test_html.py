@@ -230,3 +230,21 @@ def test_mismatched_verdict_is_rejected(result_factory, tmp_path):
     r = result_factory(hostile=False)
     with pytest.raises(ValueError):
         write_report(tmp_path / "x", [r, r], V.build_verdict([r]))
+
+
+def test_banner_counts_unverifiable_intervals_between_cycles(result_factory, tmp_path):
+    """A log that exits 3 only because of a gap (no unverifiable cycle) must not read "0 not
+    verifiable" alone: the banner names the interval and its duration."""
+    from ssmcheck.audit_types import UnverifiableInterval
+
+    res = result_factory(hostile=False)
+    t0 = int(res.cycles["stamp_ns"].iloc[100])
+    gap = UnverifiableInterval(100 / 30, 100 / 30 + 1.5, t0, t0 + 1_500_000_000, 0, "camera dropout")
+    res.unverifiable = [gap]
+    res.exit_status = 3
+    index, verdict = _report(result_factory, tmp_path, [res])
+    assert verdict["exit_status"] == 3 and res.counts()["unverifiable"] == 0
+    html = index.read_text(encoding="utf-8")
+    banner = html.split('<section id="verdict"')[1].split("</section>")[0]
+    assert "NOT VERIFIABLE" in banner
+    assert "0 not verifiable; 1 not-verifiable interval (1.500 s of the audited span)" in banner

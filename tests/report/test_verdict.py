@@ -186,3 +186,33 @@ def test_productivity_summary(result_factory):
         V.build_verdict([result_factory(hostile=False, scaling=False)])["recordings"][0]["productivity"]
         is None
     )
+
+
+def test_coverage_is_in_the_verdict_and_a_compliant_recording_has_none_unverified(result_factory):
+    from ssmcheck.report.coverage import coverage
+
+    res = result_factory(unverifiable=[(10, 20)])
+    v = json.loads(V.dumps(V.build_verdict([res])))
+    cov = v["recordings"][0]["coverage"]
+    assert cov == coverage(res).as_json()
+    # 10 unverifiable cycles at 30 Hz stand for 10/30 s; the span is 299/30 s
+    assert cov["unverifiable_s"] == pytest.approx(10 / 30, abs=1e-9)
+    assert cov["audited_s"] == pytest.approx(299 / 30, abs=1e-9)
+    assert cov["verified_s"] + cov["unverifiable_s"] == pytest.approx(cov["audited_s"], abs=1e-9)
+    ok = json.loads(V.dumps(V.build_verdict([result_factory(hostile=False)])))
+    _validator().validate(ok)
+    ok["recordings"][0]["coverage"]["unverifiable_s"] = 0.5
+    with pytest.raises(jsonschema.ValidationError):  # exit 0 with time not verified
+        _validator().validate(ok)
+
+
+def test_report_id_follows_the_inputs(result_factory):
+    import dataclasses
+
+    a = V.build_verdict([result_factory(seed=1)])
+    b = V.build_verdict([result_factory(seed=1)])
+    assert a["report_id"] == b["report_id"] and a["report_id"].startswith("SSM-")
+    other = result_factory(seed=1)
+    f = other.info.files[0]
+    other.info.files[0] = dataclasses.replace(f, sha256="0" * 64)
+    assert V.build_verdict([other])["report_id"] != a["report_id"]
