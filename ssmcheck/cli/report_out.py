@@ -61,9 +61,9 @@ def write_evidence_logs(folder: Path, result: Any) -> list[str]:
         try:
             if not paths:
                 raise SsmcheckError("the log has no MCAP file to cut evidence from")
-            write_evidence(
-                paths, folder / rel, int(v.start_ns), int(v.end_ns), evidence_topics(result.config)
-            )
+            topics = evidence_topics(result.config)
+            cloud = result.config.topics.human_cloud
+            write_evidence(paths, folder / rel, int(v.start_ns), int(v.end_ns), topics, cloud)
         except SsmcheckError as exc:
             click.echo(
                 f"ssmcheck: note: evidence log of violation {i} not written: {exc.one_line()}", err=True

@@ -1,7 +1,9 @@
 """Evidence MCAPs: the raw records of a log around one violation, for an assessor to re-check.
 
-`write_evidence(log_paths, out, start_ns, end_ns, topics)` copies, byte for byte, every message
-of the configured topics whose log time lies within [start_ns - margin, end_ns + margin], plus
+`write_evidence(log_paths, out, start_ns, end_ns, topics, cloud_topic)` copies, byte for byte,
+every message of the configured topics whose log time lies within the interval's stamps
+[start_ns, end_ns] (header stamps, moved onto the log-time clock by the offset of the first cloud
+message: a bag can log wall time while the headers carry another clock) widened by 1 s, plus
 every /tf_static message (whenever it was sent: the static frames hold for the whole log; its
 record is logged at the window's start), from the CRC-validated reader into a new indexed MCAP. `ssmcheck verify` on that file
 re-finds the same violation: the same cycles, with the same robot state, command and cloud.
@@ -16,8 +18,10 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
-from ..errors import UsageError
-from .source import RawMessage, merged_messages, open_files
+from ..errors import SsmcheckError, UsageError
+from .decode import Decoders
+from .pointcloud import decode_cloud
+from .source import McapFile, RawMessage, merged_messages, open_files
 
 #: Time copied before the first and after the last violating instant [ns].
 MARGIN_NS = 1_000_000_000
@@ -26,7 +30,7 @@ TF_STATIC = "/tf_static"
 
 @dataclass(frozen=True)
 class EvidenceFile:
-    """What was written: the path, the copied log-time window [ns] and the message count."""
+    """What was written: the path, the log times of its first and last message [ns], the count."""
 
     path: Path
     start_ns: int
@@ -75,13 +79,35 @@ def _profile(messages: Sequence[RawMessage]) -> str:
     return "ros2" if "ros2msg" in encodings or "ros2idl" in encodings else ""
 
 
+def clock_offset(files: Sequence[McapFile], cloud_topic: str | None) -> int:
+    """log time - header stamp [ns] of the first decodable cloud message (0 without one)."""
+    if not cloud_topic:
+        return 0
+    dec = Decoders([str(f.path) for f in files])
+    for msg in merged_messages(files, [cloud_topic]):
+        try:
+            return int(msg.log_time) - int(decode_cloud(dec, msg).stamp_ns)
+        except SsmcheckError:
+            continue  # an undecodable cloud: try the next one
+    return 0
+
+
 def select_messages(
-    log_paths: Sequence[Path], start_ns: int, end_ns: int, topics: Iterable[str], margin_ns: int = MARGIN_NS
+    log_paths: Sequence[Path],
+    start_ns: int,
+    end_ns: int,
+    topics: Iterable[str],
+    margin_ns: int = MARGIN_NS,
+    cloud_topic: str | None = None,
 ) -> list[RawMessage]:
-    """The messages to copy, in log-time order (static transforms first, whenever sent)."""
+    """The messages to copy, in log-time order (static transforms first, whenever sent).
+
+    start_ns / end_ns: header stamps of the interval's first and last cycle [ns].
+    """
     _, files = open_files([Path(p) for p in log_paths])
     wanted = set(topics) | {TF_STATIC}
-    lo, hi = start_ns - margin_ns, end_ns + margin_ns
+    offset = clock_offset(files, cloud_topic)
+    lo, hi = start_ns + offset - margin_ns, end_ns + offset + margin_ns
     static: list[RawMessage] = []
     window: list[RawMessage] = []
     for msg in merged_messages(files, wanted):
@@ -104,10 +130,11 @@ def write_evidence(
     start_ns: int,
     end_ns: int,
     topics: Iterable[str],
+    cloud_topic: str | None = None,
     margin_ns: int = MARGIN_NS,
 ) -> EvidenceFile:
-    """Write the evidence MCAP of one interval [start_ns, end_ns] (log time) to `out`."""
-    messages = select_messages(log_paths, start_ns, end_ns, topics, margin_ns)
+    """Write the evidence MCAP of one interval [start_ns, end_ns] (header stamps) to `out`."""
+    messages = select_messages(log_paths, start_ns, end_ns, topics, margin_ns, cloud_topic)
     out = Path(out)
     tmp = out.with_name(f".{out.name}.tmp")
     try:
@@ -122,4 +149,6 @@ def write_evidence(
     except OSError as exc:
         tmp.unlink(missing_ok=True)
         raise UsageError(f"cannot write the evidence log: {exc.strerror or exc}", file=str(out)) from None
-    return EvidenceFile(out, start_ns - margin_ns, end_ns + margin_ns, len(messages))
+    first = min((m.log_time for m in messages), default=start_ns)
+    last = max((m.log_time for m in messages), default=end_ns)
+    return EvidenceFile(out, first, last, len(messages))

@@ -81,7 +81,15 @@ def test_evidence_mcap_holds_the_window_and_tf_static(report_dir):
     with open(report_dir / "evidence" / "violation-01.mcap", "rb") as f:
         copied = list(make_reader(f, validate_crcs=True).iter_messages())
     topics = {"/joint_states", "/human/points", "/joint_command", "/safety/scaling"}
-    lo, hi = v["start_ns"] - 1_000_000_000, v["end_ns"] + 1_000_000_000
+    # the interval's header stamps on the log-time clock: the first cloud's log time - stamp
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(LOG, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        _, _, msg, cloud = next(iter(reader.iter_decoded_messages(topics=["/human/points"])))
+    offset = msg.log_time - (cloud.header.stamp.sec * 1_000_000_000 + cloud.header.stamp.nanosec)
+    assert 0 <= offset < 200_000_000  # the simulator's sensing latency
+    lo, hi = v["start_ns"] + offset - 1_000_000_000, v["end_ns"] + offset + 1_000_000_000
     expected = [(c.topic, m.data) for _, c, m in source if c.topic in topics and lo <= m.log_time <= hi]
     got = [(c.topic, m.data) for _, c, m in copied if c.topic != "/tf_static"]
     assert sorted(got) == sorted(expected) and expected
@@ -172,3 +180,65 @@ def test_several_recordings_get_their_own_evidence_folder(tmp_path):
     assert "report id" in top
     if HAS_CHROMIUM:
         assert all((p / "report.pdf").is_file() for p in (out, bad, good))
+
+
+def _shift_log_time(src: Path, dst: Path, shift_ns: int) -> None:
+    """A copy of `src` whose log times are `shift_ns` later (payloads, header stamps unchanged),
+    as a bag recorded on the wall clock while the headers carry another clock."""
+    from mcap.writer import Writer
+
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f, validate_crcs=True)
+        header = reader.get_header()
+        writer = Writer(out)
+        writer.start(profile=header.profile, library=header.library)
+        schemas, channels = {}, {}
+        for schema, channel, msg in reader.iter_messages():
+            if schema is not None and schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding, schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic,
+                    channel.message_encoding,
+                    schemas.get(channel.schema_id, 0),
+                    channel.metadata,
+                )
+            writer.add_message(
+                channels[channel.id],
+                log_time=msg.log_time + shift_ns,
+                data=msg.data,
+                publish_time=msg.publish_time + shift_ns,
+                sequence=msg.sequence,
+            )
+        writer.finish()
+
+
+def test_evidence_window_follows_the_header_clock(tmp_path):
+    shifted = tmp_path / "shifted.mcap"
+    _shift_log_time(LOG, shifted, 3600 * 1_000_000_000)  # log time one hour after the stamps
+    out = tmp_path / "rep"
+    res = CliRunner().invoke(
+        main,
+        [
+            "verify",
+            str(shifted),
+            "--config",
+            str(CELL),
+            "--report",
+            str(out),
+            "--json",
+            str(tmp_path / "v.json"),
+            "-q",
+        ],
+    )
+    assert res.exit_code == 1, res.output
+    v = _verdict(tmp_path / "v.json")["recordings"][0]["violations"][0]
+    evidence = out / "evidence" / "violation-01.mcap"
+    res = CliRunner().invoke(
+        main, ["verify", str(evidence), "--config", str(CELL), "--json", str(tmp_path / "e.json"), "-q"]
+    )
+    assert res.exit_code == 1, res.output
+    again = _verdict(tmp_path / "e.json")["recordings"][0]["violations"]
+    assert any(
+        w["start_ns"] == v["start_ns"] and w["peak_utilisation"] == v["peak_utilisation"] for w in again
+    )
