@@ -1,12 +1,20 @@
 """Outputs of an audit: the JSON verdict, the per-cycle table and the HTML compliance report.
 
-Consumes `ssmcheck.audit_types.RecordingResult`; never reads logs or builds models itself.
+Consumes `ssmcheck.audit_types.RecordingResult`; never reads logs or builds models itself
+(the evidence MCAPs are cut by `ssmcheck.logs.evidence`, called from the CLI). May import
+audit_types, config, criterion.types, logs.types and errors; nothing from cli or audit.
 
 - `verdict.build_verdict(results) -> dict`, `verdict.write_verdict(path, verdict)`,
   `verdict.load_schema()`, `verdict.validate_verdict(verdict)`
 - `tables.write_cycles(path, results)` (CSV or Parquet by suffix)
 - `html.write_report(out_dir, results, verdict)`
 - `stats`: sampling, the paper's Table I statistics, one-sided Mann-Whitney U tests
+- `coverage.coverage(result)`: audited / verified / unverifiable seconds, the timeline strip
+- `docctl`: document control (DocumentInfo: assessor, site, reference; the title block)
+- `peaks.PeakSink`: a CycleSink keeping the scene at each violation's peak
+- `cards`, `evidence`, `snapshot`: the evidence cards and their scene PNGs
+- `pdf.render_pdf(index_html, out_pdf, chromium=None)`: the PDF via headless Chromium
+- `timefmt`: UTC (ISO 8601) and duration formatting
 """
 
 from __future__ import annotations

@@ -248,3 +248,22 @@ def test_banner_counts_unverifiable_intervals_between_cycles(result_factory, tmp
     banner = html.split('<section id="verdict"')[1].split("</section>")[0]
     assert "NOT VERIFIABLE" in banner
     assert "0 not verifiable; 1 not-verifiable interval (1.500 s of the audited span)" in banner
+
+
+@pytest.mark.parametrize("contact", ["quasi-static", "transient"])
+def test_formula_is_the_one_computed_for_the_contact_model(result_factory, tmp_path, contact):
+    import dataclasses
+
+    res = result_factory(hostile=False)
+    res.config = dataclasses.replace(
+        res.config, safety=dataclasses.replace(res.config.safety, contact=contact)
+    )
+    index, _ = _report(result_factory, tmp_path, [res])
+    html = index.read_text(encoding="utf-8")
+    with_mh = "C √(m<sub>R</sub><sup>−1</sup>(n) + m<sub>H</sub><sup>−1</sup>)"
+    without = "C √(m<sub>R</sub><sup>−1</sup>(n)),"
+    if contact == "transient":
+        assert with_mh in html and without not in html
+    else:
+        assert without in html and with_mh not in html
+        assert "m<sub>H</sub><sup>−1</sup> does not enter" in html
