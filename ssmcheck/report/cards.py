@@ -26,6 +26,7 @@ BUDGET_TERMS = (
     ("S_s", "S_s (robot stopping)", "m"),
     ("radius", "link radius", "m"),
     ("min_distance", "minimum distance of the cycle (any pair)", "m"),
+    ("cloud_age", "age of the cloud at the cycle", "s"),
 )
 
 
