@@ -242,3 +242,61 @@ def test_evidence_window_follows_the_header_clock(tmp_path):
     assert any(
         w["start_ns"] == v["start_ns"] and w["peak_utilisation"] == v["peak_utilisation"] for w in again
     )
+
+
+def test_camera_dropout_is_not_verified_time(tmp_path):
+    """The issue's case: no unverifiable cycle, exit 3; the gap is the unverified time."""
+    from mcap.writer import Writer
+
+    ok_log = ROOT / "sample_logs" / "handover_mixed.mcap"
+    cut = tmp_path / "dropout.mcap"
+    with open(ok_log, "rb") as f, open(cut, "wb") as out:
+        reader = make_reader(f, validate_crcs=True)
+        writer = Writer(out)
+        writer.start(profile=reader.get_header().profile, library="test")
+        schemas, channels, first = {}, {}, None
+        for schema, channel, msg in reader.iter_messages():
+            first = msg.log_time if first is None else first
+            if channel.topic == "/human/points" and 3e9 <= msg.log_time - first <= 4.5e9:
+                continue  # the camera drops out for 1.5 s
+            if schema is not None and schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding, schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic,
+                    channel.message_encoding,
+                    schemas.get(channel.schema_id, 0),
+                    channel.metadata,
+                )
+            writer.add_message(
+                channels[channel.id],
+                log_time=msg.log_time,
+                data=msg.data,
+                publish_time=msg.publish_time,
+                sequence=msg.sequence,
+            )
+        writer.finish()
+    out = tmp_path / "rep"
+    res = CliRunner().invoke(
+        main,
+        [
+            "verify",
+            str(cut),
+            "--config",
+            str(CELL),
+            "--report",
+            str(out),
+            "--json",
+            str(tmp_path / "v.json"),
+            "-q",
+        ],
+    )
+    assert res.exit_code == 3, res.output
+    rec = _verdict(tmp_path / "v.json")["recordings"][0]
+    assert rec["counts"]["unverifiable"] == 0 and len(rec["unverifiable"]) == 1
+    gap = rec["unverifiable"][0]
+    cov = rec["coverage"]
+    assert cov["unverifiable_s"] == pytest.approx((gap["end_ns"] - gap["start_ns"]) / 1e9, abs=1e-9)
+    assert cov["verified_s"] == pytest.approx(cov["audited_s"] - cov["unverifiable_s"], abs=1e-9)
+    html = (out / "index.html").read_text(encoding="utf-8")
+    assert "1 not-verifiable interval" in html and 'class="unverifiable"' in html
