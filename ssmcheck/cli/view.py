@@ -90,7 +90,7 @@ def view(
     cloud, the binding link-point -> human-point pair per cycle, the time series of delta,
     utilisation, margin and minimum distance, and every violation interval as a warning.
     Clouds within 1 s of a violation are always kept whole. With a violation the recording
-    opens at the first violation's peak. A progress bar (cycles done of the cloud messages in
+    selects the first violation (its peak to 1 s after it) and plays it in a loop. A progress bar (cycles done of the cloud messages in
     the MCAP summary) shows on a terminal unless --quiet. Exits with the audit's status
     (0 ok, 1 violation, 2 unreadable input, 3 unverifiable cycles).
 

@@ -13,8 +13,9 @@ def time_panel(focus: tuple[int, int] | None = None) -> rrb.TimePanel:
     """The time panel on the `stamp` timeline; with focus = (peak_ns, end_ns) of the first
     violation, a time selection from its peak to 1 s after it, played in a loop.
 
-    The rerun 0.41 blueprint has no field for the time cursor; a selection played in a loop
-    puts the cursor at the selection's start (the peak) when the recording opens.
+    The rerun 0.41 blueprint has no field for the time cursor (and a local file takes no
+    `#when=` fragment): the viewer starts playing at the recording's start, enters the
+    selection and then repeats it (docs/rerun.md).
     """
     if focus is None:
         return rrb.TimePanel(timeline="stamp")
@@ -24,7 +25,7 @@ def time_panel(focus: tuple[int, int] | None = None) -> rrb.TimePanel:
         time_selection=AbsoluteTimeRange(min=peak_ns, max=max(end_ns, peak_ns) + FOCUS_AFTER_NS),
         loop_mode="selection",
         play_state="playing",
-        playback_speed=0.25,
+        playback_speed=1.0,
     )
 
 

@@ -165,7 +165,7 @@ def test_blueprint_is_stored(recorded):
         assert any("view" in p for p in paths)
 
 
-def test_recording_opens_at_the_first_violation_peak(recorded):
+def test_first_violation_is_selected_and_looped_from_its_peak(recorded):
     from rerun.chunk import RrdReader
 
     log, sink, _ = recorded
@@ -180,7 +180,7 @@ def test_recording_opens_at_the_first_violation_peak(recorded):
                 selections += [x for x in data.get("TimePanelBlueprint:time_selection", []) if x]
                 loops += [x for x in data.get("TimePanelBlueprint:loop_mode", []) if x]
     assert selections == [[{"min": peak, "max": v.end_ns + 1_000_000_000}]]
-    assert loops  # looping in the selection puts the time cursor at the peak
+    assert loops  # played in a loop: once the cursor enters the selection it repeats from the peak
 
 
 def test_stamps_are_the_log_stamps():
