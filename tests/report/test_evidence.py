@@ -299,4 +299,4 @@ def test_camera_dropout_is_not_verified_time(tmp_path):
     assert cov["unverifiable_s"] == pytest.approx((gap["end_ns"] - gap["start_ns"]) / 1e9, abs=1e-9)
     assert cov["verified_s"] == pytest.approx(cov["audited_s"] - cov["unverifiable_s"], abs=1e-9)
     html = (out / "index.html").read_text(encoding="utf-8")
-    assert "1 not-verifiable interval" in html and 'class="unverifiable"' in html
+    assert "1 not-verifiable interval" in html and 'class="bar unverifiable"' in html

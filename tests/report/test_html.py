@@ -45,8 +45,6 @@ ALLOWED_TAGS = {
     "br",
     "header",
     "pre",
-    "svg",  # the coverage strip: rectangles with a <title> each, nothing else
-    "rect",
 }
 
 
