@@ -15,7 +15,8 @@ from ..errors import SsmcheckError, UsageError
 from ..status import ExitStatus
 from . import MAX_CHUNK_OPT, apply_max_chunk, guarded, main
 from .outputs import Output, Wanted, plan_outputs, write_output
-from .render import print_summary, progress_context
+from .render import expected_cycles, print_summary, progress_context
+from .report_out import report_options
 
 if TYPE_CHECKING:
     from ..audit import RecordingResult
@@ -47,6 +48,7 @@ def audit_one(
     show_progress: bool,
     jobs: int = 1,
     pool: Executor | None = None,
+    peaks: bool = False,
 ) -> RecordingResult:
     """Audit one LOG (in this process or a worker); input errors become a failed result.
 
@@ -61,13 +63,18 @@ def audit_one(
 
     cfg = load_config(config_path)
     model = RobotModel.from_config(cfg)
-    sinks = []
+    sinks: list[Any] = []
     if rrd is not None:
         from ..rerun_rec import RerunSink
 
         sinks.append(RerunSink(rrd, cfg, model, cloud_every=cloud_every, max_points=max_points))
+    if peaks:  # the report's evidence cards: the scene at each violation's peak
+        from ..report.peaks import PeakSink
+
+        sinks.append(PeakSink(model.segment_labels, model.joint_names))
     try:
-        with progress_context(show_progress, log.name) as progress:
+        total = expected_cycles(log, cfg.topics.human_cloud) if show_progress else None
+        with progress_context(show_progress, log.name, total) as progress:
             result = audit_recording(
                 [log], cfg, model, sinks=sinks, progress=progress, options=AuditOptions(jobs=jobs), pool=pool
             )
@@ -102,14 +109,16 @@ def run_audits(
     quiet: bool,
     cloud_every: int | None = None,
     max_points: int | None = None,
+    peaks: bool = False,
 ) -> list[RecordingResult]:
-    """Audit every LOG (in parallel with jobs > 1), in argument order."""
+    """Audit every LOG (in parallel with jobs > 1), in argument order (peaks: keep the scene
+    at each violation's peak, for the report)."""
     if jobs > 1 and len(logs) == 1:
         from ..audit import window_pool
 
         with window_pool(config, jobs) as pool:  # workers load the model while this process does
-            return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, pool)
-    return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, None)
+            return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, pool, peaks)
+    return _run_audits(logs, config, rrd, jobs, quiet, cloud_every, max_points, None, peaks)
 
 
 def _run_audits(
@@ -121,6 +130,7 @@ def _run_audits(
     cloud_every: int | None,
     max_points: int | None,
     pool: Executor | None,
+    peaks: bool = False,
 ) -> list[RecordingResult]:
     from ..config import load_config
     from ..robot import RobotModel
@@ -138,13 +148,15 @@ def _run_audits(
             max_points,
             show and (jobs <= 1 or not several),
             inner_jobs,
+            None,
+            peaks,
         )
         for log in logs
     ]
     if jobs > 1 and several:
         with ProcessPoolExecutor(max_workers=min(jobs, len(logs))) as pool:
             return list(pool.map(audit_one, *zip(*args)))
-    return [audit_one(*a, pool=pool) for a in args]
+    return [audit_one(*a[:7], pool=pool, peaks=peaks) for a in args]
 
 
 def check_outputs(
@@ -187,8 +199,12 @@ def write_outputs(
     report_dir: str | None,
     argv: list[str],
     plan: dict[str, Output] | None = None,
+    doc: Any = None,
+    pdf: bool = False,
+    chromium: Path | None = None,
 ) -> dict[str, Any]:
-    """Build the verdict; write the JSON, the cycles table and the report where asked."""
+    """Build the verdict; write the JSON, the cycles table and the report where asked
+    (doc: the report's document control; pdf: also DIR/report.pdf)."""
     from ..report.verdict import build_verdict, dumps
 
     plan = plan or {}
@@ -201,9 +217,9 @@ def write_outputs(
         out = plan.get("--cycles") or Output("--cycles", Path(cycles_path))
         write_output(out, cycles_bytes(results, out.path.suffix if out.path else ".csv"))
     if report_dir:
-        from ..report.html import write_report
+        from .report_out import write_report_outputs
 
-        write_report(report_dir, results, verdict)
+        write_report_outputs(report_dir, results, verdict, doc, pdf, chromium)
     return verdict
 
 
@@ -216,6 +232,17 @@ def command_line(name: str, logs: Sequence[str], options: dict[str, Any]) -> lis
         flag = "--" + key.replace("_", "-")
         argv += [flag] if value is True else [flag, str(value)]
     return argv
+
+
+def _document(assessor: str, site: str, reference: str) -> Any:
+    from ..report.docctl import DocumentInfo
+
+    return DocumentInfo(assessor=assessor, site=site, reference=reference)
+
+
+def _doc_options(assessor: str, site: str, reference: str, pdf: bool) -> dict[str, Any]:
+    """The document-control options for the recorded command line (omitted when not given)."""
+    return {"assessor": assessor or None, "site": site or None, "reference": reference or None, "pdf": pdf}
 
 
 LOG_ARG = click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=str))
@@ -264,6 +291,7 @@ CONFIG_OPT = click.option(
 )
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
 @MAX_CHUNK_OPT
+@report_options
 @guarded
 def verify(
     logs: tuple[str, ...],
@@ -277,6 +305,11 @@ def verify(
     jobs: int,
     quiet: bool,
     max_chunk_mib: int | None,
+    assessor: str,
+    site: str,
+    reference: str,
+    pdf: bool,
+    chromium: Path | None,
 ) -> None:
     """Check every cycle of each LOG against the combined SSM+PFL bound.
 
@@ -294,10 +327,12 @@ def verify(
       ssmcheck verify shift1/ shift2/ --config cell.toml --jobs 2 --json fleet.json
     """
     paths = _log_paths(logs)
+    if (pdf or assessor or site or reference) and not report_dir:
+        raise UsageError("--pdf, --assessor, --site and --reference need --report DIR")
     apply_max_chunk(max_chunk_mib)
     plan = check_outputs(paths, config, json_path, cycles_path, report_dir, rrd)
     quiet_bar = quiet or to_stdout(plan)  # stdout carries the document: no progress bar there
-    results = run_audits(paths, config, rrd, jobs, quiet_bar, cloud_every, max_points)
+    results = run_audits(paths, config, rrd, jobs, quiet_bar, cloud_every, max_points, peaks=bool(report_dir))
     argv = command_line(
         "verify",
         logs,
@@ -312,9 +347,11 @@ def verify(
             "jobs": jobs,
             "quiet": quiet,
             "max_chunk_mib": max_chunk_mib,
+            **_doc_options(assessor, site, reference, pdf),
         },
     )
-    verdict = write_outputs(results, json_path, cycles_path, report_dir, argv, plan)
+    doc = _document(assessor, site, reference)
+    verdict = write_outputs(results, json_path, cycles_path, report_dir, argv, plan, doc, pdf, chromium)
     if not quiet:
         with contextlib.redirect_stdout(sys.stderr) if to_stdout(plan) else contextlib.nullcontext():
             print_summary(results, verdict)
@@ -334,24 +371,51 @@ def verify(
 )
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary.")
 @MAX_CHUNK_OPT
+@report_options
 @guarded
-def report(log: str, config: Path, out_dir: str, quiet: bool, max_chunk_mib: int | None) -> None:
+def report(
+    log: str,
+    config: Path,
+    out_dir: str,
+    quiet: bool,
+    max_chunk_mib: int | None,
+    assessor: str,
+    site: str,
+    reference: str,
+    pdf: bool,
+    chromium: Path | None,
+) -> None:
     """Write the compliance report of LOG (index.html, figures, cycles table) to a directory.
 
     Exits with the same status as `verify`.
 
     \b
-    Example:
+    Per violation interval, DIR/evidence/ holds a scene snapshot (PNG) and an evidence MCAP
+    (every configured topic from 1 s before to 1 s after, plus /tf_static).
+
+    \b
+    Examples:
       ssmcheck report run.mcap --config cell.toml -o report/
+      ssmcheck report run.mcap --config cell.toml -o report/ --pdf \\
+          --assessor "J. Doe" --site "cell 4" --reference RA-2026-017
     """
     paths = _log_paths([log])
     apply_max_chunk(max_chunk_mib)
-    check_outputs(paths, config, None, None, out_dir)
-    results = run_audits(paths, config, None, 1, quiet)
+    plan = check_outputs(paths, config, None, None, out_dir)
+    results = run_audits(paths, config, None, 1, quiet, peaks=True)
     argv = command_line(
-        "report", [log], {"config": config, "output": out_dir, "quiet": quiet, "max_chunk_mib": max_chunk_mib}
+        "report",
+        [log],
+        {
+            "config": config,
+            "output": out_dir,
+            "quiet": quiet,
+            "max_chunk_mib": max_chunk_mib,
+            **_doc_options(assessor, site, reference, pdf),
+        },
     )
-    verdict = write_outputs(results, None, None, out_dir, argv)
+    doc = _document(assessor, site, reference)
+    verdict = write_outputs(results, None, None, out_dir, argv, plan, doc, pdf, chromium)
     if not quiet:
         print_summary(results, verdict)
         click.echo(f"report: {Path(out_dir) / 'index.html'}")

@@ -5,6 +5,8 @@ normalisation into the model's joints and the base frame (normalise, frames), cy
 (assembler), one pass (reading), open_recording / Recording (recording), log-time windows
 (windowing), and the `inspect` report (inspect).
 May import: ssmcheck.config, ssmcheck.errors, ssmcheck.status (never audit, report, cli).
+`evidence.write_evidence` cuts a CRC-validated excerpt of a log around a violation (the
+report's evidence MCAPs).
 """
 
 from .recording import Recording, open_recording

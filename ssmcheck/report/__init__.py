@@ -1,6 +1,7 @@
 """Outputs of an audit: the JSON verdict, the per-cycle table and the HTML compliance report.
 
-Consumes `ssmcheck.audit.result.RecordingResult`; never reads logs or builds models itself.
+Consumes `ssmcheck.audit.result.RecordingResult`; never reads logs or builds models itself
+(the evidence MCAPs are cut by `ssmcheck.logs.evidence`, called from the CLI).
 
 - `verdict.build_verdict(results) -> dict`, `verdict.write_verdict(path, verdict)`,
   `verdict.load_schema()`, `verdict.validate_verdict(verdict)`
@@ -9,8 +10,15 @@ Consumes `ssmcheck.audit.result.RecordingResult`; never reads logs or builds mod
 - `stats`: sampling, the paper's Table I statistics, one-sided Mann-Whitney U tests
 - `compare`: Table I over three audited runs (SSM, PFL, Mixed) and its text
 
+- `coverage.coverage(result)`: audited / verified / unverifiable seconds, the timeline strip
+- `docctl`: document control (DocumentInfo: assessor, site, reference; the title block)
+- `peaks.PeakSink`: a CycleSink keeping the scene at each violation's peak
+- `cards`, `evidence`, `snapshot`: the evidence cards and their scene PNGs
+- `pdf.render_pdf(index_html, out_pdf, chromium=None)`: the PDF via headless Chromium
+- `timefmt`: UTC (ISO 8601) and duration formatting
+
 May import: ssmcheck.audit.result (the result types only), ssmcheck.criterion, ssmcheck.config,
-ssmcheck.errors, ssmcheck.status.
+ssmcheck.logs.types, ssmcheck.errors, ssmcheck.status.
 """
 
 from __future__ import annotations

@@ -8,6 +8,7 @@ from html.parser import HTMLParser
 import pytest
 
 from ssmcheck.report import verdict as V
+from ssmcheck.report.docctl import DocumentInfo
 from ssmcheck.report.html import write_report
 
 from .conftest import HOSTILE_REASON, HOSTILE_REGION, HOSTILE_SEGMENT, HOSTILE_TOPIC, IMG, SCRIPT
@@ -42,6 +43,8 @@ ALLOWED_TAGS = {
     "sub",
     "sup",
     "br",
+    "header",
+    "pre",
 }
 
 
@@ -84,7 +87,13 @@ def _audit(html: str) -> _Audit:
 def _report(result_factory, tmp_path, results=None, name="rep"):
     results = results or [result_factory(violate=[(40, 46)], unverifiable=[(100, 115)], inf_at=250)]
     verdict = V.build_verdict(results, command=["ssmcheck", "verify", "run.mcap"])
-    index = write_report(tmp_path / name, results, verdict)
+    doc = DocumentInfo(
+        assessor=f"A. Assessor {SCRIPT}",
+        site=f"cell 4 {IMG}",
+        reference="RA-2026/17",
+        generated_at="2026-12-17T12:00:00Z",
+    )
+    index = write_report(tmp_path / name, results, verdict, doc=doc)
     return index, verdict
 
 
@@ -219,3 +228,40 @@ def test_mismatched_verdict_is_rejected(result_factory, tmp_path):
     r = result_factory(hostile=False)
     with pytest.raises(ValueError):
         write_report(tmp_path / "x", [r, r], V.build_verdict([r]))
+
+
+def test_banner_counts_unverifiable_intervals_between_cycles(result_factory, tmp_path):
+    """A log that exits 3 only because of a gap (no unverifiable cycle) must not read "0 not
+    verifiable" alone: the banner names the interval and its duration."""
+    from ssmcheck.audit.result import UnverifiableInterval
+
+    res = result_factory(hostile=False)
+    t0 = int(res.cycles["stamp_ns"].iloc[100])
+    gap = UnverifiableInterval(100 / 30, 100 / 30 + 1.5, t0, t0 + 1_500_000_000, 0, "camera dropout")
+    res.unverifiable = [gap]
+    res.exit_status = 3
+    index, verdict = _report(result_factory, tmp_path, [res])
+    assert verdict["exit_status"] == 3 and res.counts()["unverifiable"] == 0
+    html = index.read_text(encoding="utf-8")
+    banner = html.split('<section id="verdict"')[1].split("</section>")[0]
+    assert "NOT VERIFIABLE" in banner
+    assert "0 not verifiable; 1 not-verifiable interval (1.500 s of the audited span)" in banner
+
+
+@pytest.mark.parametrize("contact", ["quasi-static", "transient"])
+def test_formula_is_the_one_computed_for_the_contact_model(result_factory, tmp_path, contact):
+    import dataclasses
+
+    res = result_factory(hostile=False)
+    res.config = dataclasses.replace(
+        res.config, safety=dataclasses.replace(res.config.safety, contact=contact)
+    )
+    index, _ = _report(result_factory, tmp_path, [res])
+    html = index.read_text(encoding="utf-8")
+    with_mh = "C √(m<sub>R</sub><sup>−1</sup>(n) + m<sub>H</sub><sup>−1</sup>)"
+    without = "C √(m<sub>R</sub><sup>−1</sup>(n)),"
+    if contact == "transient":
+        assert with_mh in html and without not in html
+    else:
+        assert without in html and with_mh not in html
+        assert "m<sub>H</sub><sup>−1</sup> does not enter" in html

@@ -56,8 +56,11 @@ def test_violating_log_recording(logs, tmp_path):
     held = np.array(TARGETS)[np.minimum(np.arange(len(rows)) // per_cloud, len(TARGETS) - 1)]
     np.testing.assert_allclose(util, held, rtol=1e-3)  # the state cycles hold the command
     warn = ents["/events/violations"].rows
-    assert len(warn) == 2 and all(r["TextLog:level"] == ["WARN"] for r in warn)
-    assert stamps_ns([r["stamp"] for r in warn]).tolist() == [stamps[1], stamps[5]]
+    assert len(warn) == 6 and all(r["TextLog:level"] == ["WARN"] for r in warn)  # start, peak, end
+    summary = [r for r in warn if ": t=" in r["TextLog:text"][0]]
+    assert stamps_ns([r["stamp"] for r in summary]).tolist() == [stamps[1], stamps[5]]
+    ends = [r for r in warn if r["TextLog:text"][0].endswith(": end")]
+    assert stamps_ns([r["stamp"] for r in ends]).tolist() == [stamps[2], stamps[5]]
     violating = [i for i in range(len(rows)) if held[i] > 1]
     assert [r["cycle"] for r in ents["/world/violation"].rows_with("Arrows3D:origins")] == violating
     assert any("Asset3D:blob" in e.static for p, e in ents.items() if "/visual_geometries/" in p)
@@ -110,3 +113,10 @@ def test_decimation_options(logs, tmp_path):
     sizes = {r["cycle"]: len(r["Points3D:positions"]) for r in human.rows_with("Points3D:positions")}
     assert sizes == {0: 2, 20: 2}  # clouds at cycles 0, 10, 20 (every 10 ms state is a cycle)
     assert [r["cycle"] for r in human.rows_with("Clear:is_recursive")] == [10]
+
+
+def test_quiet_prints_nothing_and_keeps_the_status(logs, tmp_path):
+    out = tmp_path / "bad.rrd"
+    code, stdout, stderr = run("view", str(logs["bad"]), "--config", str(logs["cell"]), "-o", str(out), "-q")
+    assert code == 1 and out.is_file()
+    assert stdout == "" and stderr == ""
