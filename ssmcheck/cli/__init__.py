@@ -65,6 +65,7 @@ def _register() -> None:
 
     for name in ("limits", "verify", "inspect_cmd", "view", "simulate_cmd", "compare"):
         importlib.import_module(f"{__name__}.{name}")
+    importlib.import_module(f"{__name__}.fleet")  # ssmcheck fleet (lane FLEET)
 
 
 _register()
