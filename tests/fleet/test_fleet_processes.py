@@ -49,11 +49,23 @@ def process_client():
         yield client
 
 
+def _reference(small_fleet: Path, out: Path, reports: bool) -> tuple[Path, dict]:
+    result = audit_fleet(
+        small_fleet, FleetOptions(out, None, reports=reports, window_s=None), executor=InProcess()
+    )
+    return out, result.document
+
+
 @pytest.fixture(scope="module")
 def reference(small_fleet: Path, tmp_path_factory: pytest.TempPathFactory):
-    out = tmp_path_factory.mktemp("ref")
-    result = audit_fleet(small_fleet, FleetOptions(out, None, reports=True, window_s=None), executor=InProcess())
-    return out, result.document
+    """Sequential, in this process, one pass per log, without the HTML reports."""
+    return _reference(small_fleet, tmp_path_factory.mktemp("ref"), reports=False)
+
+
+@pytest.fixture(scope="module")
+def reference_reports(small_fleet: Path, tmp_path_factory: pytest.TempPathFactory):
+    """The same with each recording's HTML report."""
+    return _reference(small_fleet, tmp_path_factory.mktemp("ref-reports"), reports=True)
 
 
 def _files(root: Path) -> dict[str, bytes]:
@@ -83,7 +95,7 @@ def test_a_killed_worker_changes_nothing(small_fleet, reference, process_client,
         cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
     out = tmp_path / "out"
     result = audit_fleet(
-        small_fleet, FleetOptions(out, None, reports=True, window_s=WINDOW_S), executor=Dask(process_client)
+        small_fleet, FleetOptions(out, None, reports=False, window_s=WINDOW_S), executor=Dask(process_client)
     )
     assert marker.exists(), "no worker was killed"
     assert marker.read_text(encoding="utf-8").startswith("fleet-window-")
@@ -93,11 +105,15 @@ def test_a_killed_worker_changes_nothing(small_fleet, reference, process_client,
     assert result.document["exit_status"] == ref_doc["exit_status"]
 
 
-def test_windows_on_processes_equal_one_pass_in_process(small_fleet, reference, process_client, tmp_path):
-    ref_out, _ = reference
+def test_windows_on_processes_equal_one_pass_in_process(
+    small_fleet, reference_reports, process_client, tmp_path
+):
+    ref_out, _ = reference_reports
     out = tmp_path / "out"
     audit_fleet(
-        small_fleet, FleetOptions(out, tmp_path / "cache", reports=True, window_s=WINDOW_S), executor=Dask(process_client)
+        small_fleet,
+        FleetOptions(out, tmp_path / "cache", reports=True, window_s=WINDOW_S),
+        executor=Dask(process_client),
     )
     assert_same_outputs(ref_out, out)
 
@@ -107,7 +123,8 @@ def test_the_cli_submits_to_a_running_scheduler(small_fleet, reference, process_
     address = process_client.scheduler.address
     out = tmp_path / "cli"
     run = CliRunner().invoke(
-        main, ["fleet", str(small_fleet), "-o", str(out), "--scheduler", address, "--no-cache"]
+        main,
+        ["fleet", str(small_fleet), "-o", str(out), "--scheduler", address, "--no-cache", "--no-reports"],
     )
     assert run.exit_code == ref_doc["exit_status"], run.output
     assert "fleet:" in run.output and "4 recordings" in run.output
