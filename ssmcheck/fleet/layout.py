@@ -3,8 +3,9 @@
 OUTDIR/fleet.json, OUTDIR/index.html, OUTDIR/trends/<cell>.png,
 OUTDIR/recordings/<id>/verdict.json and report/index.html (the `verify --report` report),
 OUTDIR/cycles/recording=<id>/part-0.parquet (one Parquet dataset, hive-partitioned by
-recording). Outputs are staged in OUTDIR/.staging and renamed into place, so an interrupted
-run never leaves half a file where a reader looks.
+recording). Outputs are staged in OUTDIR/.staging/<run token>/ and renamed into place, so an
+interrupted run never leaves half a file where a reader looks; the client removes the staging
+folder when the run ends, so a task that outlives its run (timed out) writes nothing.
 """
 
 from __future__ import annotations
@@ -54,8 +55,12 @@ class Layout:
         """path relative to OUTDIR (POSIX), or None when it does not exist."""
         return path.relative_to(self.root).as_posix() if path.exists() else None
 
-    def staging_dir(self) -> Path:
-        folder = self.root / STAGING
+    def staging_dir(self, token: str) -> Path:
+        """The run's staging folder (made by the client at the start: not created here)."""
+        return self.root / STAGING / token
+
+    def open_staging(self, token: str) -> Path:
+        folder = self.staging_dir(token)
         folder.mkdir(parents=True, exist_ok=True)
         return folder
 

@@ -72,9 +72,9 @@ def run_fleet(
     started = time.perf_counter()
     layout = Layout(options.outdir)
     layout.prune({e.rid for e in entries})
-    layout.staging_dir()
-    hosts, blocked = check_workers(executor, entries, options)
     token = uuid.uuid4().hex
+    layout.open_staging(token)
+    hosts, blocked = check_workers(executor, entries, options)
     jobs = [
         Job(e, layout, options.cache_dir, options.reports, options.window_s, token)
         if e.rid not in blocked

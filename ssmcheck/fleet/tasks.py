@@ -176,7 +176,11 @@ def finish(job: Job, key: str | None, result: Any, started: float, windows: int 
 
     windows: how many windows the result was merged from (0: one pass)."""
     layout, rid = job.layout, job.entry.rid
-    staged = Path(tempfile.mkdtemp(prefix=f".{rid}-", dir=layout.staging_dir()))
+    if not layout.staging_dir(job.run_token).is_dir():
+        return _failure(
+            job, 2, f"{job.entry.log}: the fleet run ended before this task", started, clear=False
+        )
+    staged = Path(tempfile.mkdtemp(prefix=f".{rid}-", dir=layout.staging_dir(job.run_token)))
     try:
         verdict = api.build_verdict([result], command=None)
         (staged / "verdict.json").write_text(api.dumps(verdict), encoding="utf-8")
@@ -196,7 +200,11 @@ def finish(job: Job, key: str | None, result: Any, started: float, windows: int 
 
 
 def _restore(job: Job, entry: Path, started: float) -> Outcome:
-    staged = Path(tempfile.mkdtemp(prefix=f".{job.entry.rid}-", dir=job.layout.staging_dir()))
+    if not job.layout.staging_dir(job.run_token).is_dir():
+        return _failure(
+            job, 2, f"{job.entry.log}: the fleet run ended before this task", started, clear=False
+        )
+    staged = Path(tempfile.mkdtemp(prefix=f".{job.entry.rid}-", dir=job.layout.staging_dir(job.run_token)))
     try:
         cache.restore(entry, staged)
         summary = json.loads((staged / "summary.json").read_text(encoding="utf-8"))
@@ -258,6 +266,8 @@ def _failure(job: Job, status: int, message: str, started: float, clear: bool = 
 
 def _internal(job: Job, started: float) -> Outcome:
     """Exit 4: the traceback goes to OUTDIR/recordings/<id>/traceback.txt, named in the message."""
+    if not job.layout.staging_dir(job.run_token).is_dir():  # the run is over: write nothing
+        return _failure(job, 4, f"{job.entry.log}: internal error after the run ended", started, clear=False)
     job.layout.clear(job.entry.rid)
     path = job.layout.traceback_path(job.entry.rid)
     try:
