@@ -74,8 +74,7 @@ def audit_fleet(
     except OSError as exc:
         raise UsageError(f"cannot create the folder: {exc.strerror or exc}", file=str(exc.filename)) from None
     started = _dt.datetime.now(_dt.UTC)
-    with _executor(executor, scheduler, workers) as ex:
-        run = run_fleet(entries, options, ex, progress)
+    run = run_fleet(entries, options, lambda: _executor(executor, scheduler, workers), progress)
     layout = Layout(options.outdir)
     plain = fleet_document(layout, run, command or [], started, {})
     trends = write_trends(options.outdir / _layout.TRENDS, plain["recordings"])

@@ -8,10 +8,12 @@ and their tasks cancelled.
 
 from __future__ import annotations
 
+import contextlib
 import time
 import uuid
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import AbstractContextManager
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -65,25 +67,53 @@ ProgressFn = Callable[[FleetProgress], None]
 def run_fleet(
     entries: Sequence[FleetEntry],
     options: FleetOptions,
-    executor: Executor,
+    executor: Executor | Callable[[], AbstractContextManager[Executor]],
     progress: ProgressFn | None = None,
 ) -> FleetRun:
-    """Audit every entry on `executor`; outputs land in options.outdir (see layout)."""
+    """Audit every entry; outputs land in options.outdir (see layout).
+
+    With a cache, this process first restores what the cache holds (it can read the files:
+    else the workers do it), so an unchanged re-run starts no worker at all. executor: a
+    ready Executor, or a factory of one (opened only when something is left to audit).
+    """
     started = time.perf_counter()
     layout = Layout(options.outdir)
     layout.prune({e.rid for e in entries})
     token = uuid.uuid4().hex
     layout.open_staging(token)
-    hosts, blocked = check_workers(executor, entries, options)
-    jobs = [
-        Job(e, layout, options.cache_dir, options.reports, options.window_s, token)
-        if e.rid not in blocked
-        else Job(FleetEntry(e.rid, e.log, e.config, e.cell, blocked[e.rid]), layout, None, False, None, token)
-        for e in entries
-    ]
-    outcomes = _Collector(executor, jobs, token, options.task_timeout, progress).run()
+    jobs = [Job(e, layout, options.cache_dir, options.reports, options.window_s, token) for e in entries]
+    done: dict[str, Outcome] = {}
+    for job in jobs:
+        if (hit := tasks.from_cache(job)) is not None:
+            done[hit.rid] = hit
+            if progress is not None:
+                progress(FleetProgress(len(done), len(jobs), sum(o.n_cycles for o in done.values())))
+    rest = [j for j in jobs if j.entry.rid not in done]
+    described: dict[str, Any] = {"executor": "cache-only", "workers": 0, "scheduler": None}
+    hosts: list[str] = []
+    if rest:
+        with _opened(executor) as ex:
+            hosts, blocked = check_workers(ex, [j.entry for j in rest], options)
+            rest = [_blocked(j, blocked[j.entry.rid]) if j.entry.rid in blocked else j for j in rest]
+            done.update(_Collector(ex, rest, token, options.task_timeout, progress, done).run())
+            described = ex.describe()
     layout.prune({e.rid for e in entries})  # removes the staging folder
-    return FleetRun(list(entries), outcomes, executor.describe(), hosts, time.perf_counter() - started)
+    outcomes = [done[e.rid] for e in entries]
+    return FleetRun(list(entries), outcomes, described, hosts, time.perf_counter() - started)
+
+
+def _blocked(job: Job, why: str) -> Job:
+    e = job.entry
+    return replace(job, entry=FleetEntry(e.rid, e.log, e.config, e.cell, why), cache_dir=None)
+
+
+@contextlib.contextmanager
+def _opened(executor: Executor | Callable[[], AbstractContextManager[Executor]]) -> Iterator[Executor]:
+    if hasattr(executor, "submit"):
+        yield executor  # type: ignore[misc]
+        return
+    with executor() as ex:  # type: ignore[operator]
+        yield ex
 
 
 def check_workers(
@@ -141,18 +171,26 @@ def _wait_all(executor: Executor, futures: set[Any], timeout: float) -> tuple[se
 
 
 class _Collector:
-    """Submits the jobs, follows window plans, gathers Outcomes, reports progress."""
+    """Submits the jobs, follows window plans, gathers Outcomes, reports progress (counting
+    the recordings already `done` before it started)."""
 
     def __init__(
-        self, executor: Executor, jobs: list[Job], token: str, timeout: float, progress: ProgressFn | None
+        self,
+        executor: Executor,
+        jobs: list[Job],
+        token: str,
+        timeout: float,
+        progress: ProgressFn | None,
+        done: dict[str, Outcome],
     ) -> None:
         self.executor, self.jobs, self.token, self.timeout = executor, jobs, token, timeout
         self.progress = progress
         self.owner: dict[Any, Job] = {}
         self.outcomes: dict[str, Outcome] = {}
-        self.cycles = 0
+        self.before = len(done)
+        self.cycles = sum(o.n_cycles for o in done.values())
 
-    def run(self) -> list[Outcome]:
+    def run(self) -> dict[str, Outcome]:
         for job in self.jobs:
             self._submit(job, tasks.prepare, job, name="prepare")
         self._report()
@@ -165,7 +203,7 @@ class _Collector:
             for future in done:
                 pending |= self._collect(future)
             self._report()
-        return [self.outcomes[j.entry.rid] for j in self.jobs]
+        return self.outcomes
 
     def _submit(self, job: Job, fn: Callable[..., Any], *args: Any, name: str) -> Any:
         key = f"fleet-{name}-{job.entry.rid}-{self.token[:12]}-{len(self.owner)}"
@@ -208,7 +246,8 @@ class _Collector:
 
     def _report(self) -> None:
         if self.progress is not None:
-            self.progress(FleetProgress(len(self.outcomes), len(self.jobs), self.cycles))
+            total = self.before + len(self.jobs)
+            self.progress(FleetProgress(self.before + len(self.outcomes), total, self.cycles))
 
 
 def _lost(job: Job, exc: BaseException) -> str:

@@ -128,6 +128,20 @@ def prepare(job: Job) -> Outcome | WindowPlan:
         return _internal(job, started)
 
 
+def from_cache(job: Job) -> Outcome | None:
+    """The recording restored from the cache when it holds a valid entry (else None; also
+    when this process cannot read the files: the workers will)."""
+    if job.entry.problem or job.cache_dir is None:
+        return None
+    started = time.perf_counter()
+    try:
+        cfg, model = _cell(job)
+        hit = cache.lookup(job.cache_dir, key_of(job, cfg, model))
+        return _restore(job, hit, started) if hit is not None else None
+    except Exception:  # noqa: BLE001 - unreadable here, bad config...: the worker reports it
+        return None
+
+
 def _plan(job: Job, cfg: Any, model: Any) -> list[Any] | None:
     if job.window_s is None:
         return None
