@@ -140,3 +140,15 @@ def test_fleet_json_is_deterministic_outside_run(small_fleet: Path, tmp_path: Pa
     assert _strip(a) == _strip(b)
     text = (tmp_path / "a" / "fleet.json").read_text(encoding="utf-8")
     assert json.loads(text)["run"]["executor"]["executor"] == "in-process"
+
+
+def test_fleet_help_has_examples_and_documents_every_option() -> None:
+    import click
+
+    res = CliRunner().invoke(main, ["fleet", "--help"])
+    assert res.exit_code == 0 and "Example" in res.output
+    for param in main.commands["fleet"].params:
+        if isinstance(param, click.Option):
+            assert param.help, param.opts[0]
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    assert "ssmcheck fleet" in readme
