@@ -2,7 +2,8 @@
 
 10 distinct simulator runs (2 scenarios, 3 policies, 4 faults, several seeds), each copied
 into 5 cell folders with their cell.toml (cell_4 stricter: force_scale 0.5): 50 recordings,
-plus `solo.mcap` with its `solo.toml` beside it and `orphan.mcap` without any cell.
+plus `solo.mcap` with its `solo.toml` beside it, `bags/shift_bag/` (a ROS 2 bag directory:
+metadata.yaml + one MCAP file; bags/cell.toml) and `orphan.mcap` without any cell.
 """
 
 from __future__ import annotations
@@ -28,7 +29,13 @@ SPECS = [
 ]
 N_CELLS = 5
 DURATION = 1.2  # [s] of simulated log per recording
-FLEET_SIZE = len(SPECS) * N_CELLS + 2
+FLEET_SIZE = len(SPECS) * N_CELLS + 3
+BAG_METADATA = """rosbag2_bagfile_information:
+  version: 5
+  storage_identifier: mcap
+  relative_file_paths:
+    - shift_bag_0.mcap
+"""
 
 
 def _short(spec: SimSpec) -> SimSpec:
@@ -62,6 +69,11 @@ def fleet_dir(sims: list[Path], tmp_path_factory: pytest.TempPathFactory) -> Pat
     shutil.copyfile(sims[1], root / "solo.mcap")
     shutil.copyfile(sims[1].with_suffix(".toml"), root / "solo.toml")
     shutil.copyfile(sims[2], root / "orphan.mcap")
+    bag = root / "bags" / "shift_bag"
+    bag.mkdir(parents=True)
+    (bag / "metadata.yaml").write_text(BAG_METADATA, encoding="utf-8")
+    shutil.copyfile(sims[5], bag / "shift_bag_0.mcap")
+    shutil.copyfile(sims[5].with_suffix(".toml"), root / "bags" / "cell.toml")
     return root
 
 

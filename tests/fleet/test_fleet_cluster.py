@@ -1,4 +1,4 @@
-"""A fleet of 52 simulated recordings on an in-process LocalCluster.
+"""A fleet of 53 simulated recordings (one a ROS 2 bag directory) on an in-process LocalCluster.
 
 Checked against sequential verify (the CLI itself for a few, the audit + verdict writer for
 all), re-run from the cache with no audit call, fleet.json against its schema, the Parquet
@@ -98,15 +98,11 @@ def test_a_recording_without_a_cell_is_an_error_naming_it(first_run) -> None:
     assert orphan["verdict_path"] is None and orphan["counts"]["cycles"] == 0
     assert doc["exit_status"] == 2  # the rest was audited, the fleet status reflects it
     assert _entries(doc)["solo"]["config"].endswith("solo.toml")
-    assert {r["cell"] for r in doc["recordings"]} == {
-        "cell_0",
-        "cell_1",
-        "cell_2",
-        "cell_3",
-        "cell_4",
-        "solo",
-        "-",
-    }
+    cells = {r["cell"] for r in doc["recordings"]}
+    assert cells == {"cell_0", "cell_1", "cell_2", "cell_3", "cell_4", "solo", "bags", "-"}
+    bag = _entries(doc)["bags__shift_bag"]
+    assert bag["log"].endswith("shift_bag") and bag["counts"]["cycles"] > 0
+    assert [Path(f["path"]).name for f in bag["hashes"]["files"]] == ["shift_bag_0.mcap"]
 
 
 def test_fleet_json_is_valid_against_its_schema(first_run) -> None:
@@ -177,4 +173,12 @@ def test_the_index_lists_every_recording_worst_first(first_run) -> None:
     assert 'id="cell"' in html and 'id="status"' in html and "applyFilter" in html
     for cell, png in result.document["trends"].items():
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", cell
-    assert set(result.document["trends"]) == {"cell_0", "cell_1", "cell_2", "cell_3", "cell_4", "solo"}
+    assert set(result.document["trends"]) == {
+        "cell_0",
+        "cell_1",
+        "cell_2",
+        "cell_3",
+        "cell_4",
+        "solo",
+        "bags",
+    }
