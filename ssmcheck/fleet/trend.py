@@ -58,6 +58,9 @@ def trend_png(cell: str, recordings: list[dict[str, Any]]) -> bytes | None:
             zorder=2,
         )
     ax.xaxis_date(tz=_dt.UTC)
+    first, last = points[0][0], points[-1][0]
+    if last - first < 1.0 / 24:  # one hour at most (date numbers are days): a readable axis
+        ax.set_xlim(first - 1.0 / 24, last + 1.0 / 24)
     ax.axhline(1.0, color="#c62828", ls="--", lw=1.0, label="bound (utilisation 1)")
     ax.set_ylim(0.0, top * 1.05)
     ax.set_ylabel("worst utilisation")
