@@ -152,3 +152,26 @@ def test_fleet_help_has_examples_and_documents_every_option() -> None:
             assert param.help, param.opts[0]
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
     assert "ssmcheck fleet" in readme
+
+
+def test_a_bug_is_exit_4_with_its_traceback_and_the_fleet_goes_on(small_fleet, tmp_path, monkeypatch) -> None:
+    from ssmcheck.fleet import audit_api
+
+    broken = small_fleet / "cell_0" / "run_05.mcap"
+    real = audit_api.audit_recording
+
+    def audit(paths, *args, **kwargs):
+        if Path(paths[0]) == broken:
+            raise ZeroDivisionError("a bug")
+        return real(paths, *args, **kwargs)
+
+    monkeypatch.setattr(audit_api, "audit_recording", audit)
+    doc = _run(small_fleet, tmp_path / "out", tmp_path / "cache").document
+    entries = {r["id"]: r for r in doc["recordings"]}
+    bug = entries["cell_0__run_05"]
+    assert bug["exit_status"] == 4 and "internal error, please report" in bug["error"]
+    trace = tmp_path / "out" / "recordings" / "cell_0__run_05" / "traceback.txt"
+    assert str(trace) in bug["error"] and "ZeroDivisionError: a bug" in trace.read_text(encoding="utf-8")
+    assert doc["exit_status"] == 4
+    assert all(r["verdict_path"] for rid, r in entries.items() if rid != "cell_0__run_05")
+    assert len(_entries(tmp_path / "cache")) == 3  # nothing cached for the failed one
