@@ -127,22 +127,28 @@ def audit_windows(
         outs = [f.result() for f in futures] + mine
         if any(o.error or o.model_sha256 != model.sha256 for o in outs):
             return None
-        longer = KEEP_NS + 2 * window_margin_ns(cfg)  # beyond the assembler's longest memory
+        longer = longer_margin_ns(cfg)
         for k in range(1, len(outs)):
-            if not _edges_agree(outs[k - 1], outs[k]):
+            if not edges_agree(outs[k - 1], outs[k]):
                 outs[k] = pool.submit(window_job, log, config_path, options, windows[k], longer).result()
-                if outs[k].error or not _edges_agree(outs[k - 1], outs[k]):
+                if outs[k].error or not edges_agree(outs[k - 1], outs[k]):
                     return None
-    return _merged(paths, rec, cfg, model, outs, progress)
+    return merge_outcomes(paths, rec, cfg, model, outs, progress)
 
 
-def _edges_agree(before: WindowOutcome, after: WindowOutcome) -> bool:
+def longer_margin_ns(cfg: CellConfig) -> int:
+    """The margin [ns] a window is re-read with when its edge digests disagree: beyond the
+    assembler's longest memory."""
+    return KEEP_NS + 2 * window_margin_ns(cfg)
+
+
+def edges_agree(before: WindowOutcome, after: WindowOutcome) -> bool:
     """The reader's state digested at the shared edge is the same on both sides."""
     assert before.report is not None and after.report is not None
     return after.report.start_state == before.report.end_state
 
 
-def _merged(
+def merge_outcomes(
     paths: Sequence[Path],
     rec: Recording,
     cfg: CellConfig,
@@ -150,15 +156,17 @@ def _merged(
     outs: list[WindowOutcome],
     progress: ProgressFn | None,
 ) -> RecordingResult | None:
-    """The windows' rows and reports merged in window order (None when a window is damaged)."""
+    """The windows' rows and reports merged in window order (None when a window is damaged).
+
+    Also the fleet's merge (its windows run as dask tasks): rows are copied, since an in-process
+    executor may hand the same outcome objects to several merges."""
     reports = [o.report for o in outs if o.report is not None]
     if any(r.damage for r in reports):
         return None
     table = RowStore()
     for o in outs:
         for row in o.rows:
-            row["cycle"] = len(table)
-            table.add(row)
+            table.add({**row, "cycle": len(table)})
         if progress:
             progress(len(table), None)
     info = merge_windows(rec, reports)
