@@ -63,7 +63,7 @@ def _register() -> None:
     """Import the command modules; each adds its command to `main`."""
     import importlib
 
-    for name in ("limits", "verify", "inspect_cmd", "view", "simulate_cmd", "compare"):
+    for name in ("limits", "verify", "inspect_cmd", "view", "simulate_cmd", "compare", "qualify"):
         importlib.import_module(f"{__name__}.{name}")
 
 
