@@ -45,6 +45,7 @@ def run(*args: str) -> tuple[int, str, str]:
     return res.exit_code, res.stdout, res.stderr
 
 
+@pytest.mark.req("SSM-REQ-120", "SSM-REQ-123")
 @pytest.mark.parametrize("name, status", [("ok", 0), ("bad", 1), ("gap", 3), ("damaged", 2)])
 def test_single_log_status(logs, name, status):
     code, out, err = run("verify", str(logs[name]), "--config", str(logs["cell"]))
@@ -62,6 +63,7 @@ def test_single_log_status(logs, name, status):
         (("gap", "ok", "bad"), 1),
     ],
 )
+@pytest.mark.req("SSM-REQ-103")
 def test_several_logs_take_the_most_severe(logs, names, status, tmp_path):
     out = tmp_path / "v.json"
     code, stdout, err = run(
@@ -75,6 +77,7 @@ def test_several_logs_take_the_most_severe(logs, names, status, tmp_path):
     ]
 
 
+@pytest.mark.req("SSM-REQ-124")
 def test_damaged_log_still_writes_outputs_and_one_stderr_line(logs, tmp_path):
     out, cycles = tmp_path / "v.json", tmp_path / "c.csv"
     code, stdout, err = run(
@@ -99,6 +102,7 @@ def test_damaged_log_still_writes_outputs_and_one_stderr_line(logs, tmp_path):
     assert (tmp_path / "rep" / "index.html").exists()
 
 
+@pytest.mark.req("SSM-REQ-101")
 def test_verdict_validates_and_carries_sha256(logs, tmp_path):
     out = tmp_path / "v.json"
     run("verify", str(logs["bad"]), "--config", str(logs["cell"]), "--json", str(out))
@@ -109,6 +113,7 @@ def test_verdict_validates_and_carries_sha256(logs, tmp_path):
     assert files and files[0]["sha256"] == hashlib.sha256(logs["bad"].read_bytes()).hexdigest()
 
 
+@pytest.mark.req("SSM-REQ-054", "SSM-REQ-122")
 def test_missing_topic_is_exit_2_with_one_line(logs, tmp_path):
     cell = tmp_path / "cell.toml"
     cell.write_text(logs["cell"].read_text().replace('"/human/points"', '"/no/such/topic"'))
@@ -117,6 +122,7 @@ def test_missing_topic_is_exit_2_with_one_line(logs, tmp_path):
     assert "/no/such/topic" in err and "Traceback" not in err
 
 
+@pytest.mark.req("SSM-REQ-012")
 def test_bad_config_is_exit_2(logs, tmp_path):
     cell = tmp_path / "cell.toml"
     cell.write_text(logs["cell"].read_text().replace("stopping_time = 0.25", "stopping_time = -1"))
@@ -125,6 +131,7 @@ def test_bad_config_is_exit_2(logs, tmp_path):
     assert "stopping_time" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.req("SSM-REQ-122")
 def test_subprocess_exit_status_and_no_traceback(logs):
     for name, status in (("ok", 0), ("bad", 1), ("damaged", 2)):
         proc = subprocess.run(
@@ -146,6 +153,7 @@ def test_subprocess_exit_status_and_no_traceback(logs):
         assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.req("SSM-REQ-124")
 def test_input_error_mid_log_keeps_the_cycles_before_it(logs, tmp_path):
     cfg = load_config(logs["cell"])
     u0 = reference_utilisation(cfg, RobotModel.from_config(cfg))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from click.testing import CliRunner
 
 from ssmcheck.cli import main
@@ -11,6 +12,7 @@ from ssmcheck.robot import RobotModel
 from .calibrated import reference_utilisation, write_calibrated_log, write_cell
 
 
+@pytest.mark.req("SSM-REQ-102")
 def test_jobs_2_is_byte_identical_to_jobs_1(tmp_path):
     cell = write_cell(tmp_path)
     cfg = load_config(cell)

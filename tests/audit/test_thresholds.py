@@ -31,6 +31,7 @@ def calibrated(tmp_path_factory):
     return folder, cell, cfg, model, log
 
 
+@pytest.mark.req("SSM-REQ-006")
 def test_exactly_the_injected_cycles_are_flagged(calibrated):
     _, _, cfg, model, log = calibrated
     result = audit_recording([log], cfg, model)
@@ -43,6 +44,7 @@ def test_exactly_the_injected_cycles_are_flagged(calibrated):
     assert result.violations[2].peak_utilisation == pytest.approx(1.01, rel=1e-9)
 
 
+@pytest.mark.req("SSM-REQ-007")
 def test_delta_is_the_inverse_utilisation_rounded_down(calibrated):
     _, _, cfg, model, log = calibrated
     df = audit_recording([log], cfg, model).cycles
@@ -52,6 +54,7 @@ def test_delta_is_the_inverse_utilisation_rounded_down(calibrated):
         assert d <= expected * (1 + 1e-15)
 
 
+@pytest.mark.req("SSM-REQ-120")
 def test_compliant_log_exits_0(calibrated, tmp_path):
     folder, cell, cfg, model, _ = calibrated
     from ssmcheck.robot import RobotModel  # noqa: F401
@@ -67,6 +70,7 @@ def test_compliant_log_exits_0(calibrated, tmp_path):
     assert verdict["recordings"][0]["counts"]["violations"] == 0
 
 
+@pytest.mark.req("SSM-REQ-010", "SSM-REQ-121")
 def test_violating_log_exits_1_and_names_the_binding(calibrated, tmp_path):
     _, cell, _, _, log = calibrated
     res = CliRunner().invoke(main, ["verify", str(log), "--config", str(cell)])

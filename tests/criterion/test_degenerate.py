@@ -75,6 +75,7 @@ def on_segment_pair(seed: int, s0: float, mh: float = 0.0, C: float = 0.5):
     return state, qd, humans, (r_a, r_a + L, J_a, J_b, B_inv, qd, p)
 
 
+@pytest.mark.req("SSM-REQ-008")
 @pytest.mark.parametrize("s0", [0.0, 0.375, 1.0])
 @pytest.mark.parametrize("mh", [0.0, 0.5])
 def test_point_on_segment(s0, mh):
@@ -93,6 +94,7 @@ def test_point_on_segment(s0, mh):
     assert math.isinf(ev.utilisation_ssm) and ev.delta_ssm == 0.0  # SSM alone: nothing allowed at d = 0
 
 
+@pytest.mark.req("SSM-REQ-008")
 @pytest.mark.parametrize("how", ["qd_zero", "jacobian_zero"])
 def test_segment_that_does_not_move(how):
     rng = np.random.default_rng(11)
@@ -108,6 +110,7 @@ def test_segment_that_does_not_move(how):
         assert ev.utilisation_pfl == 0.0 and ev.delta_pfl == 1.0
 
 
+@pytest.mark.req("SSM-REQ-005")
 def test_point_moved_away_from_everywhere():
     """A translating segment moving away from the point: utilisation 0, delta 1, margin NaN."""
     J = np.array([[[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]])
@@ -119,6 +122,7 @@ def test_point_moved_away_from_everywhere():
     assert 0 < ev.utilisation_pfl and ev.delta_pfl <= 1.0  # PFL alone applies at any distance
 
 
+@pytest.mark.req("SSM-REQ-009")
 def test_c_zero_combined_is_ssm():
     """C = 0 (a region override max_force = 0): the combined bound is SSM alone."""
     region = BodyRegion("no_contact", 0.0, 30.0, 3.0)
@@ -155,6 +159,7 @@ def test_very_large_stopping_time():
         assert ev.delta <= (1.0 if u <= 1 else 1.0 / u)
 
 
+@pytest.mark.req("SSM-REQ-004")
 @pytest.mark.parametrize("name", sorted(ISO_TS_15066_TABLE))
 def test_transient_contact_constants(name):
     """F_max doubles and m_H^-1 enters, except skull/forehead and face (quasi-static values)."""
@@ -168,6 +173,7 @@ def test_transient_contact_constants(name):
     assert region_inverse_mass(r) == 0.0
 
 
+@pytest.mark.req("SSM-REQ-004")
 def test_transient_pair_against_reference():
     rng = np.random.default_rng(21)
     region = ISO_TS_15066_TABLE["lower_arm"]

@@ -122,6 +122,7 @@ def kernel(request):
     _kernel.set_kernel("auto")
 
 
+@pytest.mark.req("SSM-REQ-001", "SSM-REQ-009")
 def test_random_pairs_match_reference(kernel):
     """10,000 single pairs on the compiled kernel (the production path); 2,000 on numpy."""
     tally = _tally()
@@ -141,6 +142,7 @@ def test_random_pairs_match_reference(kernel):
     assert tally["fallback"] <= 0.01 * want, tally  # the exact path, not the safety net, decides
 
 
+@pytest.mark.req("SSM-REQ-005", "SSM-REQ-010")
 def test_random_cycles_match_reference(kernel):
     tally = _tally()
 

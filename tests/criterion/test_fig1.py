@@ -32,11 +32,13 @@ def at(d: float, length: float = 0.0, contact: str = "quasi-static") -> HumanPoi
     return HumanPoints(np.array([[d, length / 2.0, 0.0]]), np.array([C]), np.array([mh]), np.array([0]))
 
 
+@pytest.mark.req("SSM-REQ-003")
 def test_pfl_speed_is_0_23():
     assert V_PFL == pytest.approx(0.2315, abs=5e-5)
     assert round(V_PFL, 2) == 0.23
 
 
+@pytest.mark.req("SSM-REQ-001", "SSM-REQ-003")
 @pytest.mark.parametrize("length", [0.0, 0.3])
 @pytest.mark.parametrize("d", [0.05, 0.2, 0.5, 1.0])
 def test_fig1_allowed_speeds(d, length):
@@ -62,6 +64,7 @@ def test_fig1_slow_motion_is_compliant():
     assert ev.utilisation <= 1 + 1e-9
 
 
+@pytest.mark.req("SSM-REQ-004")
 def test_fig1_transient_contact():
     """Transient: F_max doubles and m_H^-1 = 1/3 kg^-1 enters the square root."""
     d, v = 0.2, 2.0
@@ -71,6 +74,7 @@ def test_fig1_transient_contact():
     assert ev.delta_pfl * v == pytest.approx(pfl, rel=1e-9)
 
 
+@pytest.mark.req("SSM-REQ-008")
 def test_fig1_close_range_is_pure_pfl():
     """Below d_min the pair also gets pure PFL on the full speed: the stricter, 0.23 m/s."""
     d, v = 0.04, 1.0

@@ -168,6 +168,7 @@ def test_zero_C_huge_T_and_close_range(use_kernel):
         assert_same(a, b)
 
 
+@pytest.mark.req("SSM-REQ-056")
 def test_empty_cloud(use_kernel):
     rng = np.random.default_rng(8)
     state, _ = random_state(rng, 2)
@@ -176,6 +177,7 @@ def test_empty_cloud(use_kernel):
     assert a == b or (a.delta == b.delta and a.min_distance == b.min_distance)
 
 
+@pytest.mark.req("SSM-REQ-005")
 @pytest.mark.parametrize("seed", range(25))
 def test_numba_against_brute_force(use_kernel, seed):
     """The compiled kernel against the sampled reference (as /tmp/t1.py, fewer trials)."""

@@ -134,6 +134,7 @@ def search_agrees(pair: Pair, delta: float, variant: str) -> bool:
     return res.converged and abs(res.delta - delta) <= 1e-9 * delta
 
 
+@pytest.mark.req("SSM-REQ-007")
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_cases_true_delta(name):
     """The hard-coded numbers still mean what the comments say (engine = corrected paper)."""
@@ -187,6 +188,7 @@ def test_each_variant_fails_somewhere(variant, expected):
     assert ok is expected
 
 
+@pytest.mark.req("SSM-REQ-005")
 @pytest.mark.parametrize("restrict, expected", [(True, True), (False, False)])
 def test_unrestricted_argmin_accepts_unsafe_delta(restrict, expected):
     pair = CASE_UNRESTRICTED

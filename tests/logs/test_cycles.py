@@ -22,6 +22,7 @@ def t_of(c):
     return (c.stamp_ns - T0) / 1e9
 
 
+@pytest.mark.req("SSM-REQ-030")
 @pytest.mark.parametrize("names,base", [(PANDA, "panda_link0"), (UR5, "base_link")])
 def test_q_at_cloud_stamp_matches_trajectory(make_log, names, base):
     # clouds on the state grid here; off-grid interpolation: test_interpolation_error_within_bound
@@ -36,6 +37,7 @@ def test_q_at_cloud_stamp_matches_trajectory(make_log, names, base):
     assert rec.info.first_ns == T0 and not rec.info.damage and not rec.info.gaps
 
 
+@pytest.mark.req("SSM-REQ-030")
 def test_interpolation_error_within_bound(tmp_path):
     from .logwriter import write_log
 
@@ -54,6 +56,7 @@ def test_interpolation_error_within_bound(tmp_path):
     assert max(errs) > 0  # really interpolated, not sampled on the grid
 
 
+@pytest.mark.req("SSM-REQ-030")
 def test_continuous_joint_interpolates_on_circle():
     from ssmcheck.logs.assembler import interpolate
 
@@ -64,6 +67,7 @@ def test_continuous_joint_interpolates_on_circle():
     assert abs(out[0]) < 1e-12
 
 
+@pytest.mark.req("SSM-REQ-032")
 def test_old_command_makes_cycle_unverifiable(make_log):
     path = make_log(command_stop=1.5)
     _, cycles = read(path, cell())
@@ -74,6 +78,7 @@ def test_old_command_makes_cycle_unverifiable(make_log):
             assert c.reason and "too old" in c.reason and c.qd_cmd is None
 
 
+@pytest.mark.req("SSM-REQ-031")
 def test_state_gap_makes_cycle_unverifiable(make_log):
     path = make_log(state_gap=(0.95, 1.25))
     _, cycles = read(path, cell())
@@ -82,6 +87,7 @@ def test_state_gap_makes_cycle_unverifiable(make_log):
     assert all("stale joint state" in c.reason and c.q is None for c in cycles if c.reason)
 
 
+@pytest.mark.req("SSM-REQ-034")
 def test_nan_joint_state_is_unverifiable(make_log):
     path = make_log(nan_state_at=1.0)
     _, cycles = read(path, cell())
@@ -90,6 +96,7 @@ def test_nan_joint_state_is_unverifiable(make_log):
     assert "non-finite joint position" in bad[0].reason
 
 
+@pytest.mark.req("SSM-REQ-055")
 def test_nan_points_dropped_and_counted(make_log):
     path = make_log(nan_points=5)
     rec, cycles = read(path, cell())
@@ -98,12 +105,14 @@ def test_nan_points_dropped_and_counted(make_log):
     assert any("175" in n or "dropped" in n for n in rec.info.notes)
 
 
+@pytest.mark.req("SSM-REQ-055")
 def test_all_points_nan_is_unverifiable(make_log):
     path = make_log(nan_points=40)
     _, cycles = read(path, cell())
     assert all(c.reason and "all 40 cloud points dropped" in c.reason for c in cycles)
 
 
+@pytest.mark.req("SSM-REQ-058")
 def test_camera_frame_with_tf_static_gives_same_points(tmp_path):
     from .logwriter import write_log
 
@@ -119,6 +128,7 @@ def test_camera_frame_with_tf_static_gives_same_points(tmp_path):
     assert any("transformed" in n for n in rec.info.notes)
 
 
+@pytest.mark.req("SSM-REQ-059")
 def test_camera_frame_identical_to_1e9_with_float64(tmp_path):
     from .logwriter import write_log
 
@@ -130,6 +140,7 @@ def test_camera_frame_identical_to_1e9_with_float64(tmp_path):
     assert max(np.abs(x.points - y.points).max() for x, y in zip(a, b)) < 1e-9
 
 
+@pytest.mark.req("SSM-REQ-058")
 def test_fixed_config_transform(tmp_path):
     from .logwriter import human_points, write_log
 
@@ -153,6 +164,7 @@ def test_fixed_config_transform(tmp_path):
     assert np.abs(cycles[0].points - xyz).max() < 1e-9
 
 
+@pytest.mark.req("SSM-REQ-058")
 def test_unknown_frame_is_input_error(tmp_path):
     from .logwriter import write_log
 
@@ -162,6 +174,7 @@ def test_unknown_frame_is_input_error(tmp_path):
         list(rec.cycles())
 
 
+@pytest.mark.req("SSM-REQ-033")
 def test_camera_dropout_is_unverifiable_interval(make_log):
     path = make_log(duration=5.0, cloud_gap=(1.0, 3.0))
     rec, cycles = read(path, cell())
@@ -172,6 +185,7 @@ def test_camera_dropout_is_unverifiable_interval(make_log):
     assert "2.00 s" in g.reason
 
 
+@pytest.mark.req("SSM-REQ-014")
 def test_no_command_topic_uses_measured_velocity(make_log):
     path = make_log(command=False)
     rec, cycles = read(path, cell(command=False))
@@ -181,6 +195,7 @@ def test_no_command_topic_uses_measured_velocity(make_log):
         assert np.allclose(c.qd_meas, traj_d(t_of(c), 7), atol=1e-12)
 
 
+@pytest.mark.req("SSM-REQ-036")
 def test_no_velocity_no_command_is_unverifiable(make_log):
     path = make_log(command=False, velocity=False)
     rec, cycles = read(path, cell(command=False))
@@ -188,6 +203,7 @@ def test_no_velocity_no_command_is_unverifiable(make_log):
     assert all("no measured joint velocity" in c.reason for c in cycles)
 
 
+@pytest.mark.req("SSM-REQ-057")
 def test_unmapped_label_is_input_error(make_log):
     path = make_log(label_override=7)
     rec = open_recording([path], cell(), PANDA, [False] * 7)
@@ -196,6 +212,7 @@ def test_unmapped_label_is_input_error(make_log):
     assert exc.value.where == "/human/points" and str(path) in exc.value.file
 
 
+@pytest.mark.req("SSM-REQ-057")
 def test_ignored_label_dropped(make_log):
     path = make_log(label_override=9)
     cfg = cell(extra={"labels": {"ignore": [9]}})
@@ -203,6 +220,7 @@ def test_ignored_label_dropped(make_log):
     assert all(len(c.points) == 0 and c.n_dropped == 40 and c.reason is None for c in cycles)
 
 
+@pytest.mark.req("SSM-REQ-054")
 def test_missing_topic_is_input_error(make_log):
     path = make_log(command=False)
     with pytest.raises(InputError, match="topic not found") as exc:
@@ -210,6 +228,7 @@ def test_missing_topic_is_input_error(make_log):
     assert exc.value.where == "/joint_command"
 
 
+@pytest.mark.req("SSM-REQ-060")
 def test_missing_model_joint_is_input_error(make_log):
     path = make_log()
     rec = open_recording([path], cell(), PANDA + ["panda_joint8"], [False] * 8)
@@ -217,6 +236,7 @@ def test_missing_model_joint_is_input_error(make_log):
         list(rec.cycles())
 
 
+@pytest.mark.req("SSM-REQ-060")
 def test_joint_map_and_extra_joints(make_log):
     fr3 = [n.replace("panda", "fr3") for n in PANDA] + ["fr3_finger_joint1"]
     path = make_log(names=fr3)
@@ -227,6 +247,7 @@ def test_joint_map_and_extra_joints(make_log):
     assert any("fr3_finger_joint1" in n for n in rec.info.notes)
 
 
+@pytest.mark.req("SSM-REQ-060")
 def test_duplicate_joint_names_is_input_error(make_log):
     path = make_log(names=PANDA[:6] + ["panda_joint1"])
     rec = open_recording([path], cell(), PANDA[:6], [False] * 6)
@@ -234,6 +255,7 @@ def test_duplicate_joint_names_is_input_error(make_log):
         list(rec.cycles())
 
 
+@pytest.mark.req("SSM-REQ-054")
 def test_not_mcap_is_input_error(tmp_path):
     p = tmp_path / "x.mcap"
     p.write_bytes(b"hello world, not a log")

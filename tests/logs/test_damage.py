@@ -16,6 +16,7 @@ def read(path, cfg=None):
     return rec, list(rec.cycles())
 
 
+@pytest.mark.req("SSM-REQ-052")
 def test_truncated_log_yields_cycles_before_cut(tmp_path):
     full = write_log(tmp_path / "full.mcap", Spec(duration=4.0))
     _, all_cycles = read(full)
@@ -31,6 +32,7 @@ def test_truncated_log_yields_cycles_before_cut(tmp_path):
     assert any(g.reason.startswith("log damaged") for g in rec.info.gaps)
 
 
+@pytest.mark.req("SSM-REQ-053")
 @pytest.mark.parametrize("compression", ["none", "zstd"])
 def test_bit_flip_in_chunk_detected(tmp_path, compression):
     full = write_log(tmp_path / "full.mcap", Spec(duration=4.0), compression=compression)
@@ -57,6 +59,7 @@ def test_bit_flip_in_chunk_detected(tmp_path, compression):
     )
 
 
+@pytest.mark.req("SSM-REQ-053")
 def test_crc_validation_matters(tmp_path):
     """Without CRCs the same flip would go unnoticed: our reader must not read it silently."""
     full = write_log(tmp_path / "full.mcap", Spec(duration=2.0))
@@ -65,6 +68,7 @@ def test_crc_validation_matters(tmp_path):
     assert not f.crc_missing
 
 
+@pytest.mark.req("SSM-REQ-051")
 def test_split_bag_reads_as_one_timeline(tmp_path):
     bag = tmp_path / "bag"
     bag.mkdir()

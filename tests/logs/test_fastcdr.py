@@ -176,6 +176,7 @@ def decode_checked(msg: RawMessage):
 # ------------------------------------------------------------------------------ exact values
 
 
+@pytest.mark.req("SSM-REQ-050")
 @PROP
 @given(run=joint_state_runs())
 def test_joint_states_exactly_as_dynamic_decoder(run):
@@ -186,6 +187,7 @@ def test_joint_states_exactly_as_dynamic_decoder(run):
         assert_same(fast, dynamic(msg), JS)
 
 
+@pytest.mark.req("SSM-REQ-050")
 @PROP
 @given(m=clouds)
 def test_point_clouds_exactly_as_dynamic_decoder(m):
@@ -307,6 +309,7 @@ def test_string_without_nul_is_rejected_although_the_dynamic_decoder_takes_it():
         Decoders(["f.mcap"]).cdr(with_payload(msg, bytes(raw)))
 
 
+@pytest.mark.req("SSM-REQ-059")
 def test_huge_cloud_data_length_and_field_count():
     (msg,) = written(
         PC2,
@@ -438,6 +441,7 @@ def test_cloud_processor_equals_the_np_unique_version(n, seed, moved, big):
         assert (got.n_raw, got.n_nonfinite, got.n_dropped) == (n, nonfinite, n - len(want_xyz))
 
 
+@pytest.mark.req("SSM-REQ-057")
 @pytest.mark.parametrize("labels", [[0, 4, 6, 3], [70001, 0, 4]], ids=["table", "np.unique"])
 def test_cloud_processor_names_the_smallest_unmapped_label(labels):
     proc = CloudProcessor(cell(extra=CLOUD_CELL), FrameTree(), "panda_link0", "/human/points")

@@ -30,6 +30,7 @@ def run_doc_example(tmp_path, monkeypatch) -> Path:
     return tmp_path / "native.mcap"
 
 
+@pytest.mark.req("SSM-REQ-050")
 def test_doc_example_reads_as_cycles(tmp_path, monkeypatch):
     path = run_doc_example(tmp_path, monkeypatch)
     rec = open_recording([path], cell(), PANDA, [False] * 7)
@@ -52,6 +53,7 @@ def test_json_schemas_are_valid_and_match_reader():
         jsonschema.validate({"stamp_ns": -1, "name": ["a"], "position": [0.0]}, js)
 
 
+@pytest.mark.req("SSM-REQ-105")
 def test_inspect_cli_ok_and_json(tmp_path):
     path = write_log(tmp_path / "a.mcap", Spec(camera_frame="cam", nan_points=2, state_gap=(1.0, 1.2)))
     r = CliRunner().invoke(main, ["inspect", str(path), "--json"])
@@ -72,6 +74,7 @@ def test_inspect_cli_ok_and_json(tmp_path):
     assert r.exit_code == 0 and "sane" in r.output
 
 
+@pytest.mark.req("SSM-REQ-105")
 def test_inspect_damaged_exits_2(tmp_path):
     path = write_log(tmp_path / "a.mcap", Spec(duration=3.0))
     data = path.read_bytes()

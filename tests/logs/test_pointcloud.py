@@ -33,6 +33,7 @@ def first_points(tmp_path, **cloud_kwargs):
         {"row_pad": 3, "height": 2, "big_endian": True},
     ],
 )
+@pytest.mark.req("SSM-REQ-059")
 def test_layouts_decode_to_same_points(tmp_path, kw):
     c = first_points(tmp_path, **kw)
     xyz, label = human_points(0.0)
@@ -88,6 +89,7 @@ def _mutated_log(tmp_path, mutate):
         (lambda m: m.update(row_step=3), "row_step"),
     ],
 )
+@pytest.mark.req("SSM-REQ-059")
 def test_bad_layouts_rejected(tmp_path, mutate, match):
     path = _mutated_log(tmp_path, mutate)
     rec = open_recording([path], cell(command=False), PANDA, [False] * 7)
@@ -95,6 +97,7 @@ def test_bad_layouts_rejected(tmp_path, mutate, match):
         list(rec.cycles())
 
 
+@pytest.mark.req("SSM-REQ-056")
 def test_empty_cloud_is_normal_cycle(tmp_path):
     def empty(m):
         m.update(width=0, data=b"")

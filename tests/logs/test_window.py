@@ -214,6 +214,7 @@ def test_windows_reproduce_the_single_pass(rich, window_s):
     assert sum(r.n_cycles for r in reports) == len(cycles)
 
 
+@pytest.mark.req("SSM-REQ-033")
 def test_a_dropout_across_an_edge_is_reported_once(rich):
     path, cfg, _, info = rich
     _, merged, chain, windows, _ = read_windows(path, cfg, 0.9)

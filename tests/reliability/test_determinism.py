@@ -72,6 +72,7 @@ def without_command(data: bytes) -> bytes:
     return json.dumps(v, sort_keys=True).encode()
 
 
+@pytest.mark.req("SSM-REQ-102")
 def test_two_runs_are_byte_identical(inputs, tmp_path):
     cell, logs = inputs
     first = run(cell, logs[:1], tmp_path / "out")
@@ -84,6 +85,7 @@ def test_two_runs_are_byte_identical(inputs, tmp_path):
     assert verdict["recordings"][0]["counts"]["cycles"] > 10
 
 
+@pytest.mark.req("SSM-REQ-102")
 def test_jobs_2_equals_jobs_1(inputs, tmp_path):
     cell, logs = inputs
     serial = run(cell, logs, tmp_path / "serial", "--jobs", "1")

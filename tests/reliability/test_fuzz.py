@@ -116,6 +116,7 @@ def mutate(data: bytes, edits) -> bytes:
     return bytes(out)
 
 
+@pytest.mark.req("SSM-REQ-061")
 def test_mutated_logs_never_pass_with_different_numbers(small_log, tmp_path_factory):
     data = small_log["bytes"]
     folder = tmp_path_factory.mktemp("mutants")

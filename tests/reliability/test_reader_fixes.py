@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from ssmcheck.cli import main
@@ -14,6 +15,7 @@ from .make_corpus import CELL, RosLog, regular_log
 MS = 1_000_000  # [ns]
 
 
+@pytest.mark.req("SSM-REQ-035")
 def test_series_flags_backward_and_conflicting_stamps_only():
     s = Series(margin=20 * MS)
     for k in range(5):
@@ -27,6 +29,7 @@ def test_series_flags_backward_and_conflicting_stamps_only():
     assert Series().suspect == [] and Series().margin is None  # untracked by default
 
 
+@pytest.mark.req("SSM-REQ-035")
 def test_cloud_with_repeated_or_backward_stamp_is_unverifiable():
     safety = SafetyConfig(stopping_time=0.25)
     asm = CycleAssembler(safety, [False], has_command=False, has_scaling=False, state_topic="/js")
@@ -40,6 +43,7 @@ def test_cloud_with_repeated_or_backward_stamp_is_unverifiable():
     assert sum("not after the previous cloud" in (r or "") for r in reasons) == 2
 
 
+@pytest.mark.req("SSM-REQ-035")
 def test_exact_duplicate_states_still_verify(tmp_path):
     """A republished joint state (same stamp, same values) is not a fault: the log still passes."""
 

@@ -146,6 +146,7 @@ def parsed(report: str) -> list[tuple[str, dict]]:
     return p.tags
 
 
+@pytest.mark.req("SSM-REQ-130")
 def test_no_markup_injected_and_no_script(report):
     tags = parsed(report)
     names = {t for t, _ in tags}
@@ -156,6 +157,7 @@ def test_no_markup_injected_and_no_script(report):
     assert not handlers  # no event handler anywhere: the report needs no script to be read
 
 
+@pytest.mark.req("SSM-REQ-130")
 def test_no_external_resources(report):
     assert "http://" not in report and "https://" not in report
     for tag, attrs in parsed(report):

@@ -101,6 +101,7 @@ def test_single_recording_layout(result_factory, tmp_path):
     assert (out / "cycles.csv").read_text().startswith("log,t,stamp_ns,status")
 
 
+@pytest.mark.req("SSM-REQ-130")
 def test_no_external_url_no_script(result_factory, tmp_path):
     index, _ = _report(result_factory, tmp_path)
     html = index.read_text(encoding="utf-8")
@@ -117,6 +118,7 @@ def test_no_external_url_no_script(result_factory, tmp_path):
     assert "@import" not in html and "url(" not in html
 
 
+@pytest.mark.req("SSM-REQ-130")
 def test_log_strings_are_escaped(result_factory, tmp_path):
     index, _ = _report(result_factory, tmp_path)
     html = index.read_text(encoding="utf-8")
@@ -128,6 +130,7 @@ def test_log_strings_are_escaped(result_factory, tmp_path):
         assert hostile in text, hostile  # shown literally, as text
 
 
+@pytest.mark.req("SSM-REQ-131")
 def test_contents(result_factory, tmp_path):
     index, verdict = _report(result_factory, tmp_path)
     html = index.read_text(encoding="utf-8")

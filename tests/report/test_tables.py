@@ -18,6 +18,7 @@ def _two(result_factory):
     ]
 
 
+@pytest.mark.req("SSM-REQ-100")
 def test_csv_round_trip(result_factory, tmp_path):
     results = _two(result_factory)
     path = tmp_path / "cycles.csv"
@@ -38,6 +39,7 @@ def test_csv_round_trip(result_factory, tmp_path):
     assert back.loc[~unv, "reason"].isna().all()
 
 
+@pytest.mark.req("SSM-REQ-100")
 def test_csv_missing_values_are_empty_cells(result_factory, tmp_path):
     path = tmp_path / "c.csv"
     write_cycles(path, [result_factory(unverifiable=[(0, 3)], hostile=False)])
@@ -49,6 +51,7 @@ def test_csv_missing_values_are_empty_cells(result_factory, tmp_path):
     assert "nan" not in path.read_text().lower().replace("panda", "")
 
 
+@pytest.mark.req("SSM-REQ-100")
 def test_parquet_round_trip(result_factory, tmp_path):
     results = _two(result_factory)
     path = tmp_path / "cycles.parquet"

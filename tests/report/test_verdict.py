@@ -19,6 +19,7 @@ def _validator():
     return jsonschema.Draft202012Validator(V.load_schema())
 
 
+@pytest.mark.req("SSM-REQ-101")
 def test_schema_is_valid_2020_12_and_package_copy_matches_repo():
     schema = V.load_schema()
     jsonschema.Draft202012Validator.check_schema(schema)
@@ -27,6 +28,7 @@ def test_schema_is_valid_2020_12_and_package_copy_matches_repo():
     assert json.loads(repo_copy) == schema
 
 
+@pytest.mark.req("SSM-REQ-101")
 def test_verdict_validates_and_carries_the_evidence(result_factory):
     r = result_factory(violate=[(40, 46)], unverifiable=[(100, 110)], inf_at=250)
     v = V.build_verdict([r], command=["ssmcheck", "verify", "run.mcap"])
@@ -58,6 +60,7 @@ def test_verdict_validates_and_carries_the_evidence(result_factory):
     assert "generated_at" not in v
 
 
+@pytest.mark.req("SSM-REQ-006")
 def test_json_has_no_nan_and_writes_inf_as_string(result_factory, tmp_path):
     r = result_factory(violate=[(3, 4)], inf_at=20)
     path = tmp_path / "v.json"
@@ -115,6 +118,7 @@ def test_schema_rejects_unknown_fields_and_inconsistent_status(result_factory):
         _validator().validate(hidden)
 
 
+@pytest.mark.req("SSM-REQ-102")
 def test_byte_identical_for_identical_input(result_factory, tmp_path):
     a = V.dumps(V.build_verdict([result_factory(violate=[(5, 9)], seed=3)], command=["x"]))
     b = V.dumps(V.build_verdict([result_factory(violate=[(5, 9)], seed=3)], command=["x"]))
@@ -134,6 +138,7 @@ def test_include_time_adds_a_valid_timestamp(result_factory):
     V.validate_verdict(v)
 
 
+@pytest.mark.req("SSM-REQ-121")
 def test_exit_status_precedence():
     assert V.combine_exit_status([]) == 0
     for perm in itertools.permutations([0, 1, 2, 3]):
@@ -146,6 +151,7 @@ def test_exit_status_precedence():
         V.combine_exit_status([0, 7])
 
 
+@pytest.mark.req("SSM-REQ-103")
 def test_overall_status_over_several_recordings(result_factory):
     ok = result_factory("ok.mcap", hostile=False)
     unv = result_factory("unv.mcap", unverifiable=[(10, 20)])
@@ -161,6 +167,7 @@ def test_overall_status_over_several_recordings(result_factory):
     V.validate_verdict(v)
 
 
+@pytest.mark.req("SSM-REQ-123")
 def test_recording_status_is_never_laxer_than_its_evidence(result_factory):
     bad = result_factory(violate=[(10, 12)])
     bad.exit_status = 0  # an audit bug must not produce "compliant"

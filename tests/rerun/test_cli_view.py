@@ -32,6 +32,7 @@ def run(*args: str):
     return res.exit_code, res.stdout, res.stderr
 
 
+@pytest.mark.req("SSM-REQ-132")
 def test_violating_log_recording(logs, tmp_path):
     out = tmp_path / "bad.rrd"
     code, stdout, stderr = run("view", str(logs["bad"]), "--config", str(logs["cell"]), "-o", str(out))

@@ -23,6 +23,7 @@ def recorded(tmp_path_factory, cfg, model):
     return log, sink, read_rrd(path)
 
 
+@pytest.mark.req("SSM-REQ-132")
 def test_size_is_reported_and_file_exists(recorded):
     log, sink, _ = recorded
     assert sink.size_bytes == sink.path.stat().st_size > 0

@@ -16,6 +16,7 @@ from ssmcheck.robot import BUILTIN_URDFS, RobotModel, builtin_urdf_path
 from .conftest import PANDA_ARM, TWO_LINK_URDF, cell
 
 
+@pytest.mark.req("SSM-REQ-015")
 @pytest.mark.parametrize("name", ["panda", "ur5"])
 def test_builtin_and_by_path_give_the_same_model(name, tmp_path):
     urdf = builtin_urdf_path(name)
@@ -109,6 +110,7 @@ def test_base_frame_errors(panda_urdf):
         RobotModel.from_urdf(panda_urdf, base_frame="panda_link3")
 
 
+@pytest.mark.req("SSM-REQ-015")
 def test_fixed_joint_errors(panda_urdf):
     with pytest.raises(ConfigError, match="no joint 'finger'") as err:
         RobotModel.from_urdf(panda_urdf, fixed_joints={"finger": 0.0})
@@ -166,6 +168,7 @@ def test_joint_mapping_by_name_and_extras(panda_locked):
     assert "extra ignored (not in the model)" in notes
 
 
+@pytest.mark.req("SSM-REQ-060")
 def test_joint_mapping_through_joint_map(panda_urdf):
     jm = {f"fr3_joint{i}": f"panda_joint{i}" for i in range(1, 8)}
     m = RobotModel.from_urdf(panda_urdf, joint_map=jm, fixed_joints={"panda_finger_joint1": 0.0})

@@ -12,6 +12,7 @@ from .conftest import TWO_LINK_URDF, fd_jacobian, fk_positions, pendulum_urdf, r
 from .test_kinematics import panda_configs, panda_qfull
 
 
+@pytest.mark.req("SSM-REQ-002")
 def test_panda_B_matches_rnea_columns_with_locked_fingers(panda_locked):
     for q in panda_configs(4):
         B_full = rnea_inertia(panda_locked.model, panda_qfull(q))
@@ -37,6 +38,7 @@ def test_B_inv_is_symmetric_positive_definite(panda_locked):
         assert np.all(np.linalg.eigvalsh(st.B_inv) > 0)
 
 
+@pytest.mark.req("SSM-REQ-002")
 def test_reflected_mass_of_a_panda_link_point_matches_independent_computation(panda_locked):
     """u^T J B^-1 J^T u at s = 0.37 of every segment: model vs FD Jacobian + rnea B, to 1e-9."""
     m = panda_locked
@@ -60,6 +62,7 @@ def test_reflected_mass_of_a_panda_link_point_matches_independent_computation(pa
             assert got == pytest.approx(ref, rel=1e-9), (a, b)
 
 
+@pytest.mark.req("SSM-REQ-015")
 def test_locking_is_stricter_than_a_free_joint(write_urdf):
     """Locked joint: the remaining inverse inertia is 1/B_22 <= (B^-1)_22 (Schur complement)."""
     path = write_urdf(TWO_LINK_URDF)
@@ -92,6 +95,7 @@ def tip_inverse_mass(model: RobotModel, q: float = 0.7) -> float:
     return float(u @ J @ st.B_inv @ J.T @ u)
 
 
+@pytest.mark.req("SSM-REQ-002")
 def test_pendulum_reflected_mass_by_hand(write_urdf):
     m = pendulum(write_urdf)
     assert m.segments == (("arm", "tip"),) and m.joint_names == ("hinge",)
@@ -100,6 +104,7 @@ def test_pendulum_reflected_mass_by_hand(write_urdf):
     assert NO_ARMATURE in m.assumptions
 
 
+@pytest.mark.req("SSM-REQ-023")
 def test_armature_changes_reflected_mass_by_hand(write_urdf):
     m = pendulum(write_urdf, armature=[0.5])
     inertia = IZZ + MASS * COM**2 + 0.5
@@ -108,6 +113,7 @@ def test_armature_changes_reflected_mass_by_hand(write_urdf):
     assert m.summary()["armature"] == [0.5]
 
 
+@pytest.mark.req("SSM-REQ-023")
 def test_payload_changes_reflected_mass_by_hand(write_urdf):
     payload = Payload(frame="tip", mass=1.5, com=(0.1, 0.0, 0.0))
     m = pendulum(write_urdf, payload=payload, armature=[0.2])
@@ -116,6 +122,7 @@ def test_payload_changes_reflected_mass_by_hand(write_urdf):
     assert any("point mass" in a for a in m.assumptions)
 
 
+@pytest.mark.req("SSM-REQ-023")
 def test_payload_com_off_axis_by_hand(write_urdf):
     """A payload along the hinge axis adds nothing; sideways it adds m (x^2 + y^2)."""
     on_axis = pendulum(write_urdf, payload={"frame": "base", "mass": 3.0, "com": [0, 0, 0.2]})

@@ -24,6 +24,7 @@ def test_rigid_segment_across_a_joint_whose_axis_passes_through_frame_b(panda_ur
     assert np.linalg.norm(st.r_b[0] - st.r_a[0]) == pytest.approx(0.316, abs=1e-12)
 
 
+@pytest.mark.req("SSM-REQ-015")
 def test_segment_across_a_moving_joint_is_rejected_naming_it(panda_urdf):
     """panda_link4's origin is offset 0.0825 m from joint 3's axis: it moves in panda_link2."""
     segs = [["panda_link2", "panda_link3"], ["panda_link2", "panda_link4"]]
@@ -80,6 +81,7 @@ def test_tool_frame_bounds_the_derived_chain(panda_urdf):
     assert err.value.where == "robot.tool_frame"
 
 
+@pytest.mark.req("SSM-REQ-015")
 def test_derived_ur5_segments():
     m = RobotModel.from_builtin("ur5")
     assert m.segments[0] == ("shoulder_link", "upper_arm_link")

@@ -27,6 +27,7 @@ COMBOS = [  # scenario, policy, robot, cloud rate [Hz], seed, duration [s]
 ]
 
 
+@pytest.mark.req("SSM-REQ-107")
 @pytest.mark.parametrize("scenario,policy,robot,rate,seed,duration", COMBOS)
 def test_no_fault_log_is_compliant(sim_dir, scenario, policy, robot, rate, seed, duration):
     out = sim_dir / f"ok_{scenario}_{policy}_{robot}_{rate}_{seed}.mcap"

@@ -56,6 +56,7 @@ def test_compare_cli(runs, tmp_path):
     assert "Mixed > SSM" in res.output and (tmp_path / "c.json").exists()
 
 
+@pytest.mark.req("SSM-REQ-013")
 def test_tool_metric_filter():
     pos, jac = np.zeros(3), np.eye(3)
     pts = np.array([[0.2, 0.0, 0.0], [1.0, 1.0, 1.0]])

@@ -43,6 +43,7 @@ def test_sample_log_verdict_matches_readme(name):
     assert _verify(SAMPLE_DIR / name) == expected
 
 
+@pytest.mark.req("SSM-REQ-107")
 @pytest.mark.parametrize("fault", [None, "late", "drop", "ignore-region", "sign"])
 def test_each_fault_is_caught_by_verify(sim_dir, fault):
     """The same 8 s mixed handover: compliant without a fault, exit 1 with each fault."""

@@ -1,0 +1,146 @@
+"""`ssmcheck qualify`: the document against its schema, the report, and runs that must not pass."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jsonschema
+import pytest
+from click.testing import CliRunner
+
+from ssmcheck.cli import main
+from ssmcheck.qualify import cases_exact
+from ssmcheck.qualify.kit import all_cases, coverage_problems, run_qualification
+from ssmcheck.qualify.requirements import load_requirements
+from ssmcheck.qualify.suite import Case
+
+ROOT = Path(__file__).resolve().parents[2]
+SCHEMA = json.loads((ROOT / "schemas" / "qualification.schema.json").read_text())
+QUICK = ("one_joint_compliant", "truncated_log", "limits_by_hand")
+
+
+def validate(doc: dict) -> None:
+    jsonschema.Draft202012Validator(SCHEMA).validate(doc)
+
+
+def test_schema_is_valid_and_the_package_copy_matches_the_repository():
+    jsonschema.Draft202012Validator.check_schema(SCHEMA)
+    package = ROOT / "ssmcheck" / "qualify" / "qualification.schema.json"
+    assert json.loads(package.read_text()) == SCHEMA
+
+
+@pytest.mark.req("SSM-REQ-150", "SSM-REQ-151")
+def test_quick_subset_through_the_cli(tmp_path):
+    args = ["qualify", "-o", str(tmp_path / "q")]
+    for name in QUICK:
+        args += ["--case", name]
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 0, res.output
+    doc = json.loads((tmp_path / "q" / "qualification.json").read_text())
+    validate(doc)
+    assert doc["exit_status"] == 0 and doc["complete"] is False
+    assert [c["name"] for c in doc["cases"]] == list(QUICK)
+    reqs = load_requirements()
+    assert [e["id"] for e in doc["requirements"]] == [r.id for r in reqs.requirements]
+    results = {e["id"]: e["result"] for e in doc["requirements"]}
+    shown = {r for c in all_cases() if c.name in QUICK for r in c.requirements}
+    for r in reqs.requirements:
+        if not r.applicable:
+            assert results[r.id] == "not applicable in this version"
+        elif r.id in shown:
+            assert results[r.id] == "passed", r.id
+    assert results["SSM-REQ-016"] == "not applicable in this version"  # iso15066-ssm: planned
+    assert "not run" in results.values()
+    env = doc["environment"]
+    assert set(env["dependencies"]) >= {"numpy", "pin", "mcap", "numba"}
+    html = (tmp_path / "q" / "index.html").read_text()
+    assert env["tool"]["sha256"] in html and "not applicable in this version" in html
+    assert "PASSED (partial run)" in html and "<script" not in html.lower()
+
+
+def _broken() -> Case:
+    """The compliant one-joint case, told to expect a violation: its check must fail."""
+    case = cases_exact.OneJoint(omega=2.9)
+    return Case(
+        "broken",
+        ("SSM-REQ-121",),
+        "expects exit 1 from a compliant log",
+        lambda ctx: cases_exact.check_one_joint(ctx, case, 1),
+    )
+
+
+def _crashing() -> Case:
+    def check(ctx):
+        raise RuntimeError("boom")
+
+    return Case("crashing", ("SSM-REQ-120",), "raises", check)
+
+
+@pytest.mark.req("SSM-REQ-150")
+def test_a_broken_or_crashing_case_makes_the_run_fail(tmp_path, runner):
+    good = next(c for c in all_cases() if c.name == "one_joint_compliant")
+    qual = run_qualification(
+        tmp_path,
+        runner,
+        cases=[good, _broken(), _crashing()],
+        selected={"one_joint_compliant", "broken", "crashing"},
+    )
+    doc = qual.document
+    validate(doc)
+    assert qual.exit_status == 1
+    entries = {e["id"]: e for e in doc["requirements"]}
+    assert entries["SSM-REQ-121"]["result"] == "failed"
+    assert any("exit status 0, expected 1" in f for f in entries["SSM-REQ-121"]["failures"])
+    assert entries["SSM-REQ-120"]["result"] == "failed"  # also shown by the good case: one failure fails it
+    assert any("boom" in f for f in entries["SSM-REQ-120"]["failures"])
+    assert entries["SSM-REQ-001"]["result"] == "passed"
+
+
+@pytest.mark.req("SSM-REQ-152")
+def test_a_requirement_without_a_case_is_not_validated_and_fails_a_complete_run(tmp_path, runner):
+    only = [c for c in all_cases() if c.name == "limits_by_hand"]
+    qual = run_qualification(tmp_path, runner, cases=only)
+    entries = {e["id"]: e for e in qual.document["requirements"]}
+    assert entries["SSM-REQ-106"]["result"] == "passed"
+    assert entries["SSM-REQ-001"]["result"] == "not validated"
+    assert entries["SSM-REQ-152"]["result"] == "failed"
+    assert qual.exit_status == 1
+
+
+@pytest.mark.req("SSM-REQ-152")
+def test_the_shipped_cases_cover_every_implemented_requirement():
+    assert coverage_problems(load_requirements(), all_cases()) == []
+    names = [c.name for c in all_cases()]
+    assert len(names) == len(set(names))
+    bad = [Case("x", ("SSM-REQ-999", "SSM-REQ-016"), "", lambda ctx: [])]
+    problems = coverage_problems(load_requirements(), bad)
+    assert any("unknown requirement SSM-REQ-999" in p for p in problems)
+    assert any("SSM-REQ-016, which is planned" in p for p in problems)
+    assert any("SSM-REQ-001 is implemented but no validation case" in p for p in problems)
+
+
+def test_usage_errors(tmp_path):
+    res = CliRunner().invoke(main, ["qualify", "-o", str(tmp_path), "--case", "no_such_case"])
+    assert res.exit_code == 2 and "no_such_case" in res.stderr
+    listing = CliRunner().invoke(main, ["qualify", "-o", str(tmp_path), "--list"])
+    assert listing.exit_code == 0 and "one_joint_compliant: SSM-REQ-001" in listing.stdout
+
+
+@pytest.mark.slow
+@pytest.mark.req("SSM-REQ-150", "SSM-REQ-151", "SSM-REQ-152")
+def test_full_qualification_passes_within_5_minutes(tmp_path):
+    import time
+
+    start = time.perf_counter()
+    res = CliRunner().invoke(main, ["qualify", "-o", str(tmp_path / "q")])
+    elapsed = time.perf_counter() - start
+    doc = json.loads((tmp_path / "q" / "qualification.json").read_text())
+    validate(doc)
+    failed = [
+        (e["id"], e["failures"])
+        for e in doc["requirements"]
+        if e["result"] not in ("passed", "not applicable in this version")
+    ]
+    assert res.exit_code == 0 and doc["exit_status"] == 0 and doc["complete"], failed
+    assert elapsed < 300
