@@ -9,10 +9,8 @@ import math
 import re
 from importlib import resources
 
-import numpy as np
-
 from . import damage
-from .cases_inputs import base_plan, write_cell
+from .cases_inputs import base_plan, violating_plan, write_cell
 from .robots import region_constant
 from .rosgen import write_log
 from .suite import Case, CaseContext, expect_exit, expect_one_error_line, subprocess_runner
@@ -23,9 +21,7 @@ def check_several_logs(ctx: CaseContext) -> list[str]:
     cell = write_cell(ctx)
     ok = write_log(ctx.path("ok.mcap"), base_plan())
     stale = write_log(ctx.path("stale.mcap"), base_plan(skip_state=lambda t: 0.43 < t < 0.57))
-    fast = write_log(
-        ctx.path("fast.mcap"), base_plan(q=lambda t: np.array([-1.0 + 4 * t]), qd=lambda t: np.array([4.0]))
-    )
+    fast = write_log(ctx.path("fast.mcap"), violating_plan())
     run = ctx.verify([ok, stale, fast], cell)
     fails = expect_exit(run, 1)
     got = [r["exit_status"] for r in run.verdict["recordings"]] if run.verdict else []
@@ -104,7 +100,7 @@ def check_report(ctx: CaseContext) -> list[str]:
     """--report: one inert, self-contained index.html that escapes the log's name."""
     log = write_log(
         ctx.path(f"{HOSTILE}.mcap"),
-        base_plan(q=lambda t: np.array([-1.0 + 4 * t]), qd=lambda t: np.array([4.0])),
+        violating_plan(),
     )
     run = ctx.verify([log], write_cell(ctx), "--report", str(ctx.path("report")))
     fails = expect_exit(run, 1)

@@ -33,6 +33,21 @@ def human_point(t: float) -> np.ndarray:
     return np.array([0.5 * math.cos(a) - H * math.sin(a), 0.5 * math.sin(a) + H * math.cos(a), 0.0])
 
 
+def violating_plan(duration: float = 1.0) -> LogPlan:
+    """1.5 rad/s from -2.2 rad, a point 2 cm ahead of the tip (closer than d_min): pure PFL binds,
+    utilisation = omega sqrt(m L^2)/(C L) = 1.22 by hand; joint within its limits for 3 s."""
+
+    def q(t: float) -> np.ndarray:
+        return np.array([-2.2 + 1.5 * t])
+
+    def cloud(t: float) -> tuple[np.ndarray, np.ndarray]:
+        a = q(t)[0]
+        tip = 0.5 * np.array([math.cos(a), math.sin(a), 0.0])
+        return (tip + 0.02 * np.array([-math.sin(a), math.cos(a), 0.0]))[None, :], np.array([3])
+
+    return base_plan(q=q, qd=lambda t: np.array([1.5]), cloud=cloud, duration=duration)
+
+
 def base_plan(**changes: object) -> LogPlan:
     """1 s, 50 Hz states and commands, 10 Hz clouds of one upper_arm point; `changes` replace fields."""
     plan = LogPlan(
@@ -267,6 +282,16 @@ READERS = [
         "d_min = -0.01 (must be >= 0)",
         lambda ctx: ([write_log(ctx.path("run.mcap"), base_plan())], write_cell(ctx, d_min="d_min = -0.01")),
         ["cell.toml", "d_min"],
+    ),
+    error_case(
+        "misspelt_key",
+        ("SSM-REQ-024",),
+        "stoping_time (misspelt) in [safety]: rejected, not ignored",
+        lambda ctx: (
+            [write_log(ctx.path("run.mcap"), base_plan())],
+            write_cell(ctx, extra_safety="stoping_time = 9.0"),
+        ),
+        ["cell.toml", "stoping_time", "unknown key"],
     ),
     error_case(
         "segment_not_rigid",

@@ -6,7 +6,6 @@ cases_exact), utilisation = L omega / (h/T_s + C L/sqrt(m L^2)) at every cloud c
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import shutil
 from pathlib import Path
@@ -14,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import damage
-from .cases_inputs import OMEGA, H, base_plan, human_point, write_cell
+from .cases_inputs import OMEGA, H, base_plan, human_point, violating_plan, write_cell
 from .robots import region_constant
 from .rosgen import LogPlan, stamp_ns, write_log
 from .suite import Case, CaseContext, Verified, close, expect_exit, expect_one_error_line
@@ -84,12 +83,9 @@ def check_nan_points(ctx: CaseContext) -> list[str]:
     plan = base_plan(cloud=lambda t: (np.vstack([human_point(t)[None, :], nan]), np.array([3, 3, 3])))
     run = ctx.verify([write_log(ctx.path("run.mcap"), plan)], write_cell(ctx))
     fails = check_hand_numbers(run, plan)
-    return (
-        fails
-        + [
-            f"n_dropped {r['n_dropped']} at {r['t']} s, expected 2" for r in run.rows if r["n_dropped"] != "2"
-        ][:3]
-    )
+    stamps = {str(stamp_ns(t)) for t in plan.cloud_times()}
+    wrong = [r for r in run.rows if r["stamp_ns"] in stamps and r["n_dropped"] != "2"]
+    return fails + [f"n_dropped {r['n_dropped']} at {r['t']} s, expected 2" for r in wrong[:3]]
 
 
 def check_empty_cloud(ctx: CaseContext) -> list[str]:
@@ -164,9 +160,7 @@ def _damaged(ctx: CaseContext, plan: LogPlan, edit: str) -> tuple[Path, Path]:
 
 
 def check_damage(ctx: CaseContext, edit: str, fragment: str, violating: bool = False) -> list[str]:
-    plan = base_plan(duration=3.0, **({"qd": lambda t: np.array([3 * OMEGA])} if violating else {}))
-    if violating:
-        plan = dataclasses.replace(plan, q=lambda t: np.array([-1.0 + 3 * OMEGA * t]))
+    plan = violating_plan(3.0) if violating else base_plan(duration=3.0)
     log, _ = _damaged(ctx, plan, edit)
     run = ctx.verify([log], write_cell(ctx))
     fails = expect_one_error_line(run.outcome, ["run.mcap", fragment])

@@ -72,7 +72,7 @@ def test_manifest_lists_every_case(corpus):
     assert sum(n.startswith("trunc_") for n in corpus) == 20
 
 
-@pytest.mark.req("SSM-REQ-012", "SSM-REQ-031", "SSM-REQ-052", "SSM-REQ-122", "SSM-REQ-123")
+@pytest.mark.req("SSM-REQ-012", "SSM-REQ-024", "SSM-REQ-031", "SSM-REQ-052", "SSM-REQ-122", "SSM-REQ-123")
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_case(corpus, name, tmp_path):
     expect, inputs = CASES[name], corpus[name]
