@@ -15,6 +15,7 @@ import pytest
 
 from ssmcheck.qualify.requirements import (
     RequirementSet,
+    cases_by_requirement,
     load_requirements,
     parse_requirements,
     render_markdown,
@@ -168,7 +169,7 @@ def test_requirement_file_errors(edit, message):
 
 def test_requirements_md_is_generated_from_the_toml():
     committed = (ROOT / "docs" / "requirements.md").read_text(encoding="utf-8")
-    assert committed == render_markdown(load_requirements()), (
+    assert committed == render_markdown(load_requirements(), cases_by_requirement()), (
         "docs/requirements.md is stale: python -m ssmcheck.qualify.requirements > docs/requirements.md"
     )
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,6 +21,17 @@ def in_process_runner(args: Sequence[str]) -> Outcome:
 
     result = CliRunner().invoke(main, list(args))
     return Outcome(int(result.exit_code), result.stdout, result.stderr)
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """A temporary file in the same folder, then renamed: never a half-written report."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise UsageError(f"cannot write: {exc.strerror or exc}", file=str(path)) from exc
 
 
 @main.command("qualify")
@@ -82,7 +94,10 @@ def qualify(out_dir: Path, cases: tuple[str, ...], processes: bool, list_only: b
         raise UsageError(f"unknown case(s) {', '.join(unknown)} (see --list)", where="--case")
     if out_dir.exists() and not out_dir.is_dir():
         raise UsageError("exists and is not a directory", file=str(out_dir))
-    out_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot create the directory: {exc.strerror or exc}", file=str(out_dir)) from exc
     total = len(cases) if cases else len(known)
     # the bar goes to the real stderr: the in-process runner captures sys.stdout/err per command
     console = Console(file=sys.__stderr__, force_terminal=None)

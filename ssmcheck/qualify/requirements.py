@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 import tomllib
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 
@@ -72,8 +73,9 @@ def load_requirements() -> RequirementSet:
     return parse_requirements(text)
 
 
-def render_markdown(reqs: RequirementSet) -> str:
-    """docs/requirements.md: one table per group, every requirement with its source and status."""
+def render_markdown(reqs: RequirementSet, cases: Mapping[str, Sequence[str]]) -> str:
+    """docs/requirements.md: one table per group, every requirement with its source, status and
+    the validation cases (`cases`: requirement id -> case names) that `ssmcheck qualify` runs."""
     n_impl = sum(r.applicable for r in reqs.requirements)
     lines = [
         "# Requirements",
@@ -93,14 +95,26 @@ def render_markdown(reqs: RequirementSet) -> str:
         f"{len(reqs.requirements) - n_impl} planned.",
     ]
     for group in reqs.groups:
-        lines += ["", f"## {group[0].upper()}{group[1:]}", "", "| id | requirement | source | status |"]
-        lines.append("|---|---|---|---|")
+        lines += ["", f"## {group[0].upper()}{group[1:]}", ""]
+        lines += ["| id | requirement | source | status | validation cases |", "|---|---|---|---|---|"]
         for r in reqs.requirements:
             if r.group == group:
                 text = r.text.replace("|", "\\|")
-                lines.append(f"| {r.id} | {text} | {r.source} | {r.status} |")
+                shown = ", ".join(f"`{c}`" for c in cases.get(r.id, ())) or "—"
+                lines.append(f"| {r.id} | {text} | {r.source} | {r.status} | {shown} |")
     return "\n".join(lines) + "\n"
 
 
+def cases_by_requirement() -> dict[str, list[str]]:
+    """Requirement id -> the names of the shipped validation cases (and self-checks) showing it."""
+    from .kit import SELF_CHECKS, all_cases
+
+    out: dict[str, list[str]] = {rid: ["self-check"] for rid in SELF_CHECKS}
+    for case in all_cases():
+        for rid in case.requirements:
+            out.setdefault(rid, []).append(case.name)
+    return out
+
+
 if __name__ == "__main__":
-    print(render_markdown(load_requirements()), end="")
+    print(render_markdown(load_requirements(), cases_by_requirement()), end="")
