@@ -13,8 +13,11 @@ Clouds come with every state (50 Hz), so every cycle sits at a known configurati
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -63,8 +66,33 @@ class OneJoint:
         return max(combined, L1 * self.omega / self.pfl_allowed()) if self.h < D_MIN else combined
 
 
-def write_one_joint(ctx: CaseContext, case: OneJoint) -> tuple:
-    """URDF, log and cell of a one-joint case; returns (log, config, cloud stamps [ns])."""
+class CaseFiles(NamedTuple):
+    """A written case: the log, the cell configuration and the cloud stamps [ns] (as in the CSV)."""
+
+    log: Path
+    config: Path
+    cloud_stamps: set[str]
+
+
+def _cell_text(case: OneJoint, arm: PlanarArm) -> str:
+    robot_extra = f"armature = [{case.armature!r}]\n" if case.armature else ""
+    extra = case.extra
+    if case.payload:
+        extra += f'\n[robot.payload]\nframe = "tip"\nmass = {case.payload!r}\ncom = [0.0, 0.0, 0.0]\n'
+    text = cell_toml(
+        urdf="arm.urdf",
+        segments=arm.segments,
+        labels={3: case.label},
+        stopping_time=T_S,
+        contact=case.contact,
+        extra=extra,
+    )
+    return text.replace('tool_frame = "tip"\n', 'tool_frame = "tip"\n' + robot_extra)
+
+
+def write_one_joint(ctx: CaseContext, case: OneJoint) -> CaseFiles:
+    """URDF, log and cell of a one-joint case. The human point is h ahead of the tip where the
+    tip is at the cloud's own stamp (with cloud_offset, between two joint states)."""
     arm = PlanarArm((L1,), (M1,))
     ctx.write("arm.urdf", arm.urdf())
 
@@ -80,54 +108,27 @@ def write_one_joint(ctx: CaseContext, case: OneJoint) -> tuple:
         joints=["j1"],
         q=q,
         qd=lambda t: np.array([case.omega]),
-        cloud=lambda t: cloud(t - case.cloud_offset if case.cloud_offset else t),
+        cloud=cloud,
         duration=case.duration,
         state_rate=RATE,
         cloud_rate=RATE,
     )
-    if case.cloud_offset:  # clouds between states: the robot is where it was at the cloud's stamp
-        plan = LogPlan(
-            joints=["j1"],
-            q=q,
-            qd=plan.qd,
-            cloud=cloud,
-            duration=case.duration,
-            state_rate=RATE,
-            cloud_rate=RATE,
-            skip_cloud=lambda t: True,
-            extra_clouds=[
-                (t + case.cloud_offset, *cloud(t + case.cloud_offset)) for t in plan.state_times()[:-1]
-            ],
+    times = plan.cloud_times()
+    if case.cloud_offset:
+        times = [t + case.cloud_offset for t in plan.state_times()[:-1]]
+        plan = dataclasses.replace(
+            plan, skip_cloud=lambda t: True, extra_clouds=[(t, *cloud(t)) for t in times]
         )
     log = write_log(ctx.path("run.mcap"), plan)
-    robot_extra = ""
-    if case.armature:
-        robot_extra += f"armature = [{case.armature!r}]\n"
-    extra = case.extra
-    if case.payload:
-        extra += f'\n[robot.payload]\nframe = "tip"\nmass = {case.payload!r}\ncom = [0.0, 0.0, 0.0]\n'
-    text = cell_toml(
-        urdf="arm.urdf",
-        segments=arm.segments,
-        labels={3: case.label},
-        stopping_time=T_S,
-        contact=case.contact,
-        extra=extra,
-    )
-    text = text.replace('tool_frame = "tip"\n', 'tool_frame = "tip"\n' + robot_extra)
-    config = ctx.write("cell.toml", text)
-    stamps = (
-        {str(stamp_ns(t)) for t, *_ in plan.extra_clouds}
-        if case.cloud_offset
-        else {str(stamp_ns(t)) for t in plan.cloud_times()}
-    )
-    return log, config, stamps
+    config = ctx.write("cell.toml", _cell_text(case, arm))
+    return CaseFiles(log, config, {str(stamp_ns(t)) for t in times})
 
 
 def check_one_joint(ctx: CaseContext, case: OneJoint, expected_exit: int) -> list[str]:
     """Every cloud cycle's numbers against the hand formulas; exit status."""
-    log, config, stamps = write_one_joint(ctx, case)
-    run = ctx.verify([log], config)
+    files = write_one_joint(ctx, case)
+    stamps = files.cloud_stamps
+    run = ctx.verify([files.log], files.config)
     fails = expect_exit(run, expected_exit)
     rows = [r for r in run.rows if r["stamp_ns"] in stamps]
     if len(rows) != len(stamps):
@@ -135,7 +136,7 @@ def check_one_joint(ctx: CaseContext, case: OneJoint, expected_exit: int) -> lis
     u = case.utilisation()
     pfl_ratio = L1 * case.omega / case.pfl_allowed()
     ssm_ratio = T_S * L1 * case.omega / case.h
-    for row in rows[:: max(1, len(rows) // 5)]:
+    for row in rows:
         at = f"cycle at {row['t']} s: "
         fails += close(at + "utilisation", float(row["utilisation"]), u)
         fails += close(at + "delta", float(row["delta"]), min(1.0, 1.0 / u))
@@ -161,8 +162,9 @@ def _one(name: str, reqs: tuple[str, ...], summary: str, case: OneJoint, code: i
 def check_one_joint_columns(ctx: CaseContext) -> list[str]:
     """Margin, r, utilisation_measured and the cycles table's columns, by hand (omega = 2.9)."""
     case = OneJoint(omega=2.9)
-    log, config, stamps = write_one_joint(ctx, case)
-    run = ctx.verify([log], config)
+    files = write_one_joint(ctx, case)
+    stamps = files.cloud_stamps
+    run = ctx.verify([files.log], files.config)
     fails = expect_exit(run, 0)
     wanted = (
         "log t stamp_ns status delta utilisation margin min_distance segment body_region delta_ssm "
@@ -180,12 +182,20 @@ def check_one_joint_columns(ctx: CaseContext) -> list[str]:
     return fails
 
 
+def _within_sampled(name: str, exact: float, sampled: float) -> list[str]:
+    """The tool's exact maximum must lie in [sampled, sampled (1 + 1e-5)]: the grid's maximum is
+    a lower bound, O(1/samples^2) below the true one; the tool rounds up by 4e-12 only."""
+    if sampled * (1 - 1e-12) <= exact <= sampled * (1 + 1e-5) + 1e-12:
+        return []
+    return [f"{name} = {exact!r}, outside [{sampled!r}, {sampled * (1 + 1e-5)!r}] (hand formulas on a grid)"]
+
+
 def check_two_joint(ctx: CaseContext) -> list[str]:
     """A planar 2R arm, two human points in two regions: utilisation against the sampled maximum
     of the hand formulas (the engine's exact maximum must lie in [sampled, sampled (1 + 1e-5)])."""
     arm = PlanarArm((0.4, 0.3), (3.0, 1.5))
     ctx.write("arm.urdf", arm.urdf())
-    q0, qd = np.array([0.3, 0.8]), np.array([0.9, -1.1])
+    q0, qd = np.array([0.3, 0.8]), np.array([2.7, -3.3])
     pts = [np.array([0.45, 0.55, 0.05]), np.array([0.1, 0.62, -0.1])]
     labels = np.array([3, 0])
     plan = LogPlan(
@@ -203,31 +213,25 @@ def check_two_joint(ctx: CaseContext) -> list[str]:
         cell_toml(urdf="arm.urdf", segments=arm.segments, labels={3: "upper_arm", 0: "skull_forehead"}),
     )
     run = ctx.verify([log], config)
-    fails = expect_exit(run, 1 if any(r["status"] == "violation" for r in run.rows) else 0)
     humans = [
         HumanPoint(p, *region_constant(r)) for p, r in zip(pts, ("upper_arm", "skull_forehead"), strict=True)
     ]
+    refs = {
+        t: sampled_utilisation(arm, q0 + qd * t, qd, humans, t_s=T_S, d_min=0.05) for t in plan.cloud_times()
+    }
+    violating = any(ref.combined > 1 + 1e-6 for ref in refs.values())
+    fails = expect_exit(run, 1 if violating else 0)
     by_stamp = {r["stamp_ns"]: r for r in run.rows}
-    for t in plan.cloud_times()[::4]:
+    for t, ref in refs.items():
         row = by_stamp.get(str(stamp_ns(t)))
         if row is None:
             fails.append(f"no cycle at t = {t}")
             continue
-        ref = sampled_utilisation(arm, q0 + qd * t, qd, humans, t_s=T_S, d_min=0.05)
-        for col, want in (("utilisation", ref.combined), ("delta_ssm", ref.ssm), ("delta_pfl", ref.pfl)):
-            got = (
-                float(row[col])
-                if col == "utilisation"
-                else 1.0 / float(row[col])
-                if float(row[col]) < 1
-                else None
-            )
-            if got is None:
-                if want > 1:
-                    fails.append(f"t={t}: {col} = 1 but the hand ratio is {want}")
-                continue
-            if not (want * (1 - 1e-12) <= got <= want * (1 + 1e-5) + 1e-12):
-                fails.append(f"t={t}: {col} ratio {got!r} outside [{want!r}, {want * (1 + 1e-5)!r}]")
+        fails += _within_sampled(f"t={t}: utilisation", float(row["utilisation"]), ref.combined)
+        for col, ratio in (("delta_ssm", ref.ssm), ("delta_pfl", ref.pfl)):
+            delta = float(row[col])  # 1 where the ratio is <= 1, else 1/ratio rounded down
+            if delta < 1 or ratio > 1:
+                fails += _within_sampled(f"t={t}: 1/{col}", 1.0 / delta, ratio)
         fails += close(f"t={t}: min_distance", float(row["min_distance"]), ref.distance, rel=1e-6)
     return fails
 

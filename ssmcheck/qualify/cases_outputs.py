@@ -15,7 +15,7 @@ import numpy as np
 from . import damage
 from .cases_inputs import OMEGA, H, base_plan, human_point, violating_plan, write_cell
 from .robots import region_constant
-from .rosgen import LogPlan, stamp_ns, write_log
+from .rosgen import LogPlan, StaticTransform, stamp_ns, write_log
 from .suite import Case, CaseContext, Verified, close, expect_exit, expect_one_error_line
 
 T_S = 0.25
@@ -51,7 +51,7 @@ def _camera_plan(tf: bool) -> LogPlan:
     return base_plan(
         frame="camera",
         cloud=lambda t: (in_camera(human_point(t))[None, :], np.array([3])),
-        static_tf=("base", "camera", CAMERA_AT, ROT_Z90) if tf else None,
+        static_tf=StaticTransform("base", "camera", CAMERA_AT, ROT_Z90) if tf else None,
     )
 
 

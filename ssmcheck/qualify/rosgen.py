@@ -61,6 +61,15 @@ Trajectory = Callable[[float], np.ndarray]
 CloudAt = Callable[[float], tuple[np.ndarray, np.ndarray]]
 
 
+class StaticTransform(NamedTuple):
+    """A /tf_static entry: the pose of `child` in `parent` (translation [m], quaternion xyzw)."""
+
+    parent: str
+    child: str
+    translation: tuple[float, float, float]
+    rotation_xyzw: tuple[float, float, float, float]
+
+
 @dataclass(frozen=True)
 class LogPlan:
     """What one generated log holds; rates in Hz, times in s since T0."""
@@ -84,7 +93,7 @@ class LogPlan:
     extra_clouds: Sequence[tuple[float, np.ndarray, np.ndarray]] = ()
     #: register the cloud topic even when no cloud is written (a recording without any cycle)
     cloud_channel: bool = False
-    static_tf: tuple[str, str, tuple[float, float, float], tuple[float, float, float, float]] | None = None
+    static_tf: StaticTransform | None = None
 
     def state_times(self) -> list[float]:
         n = round(self.duration * self.state_rate)
@@ -160,14 +169,13 @@ class _Event(NamedTuple):
     msg: dict
 
 
-def _tf_event(tf: Any, static_tf: tuple) -> _Event:
-    parent, child, xyz, quat = static_tf
+def _tf_event(tf: Any, static_tf: StaticTransform) -> _Event:
     transform = {
-        "header": {"stamp": _stamp(T0), "frame_id": parent},
-        "child_frame_id": child,
+        "header": {"stamp": _stamp(T0), "frame_id": static_tf.parent},
+        "child_frame_id": static_tf.child,
         "transform": {
-            "translation": dict(zip("xyz", xyz, strict=True)),
-            "rotation": dict(zip("xyzw", quat, strict=True)),
+            "translation": dict(zip("xyz", static_tf.translation, strict=True)),
+            "rotation": dict(zip("xyzw", static_tf.rotation_xyzw, strict=True)),
         },
     }
     return _Event(T0, 0, "/tf_static", tf, {"transforms": [transform]})

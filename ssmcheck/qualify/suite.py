@@ -13,6 +13,7 @@ import json
 import shutil
 import subprocess
 import sys
+import time
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -109,8 +110,6 @@ class CaseResult:
 
 def run_case(case: Case, root: Path, runner: Runner) -> CaseResult:
     """Run one case in root/<name> (created empty); any exception is a failure."""
-    import time
-
     workdir = root / case.name
     shutil.rmtree(workdir, ignore_errors=True)
     workdir.mkdir(parents=True)

@@ -144,3 +144,21 @@ def test_full_qualification_passes_within_5_minutes(tmp_path):
     ]
     assert res.exit_code == 0 and doc["exit_status"] == 0 and doc["complete"], failed
     assert elapsed < 300
+
+
+def test_processes_runs_each_command_in_a_real_process(tmp_path):
+    res = CliRunner().invoke(
+        main, ["qualify", "-o", str(tmp_path / "q"), "--processes", "--case", "limits_by_hand"]
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads((tmp_path / "q" / "qualification.json").read_text())
+    assert doc["cases"][0]["result"] == "passed"
+    assert doc["cases"][0]["seconds"] > 0.2  # an interpreter start, not an in-process call
+
+
+def test_output_directory_that_is_a_file_is_a_usage_error(tmp_path):
+    target = tmp_path / "file"
+    target.write_text("x")
+    res = CliRunner().invoke(main, ["qualify", "-o", str(target), "--case", "limits_by_hand"])
+    assert res.exit_code == 2 and "is a file" in res.stderr
+    assert target.read_text() == "x"
