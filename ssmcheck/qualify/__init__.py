@@ -4,6 +4,7 @@ Owns requirements.toml (every promise SSM-REQ-NNN, the source of docs/requiremen
 validation cases (closed-form robots, hand-computed bounds, generated damaged and hostile logs;
 ground truth independent of the engine), and `ssmcheck qualify`'s document (qualification.json,
 index.html). It exercises the tool only through its command line (a `Runner` given by the CLI
-or a real process), so it imports nothing of ssmcheck but `ssmcheck.__version__`; numpy, mcap
-and mcap-ros2-support write the inputs. Nothing in ssmcheck imports this package but cli/qualify.
+or a real process): of ssmcheck it imports only the package root (version, location) and reads
+the verdict schema shipped in ssmcheck.report as data; numpy, mcap and mcap-ros2-support write
+the inputs, jsonschema checks the documents. Nothing in ssmcheck imports this package but cli/qualify.
 """
