@@ -85,9 +85,18 @@ def _register() -> None:
     """Import the command modules; each adds its command to `main`."""
     import importlib
 
-    for name in ("limits", "verify", "inspect_cmd", "view", "simulate_cmd", "compare", "rules"):
+    for name in (
+        "limits",
+        "verify",
+        "inspect_cmd",
+        "view",
+        "simulate_cmd",
+        "compare",
+        "rules",
+        "fleet",
+        "qualify",
+    ):
         importlib.import_module(f"{__name__}.{name}")
-    importlib.import_module(f"{__name__}.fleet")  # ssmcheck fleet (lane FLEET)
 
 
 _register()

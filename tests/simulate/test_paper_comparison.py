@@ -66,6 +66,7 @@ def _r(pos, jac, qd, pts):
     return row["r"], row["tool_speed"], row["tool_distance"]
 
 
+@pytest.mark.req("SSM-REQ-013")
 def test_tool_metric_filter():
     pos, jac = np.zeros(3), np.eye(3)
     pts = np.array([[0.2, 0.0, 0.0], [1.0, 1.0, 1.0]])
