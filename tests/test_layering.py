@@ -26,7 +26,13 @@ ALLOWED: dict[str, tuple[str, ...]] = {
     "ssmcheck.robot": (*BASE, "ssmcheck.config", "ssmcheck.criterion"),
     "ssmcheck.logs": (*BASE, "ssmcheck.config"),
     "ssmcheck.audit": (*BASE, "ssmcheck.config", "ssmcheck.criterion", "ssmcheck.logs", "ssmcheck.robot"),
-    "ssmcheck.report": (*BASE, "ssmcheck.config", "ssmcheck.criterion", "ssmcheck.audit.result"),
+    "ssmcheck.report": (
+        *BASE,
+        "ssmcheck.config",
+        "ssmcheck.criterion",
+        "ssmcheck.audit.result",
+        "ssmcheck.logs.types",
+    ),
     "ssmcheck.rerun_rec": (
         *BASE,
         "ssmcheck.config",
@@ -35,6 +41,17 @@ ALLOWED: dict[str, tuple[str, ...]] = {
         "ssmcheck.logs.types",
     ),
     "ssmcheck.simulate": (*BASE, "ssmcheck.config", "ssmcheck.criterion", "ssmcheck.robot"),
+    # the fleet runs audits on a cluster and writes their verdicts and reports
+    "ssmcheck.fleet": (
+        *BASE,
+        "ssmcheck.config",
+        "ssmcheck.logs",
+        "ssmcheck.robot",
+        "ssmcheck.audit",
+        "ssmcheck.report",
+    ),
+    # the qualification kit drives the installed tool as a user would (python -m ssmcheck)
+    "ssmcheck.qualify": (),
     "ssmcheck.cli": ("ssmcheck",),  # the top: anything
     "ssmcheck.__main__": ("ssmcheck.cli",),
 }
@@ -44,10 +61,10 @@ CRITERION_EXTERNAL = {"numpy", "numba", "scipy"}
 #: Imports against the table that exist today, each with its reason; the test fails when one
 #: disappears, so that the exception is removed with it.
 KNOWN_EXCEPTIONS = {
-    # plot_curves (paper Fig. 1) still lives in criterion/limits.py; issue 12 moves it to report/
-    ("ssmcheck.criterion.limits", "matplotlib"),
-    # `inspect` builds the robot model to summarise segments and cycles (imported lazily)
-    ("ssmcheck.logs.inspect", "ssmcheck.robot"),
+    # `inspect --config` builds the robot model to check joint names and segments (lazily)
+    ("ssmcheck.logs.inspect_config", "ssmcheck.robot"),
+    # the frame resolver reads the URDF's fixed-frame poses from the robot description (lazily)
+    ("ssmcheck.logs.frames", "ssmcheck.robot"),
 }
 
 
@@ -102,7 +119,7 @@ def violation(imp: Import) -> str | None:
         if layer == "ssmcheck.criterion" and top not in CRITERION_EXTERNAL | set(sys.stdlib_module_names):
             return f"{imp.module} imports {top}: the criterion may import only numpy, numba, scipy"
         return None
-    if imp.target == "ssmcheck" or _within(imp.target, layer):
+    if imp.target in ("ssmcheck", "ssmcheck.__version__") or _within(imp.target, layer):
         return None  # the root (version) and the package itself
     if _within(imp.target, "ssmcheck.cli") and layer != "ssmcheck.__main__":
         return f"{imp.module} imports {imp.target}: nothing imports the CLI"
