@@ -12,9 +12,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..config import CellConfig
 from ..criterion import HumanPoints
@@ -136,7 +137,9 @@ class Timeline:
         held = self._held_humans
         if held is not None and held[0] is c.points:
             return held[1]
-        region = np.asarray(c.region, dtype=np.int16 if len(self.region_names) < 32000 else np.intp)
+        region: NDArray[np.integer[Any]] = np.asarray(
+            c.region, dtype=np.int16 if len(self.region_names) < 32000 else np.intp
+        )
         humans = HumanPoints(
             points=np.asarray(c.points, dtype=float), C=self.C[region], mh_inv=self.mh[region], region=region
         )

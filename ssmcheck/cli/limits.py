@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import click
 import numpy as np
@@ -185,7 +185,7 @@ def _rule_curve(
     body: BodyRegion,
     mass: float,
     stopping_time: float,
-    distances: list[float],
+    distances: Sequence[float] | np.ndarray,
     radius: float,
     cloud_age: float,
     contact: str,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -82,7 +83,7 @@ class HumanPoints:
     points: NDArray[np.float64]
     C: NDArray[np.float64]
     mh_inv: NDArray[np.float64]
-    region: NDArray[np.int64]
+    region: NDArray[np.integer[Any]]
 
     @property
     def n_points(self) -> int:

@@ -163,9 +163,9 @@ def window_task(job: Job, window: Any) -> api.WindowOutcome:
         cfg, model = _cell(job)
         return api.audit_window(str(job.entry.log), cfg, model, api.AuditOptions(), window)
     except SsmcheckError as exc:
-        return {"error": exc.one_line()}
+        return api.WindowOutcome(error=exc.one_line())
     except Exception as exc:  # noqa: BLE001 - the merge falls back to one pass, which reports it
-        return {"error": f"{exc.__class__.__name__}: {exc}"}
+        return api.WindowOutcome(error=f"{exc.__class__.__name__}: {exc}")
 
 
 def windows_task(plan: WindowPlan, *outs: api.WindowOutcome) -> Outcome:

@@ -177,7 +177,13 @@ class RerunSink:
         labels = self.segment_labels if len(self.segment_labels) == len(strips) else None
         self.rec.log(
             SEGMENTS,
-            rr.LineStrips3D(strips, colors=colors, radii=SEGMENT_RADIUS, labels=labels, show_labels=False),
+            rr.LineStrips3D(
+                strips,  # type: ignore[arg-type]  # (S, 2, 3) float array
+                colors=colors,
+                radii=SEGMENT_RADIUS,
+                labels=labels,
+                show_labels=False,
+            ),
         )
 
     @staticmethod
