@@ -27,6 +27,7 @@ from .cull import CULL_SLACK, _cull
 from .pairs import PairGeometry, _on_segment_limits
 from .pfl import maximize_pfl
 from .ratio import maximize_pairs
+from .rounding import SAFETY_ROUNDING, delta_from_utilisation, round_up
 from .terms import (
     RIGIDITY_TOLERANCE,
     NonRigidSegmentError,
@@ -35,24 +36,7 @@ from .terms import (
 )
 from .types import CycleEvaluation, HumanPoints, RobotState
 
-#: Relative round-up of every utilisation (so delta errs to the safe side).
-SAFETY_ROUNDING = 4e-12
-
-
-def delta_from_utilisation(u: float) -> float:
-    """delta = min(1, 1/u), computed from the rounded-up utilisation, never rounded up."""
-    if not u > 1.0:
-        return 1.0
-    if math.isinf(u):
-        return 0.0
-    return math.nextafter(1.0 / u, 0.0)
-
-
-def round_up(u: float) -> float:
-    """Utilisation rounded up by SAFETY_ROUNDING relative (0 and inf unchanged)."""
-    if u > 0 and math.isfinite(u):
-        return u * (1.0 + SAFETY_ROUNDING)
-    return u
+__all__ = ["SAFETY_ROUNDING", "delta_from_utilisation", "evaluate_paper", "round_up"]
 
 
 def evaluate_paper(

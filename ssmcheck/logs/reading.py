@@ -17,9 +17,9 @@ from .assembler import CycleAssembler, Sample
 from .decode import Decoders, StaticTransform
 from .frames import FrameTree, urdf_frames
 from .normalise import CloudProcessor, JointMapper
-from .plausibility import StateGate
 from .pointcloud import decode_cloud
 from .source import Damage, McapFile, RawMessage
+from .state_gate import StateGate
 from .storage import merged_messages
 from .types import Cycle, Interval
 from .windowing import WindowReport, time_before, window_messages

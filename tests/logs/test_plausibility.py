@@ -14,9 +14,9 @@ from ssmcheck.logs.plausibility import (
     JointLimits,
     MotionChecker,
     PositionVelocity,
-    StateGate,
     central_difference,
 )
+from ssmcheck.logs.state_gate import StateGate
 
 T0 = 1_700_000_000_000_000_000
 NAMES = ("j1", "j2")
