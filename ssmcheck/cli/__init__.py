@@ -11,9 +11,10 @@ May import: anything in ssmcheck (the top layer); nothing imports it (but ssmche
 from __future__ import annotations
 
 import functools
+import importlib
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, MutableMapping
 from typing import Any, TypeVar
 
 import click
@@ -68,7 +69,56 @@ def guarded(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+# command name -> the module that defines it. A command's module (and what it imports:
+# pandas, pinocchio, matplotlib, rerun ...) is imported only when that command runs or its
+# help is shown, so a short `verify` pays only for what verify needs.
+_COMMAND_MODULES = {
+    "limits": "limits",
+    "verify": "verify",
+    "report": "verify",
+    "inspect": "inspect_cmd",
+    "view": "view",
+    "simulate": "simulate_cmd",
+    "compare": "compare",
+    "rules": "rules",
+    "fleet": "fleet",
+    "qualify": "qualify",
+}
+
+
+class _LazyCommands(MutableMapping[str, click.Command]):
+    """The group's command table: every name is known at once, a command's module is
+    imported on first look-up of that name (click's Group only uses this mapping)."""
+
+    def __init__(self, modules: dict[str, str]) -> None:
+        self._modules = modules
+        self._loaded: dict[str, click.Command] = {}
+
+    def __getitem__(self, name: str) -> click.Command:
+        if name not in self._loaded and name in self._modules:
+            importlib.import_module(f"{__name__}.{self._modules[name]}")  # registers itself
+        return self._loaded[name]
+
+    def __setitem__(self, name: str, command: click.Command) -> None:
+        self._loaded[name] = command
+
+    def __delitem__(self, name: str) -> None:
+        del self._loaded[name]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._loaded or name in self._modules
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(sorted(set(self._loaded) | set(self._modules)))
+
+    def __len__(self) -> int:
+        return len(set(self._loaded) | set(self._modules))
+
+
+@click.group(
+    context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
+    commands=_LazyCommands(_COMMAND_MODULES),
+)
 @click.version_option(__version__, prog_name="ssmcheck")
 def main() -> None:
     """Audit collaborative-robot logs against the combined SSM+PFL criterion (ISO/TS 15066).
@@ -79,24 +129,3 @@ def main() -> None:
       ssmcheck inspect run.mcap --config cell.toml
       ssmcheck limits --region upper_arm --mass 14 --stopping-time 0.5 --plot fig1.png
     """
-
-
-def _register() -> None:
-    """Import the command modules; each adds its command to `main`."""
-    import importlib
-
-    for name in (
-        "limits",
-        "verify",
-        "inspect_cmd",
-        "view",
-        "simulate_cmd",
-        "compare",
-        "rules",
-        "fleet",
-        "qualify",
-    ):
-        importlib.import_module(f"{__name__}.{name}")
-
-
-_register()

@@ -7,7 +7,10 @@ exact quantities (tests/criterion/test_kernels.py checks them against each other
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
+from collections.abc import Iterator
 from types import ModuleType
 
 _CHOICES = ("auto", "numba", "numpy")
@@ -22,14 +25,31 @@ def _load_numba() -> ModuleType | None:
     global _numba_module, _numba_error
     if _numba_module is None and _numba_error is None:
         try:
-            from . import _kernel_numba
+            with _numba_without_scipy_linalg():
+                from . import _kernel_numba
 
-            _kernel_numba.warm_up()  # compiles or loads the cache; fails here, not mid-log
+                _kernel_numba.warm_up()  # compiles or loads the cache; fails here, not mid-log
         except Exception as exc:  # numba missing or unusable: the numpy path stays exact
             _numba_error = f"{type(exc).__name__}: {exc}"
         else:
             _numba_module = _kernel_numba
     return _numba_module
+
+
+@contextlib.contextmanager
+def _numba_without_scipy_linalg() -> Iterator[None]:
+    """numba imports scipy.linalg (about 0.3 s of a short run's start-up) only to learn whether
+    np.dot/np.linalg can compile; the kernels use neither, so while numba loads they are hidden.
+    Nothing changes when scipy.linalg is already imported; afterwards it imports normally."""
+    if "scipy.linalg" in sys.modules:
+        yield
+        return
+    sys.modules["scipy.linalg"] = None  # type: ignore[assignment]  # import -> ImportError
+    try:
+        yield
+    finally:
+        if sys.modules.get("scipy.linalg", 0) is None:
+            del sys.modules["scipy.linalg"]
 
 
 def set_kernel(name: str) -> None:
