@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import importlib
 import os
+import pkgutil
 import sys
 from collections.abc import Callable, Iterator, MutableMapping
 from typing import Any, TypeVar
@@ -87,16 +88,30 @@ _COMMAND_MODULES = {
 
 
 class _LazyCommands(MutableMapping[str, click.Command]):
-    """The group's command table: every name is known at once, a command's module is
-    imported on first look-up of that name (click's Group only uses this mapping)."""
+    """The group's command table: every name in `modules` is known at once, and its module is
+    imported on the first look-up of that name (click's Group only uses this mapping). A
+    command whose module is not in `modules` is still found: an unknown name, or listing the
+    commands, imports every module of this package first (each registers its commands)."""
 
     def __init__(self, modules: dict[str, str]) -> None:
         self._modules = modules
         self._loaded: dict[str, click.Command] = {}
+        self._all = False
 
-    def __getitem__(self, name: str) -> click.Command:
+    def _load(self, name: str) -> None:
         if name not in self._loaded and name in self._modules:
             importlib.import_module(f"{__name__}.{self._modules[name]}")  # registers itself
+        if name not in self._loaded:
+            self._load_all()
+
+    def _load_all(self) -> None:
+        if not self._all:
+            self._all = True
+            for info in pkgutil.iter_modules(__path__):
+                importlib.import_module(f"{__name__}.{info.name}")
+
+    def __getitem__(self, name: str) -> click.Command:
+        self._load(name)
         return self._loaded[name]
 
     def __setitem__(self, name: str, command: click.Command) -> None:
@@ -106,12 +121,16 @@ class _LazyCommands(MutableMapping[str, click.Command]):
         del self._loaded[name]
 
     def __contains__(self, name: object) -> bool:
+        if isinstance(name, str) and name not in self._modules:
+            self._load(name)
         return name in self._loaded or name in self._modules
 
     def __iter__(self) -> Iterator[str]:
+        self._load_all()
         return iter(sorted(set(self._loaded) | set(self._modules)))
 
     def __len__(self) -> int:
+        self._load_all()
         return len(set(self._loaded) | set(self._modules))
 
 
