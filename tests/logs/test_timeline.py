@@ -196,14 +196,15 @@ def write_split_states(
     pc = w.register_msgdef("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)
     events = []
 
-    def js_msg(ns, names, pos):
+    def js_msg(ns, names, pos, vel=0.0):
+        # the velocity is the positions' own rate (the trust gate checks them against each other)
         return {"header": {"stamp": stamp(ns), "frame_id": ""}, "name": names, "position": pos,
-                "velocity": [0.0] * len(pos), "effort": []}  # fmt: skip
+                "velocity": [vel] * len(pos), "effort": []}  # fmt: skip
 
     for k in range(101):
         ns = T0 + k * 10 * MS
         names = ARM + ([ARM[0]] if twice and k == 50 else [])
-        events.append((ns + MS, js, "/joint_states", js_msg(ns, names, [0.1 * (k / 100)] * len(names))))
+        events.append((ns + MS, js, "/joint_states", js_msg(ns, names, [0.1 * (k / 100)] * len(names), 0.1)))
         cmd = js_msg(ns, ARM + [FINGER], [])  # one controller commands every joint
         cmd["velocity"] = [0.0] * 8
         events.append((ns + MS, js, "/joint_command", cmd))
@@ -213,7 +214,7 @@ def write_split_states(
         if finger_stop is not None and t > finger_stop:
             break
         ns = T0 + int(round(t * 1e9)) + 3 * MS  # off the arm's grid
-        events.append((ns + MS, js, "/joint_states", js_msg(ns, [FINGER], [0.01 + 0.02 * t])))
+        events.append((ns + MS, js, "/joint_states", js_msg(ns, [FINGER], [0.01 + 0.02 * t], 0.02)))
     for k in range(11):
         ns = T0 + k * 100 * MS + 7 * MS
         xyz, label = human_points(k / 10)

@@ -109,7 +109,7 @@ def test_a_tf_static_that_changes_is_an_input_error_naming_both_poses(tmp_path):
 def test_a_tf_static_repeated_unchanged_is_fine(tmp_path):
     path = _tf_log(tmp_path, (1.2, -0.3, 1.5))
     rec = open_recording([path], cell(), PANDA, [False] * 7)
-    assert len(list(rec.cycles())) == 6
+    assert sum("cloud" in c.event for c in rec.cycles()) == 6  # every cloud checked, none refused
 
 
 @settings(max_examples=200, deadline=None)

@@ -67,7 +67,7 @@ def test_cloud_in_urdf_fixed_frame(tmp_path, urdf, frame):
     else:
         r, t = np.eye(3), np.array(LINK0_XYZ)
     for c in got:
-        secs = (c.stamp_ns - T0) / 1e9
+        secs = (c.cloud_stamp_ns - T0) / 1e9  # every cycle holds the cloud of its cloud_stamp_ns
         xyz, _ = human_points(round(secs * 10) / 10)
         assert np.allclose(c.points, xyz @ r.T + t, atol=1e-9)
 

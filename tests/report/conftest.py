@@ -205,6 +205,10 @@ def make_result(
     df.loc[unv, ["segment", "body_region"]] = ""
     # one cycle per cloud here (the timeline columns of CONTRACT §5: every cycle a cloud's own)
     df["event"], df["cloud_stamp_ns"], df["cloud_age"] = "cloud", df["stamp_ns"], 0.0
+    # the distance budget of lucci2020 at its defaults (CONTRACT §4): d_eff = d, no human motion
+    df["d_eff"], df["radius"], df["S_h"], df["S_r"] = df["binding_distance"], 0.0, 0.0, 0.0
+    df["S_s"] = df["approach_speed"] * 0.25
+    df["v_pfl"] = df["pfl_speed"]
     df = df[list(CYCLE_COLUMNS)]
     files = [FileInfo(tmp / f"{name}", 123456, hashlib.sha256(name.encode()).hexdigest())]
     info = RecordingInfo(

@@ -106,7 +106,10 @@ def test_cards_state_the_peak(report_dir):
         assert f"evidence/violation-{i:02d}.mcap" in html
     assert "J. Doe &lt;script&gt;" in html and "cell &amp; 4" in html and "RA-17" in html
     assert rec["coverage"]["audited_s"] > 0
-    assert "2024-05-31T16:08:38.213Z" in html  # the first violation's start in UTC
+    from ssmcheck.report.timefmt import utc
+
+    # the first violation's start in UTC (every control instant is a cycle: it may lie between clouds)
+    assert utc(rec["violations"][0]["start_ns"]) in html
 
 
 def test_card_numbers_agree_with_the_cycles_table(report_dir):
@@ -122,7 +125,7 @@ def test_card_numbers_agree_with_the_cycles_table(report_dir):
     html = (report_dir / "index.html").read_text(encoding="utf-8")
     assert f"{peak.approach_speed:.6g} m/s" in html and f"{peak.allowed_speed:.6g} m/s" in html
     width = cycle_width_ns(df)
-    assert width == 100_000_000  # 10 Hz clouds
+    assert width == 5_000_000  # every 200 Hz command / joint state is a cycle
 
 
 @pytest.mark.skipif(not HAS_CHROMIUM, reason="chromium is not installed (apt-get install chromium)")
@@ -293,7 +296,9 @@ def test_camera_dropout_is_not_verified_time(tmp_path):
     )
     assert res.exit_code == 3, res.output
     rec = _verdict(tmp_path / "v.json")["recordings"][0]
-    assert rec["counts"]["unverifiable"] == 0 and len(rec["unverifiable"]) == 1
+    # the commands and states in the gap are unverifiable cycles, counted in the gap's interval
+    assert rec["counts"]["unverifiable"] > 0 and len(rec["unverifiable"]) == 1
+    assert rec["unverifiable"][0]["n_cycles"] == rec["counts"]["unverifiable"]
     gap = rec["unverifiable"][0]
     cov = rec["coverage"]
     assert cov["unverifiable_s"] == pytest.approx((gap["end_ns"] - gap["start_ns"]) / 1e9, abs=1e-9)
