@@ -16,6 +16,8 @@ Consumes `ssmcheck.audit.result.RecordingResult`; never reads logs or builds mod
 - `cards`, `evidence`, `snapshot`: the evidence cards and their scene PNGs
 - `pdf.render_pdf(index_html, out_pdf, chromium=None)`: the PDF via headless Chromium
 - `timefmt`: UTC (ISO 8601) and duration formatting
+- `rule_terms`: the verdict's `rule` (from criterion.rules) and the budget terms at a binding pair
+- `budget_bar`: the worst cycle's distance budget as an inline stacked bar
 
 May import: ssmcheck.audit.result (the result types only), ssmcheck.criterion, ssmcheck.config,
 ssmcheck.logs.types, ssmcheck.errors, ssmcheck.status.

@@ -16,15 +16,18 @@ import numpy as np
 import pandas as pd
 
 from ..audit.result import PeakSnapshot, RecordingResult, ViolationInterval
+from ..criterion.rules import RuleParams
+from .rule_terms import peak_row, rule_params
 
 #: Budget terms at the binding pair: column, label, unit (shown when the column is present).
 BUDGET_TERMS = (
     ("binding_distance", "d (point to segment axis)", "m"),
     ("d_eff", "d_eff (distance after the budget)", "m"),
-    ("S_h", "S_h (human motion during T_s)", "m"),
-    ("S_r", "S_r (robot reaction)", "m"),
-    ("S_s", "S_s (robot stopping)", "m"),
+    ("S_h", "S_h = v_h (T_r + T_s) (human motion)", "m"),
+    ("S_r", "S_r = v_r T_r (robot reaction)", "m"),
+    ("S_s", "S_s = k v_r T_s (robot stopping)", "m"),
     ("radius", "link radius", "m"),
+    ("v_pfl", "v_pfl (PFL term of the allowed speed)", "m/s"),
     ("min_distance", "minimum distance of the cycle (any pair)", "m"),
     ("cloud_age", "age of the cloud at the cycle", "s"),
 )
@@ -57,25 +60,21 @@ def _value(row: pd.Series, col: str) -> float | None:
     return None if math.isnan(v) else v
 
 
-def _peak_row(rows: pd.DataFrame) -> pd.Series:
-    util = np.maximum(
-        rows["utilisation"].to_numpy(float),
-        np.nan_to_num(rows["utilisation_measured"].to_numpy(float), nan=-np.inf)
-        if "utilisation_measured" in rows
-        else -np.inf,
-    )
-    return rows.iloc[int(np.argmax(util))]
+def _speeds(peak: pd.Series, rule: RuleParams) -> dict[str, Any]:
+    """Approach vs allowed speed at the peak, split into the rule's SSM and PFL parts [m/s].
 
-
-def _speeds(peak: pd.Series, stopping_time: float) -> dict[str, Any]:
-    """Approach vs allowed speed at the peak, split into its SSM and PFL parts [m/s]."""
+    SSM part: d_eff / T_s (lucci2020) or max(d_eff, 0) / (T_r + k T_s) (iso rules), 0 when the
+    close-range check binds; the PFL part is v_pfl (0 under iso15066-ssm).
+    """
     allowed = _value(peak, "allowed_speed")
     d = _value(peak, "d_eff")
     d = _value(peak, "binding_distance") if d is None else d
     close = bool(peak.get("close_range")) if "close_range" in peak.index else False
+    if d is not None and rule.rule != "lucci2020":
+        d = max(d, 0.0)
+    ssm = 0.0 if close else (d / rule.ssm_time if d is not None else None)
     pfl = _value(peak, "v_pfl")
     pfl = _value(peak, "pfl_speed") if pfl is None else pfl
-    ssm = 0.0 if close else (d / stopping_time if d is not None else None)
     if pfl is None and allowed is not None and ssm is not None:
         pfl = allowed - ssm
     return {
@@ -112,11 +111,21 @@ def evidence_card(
     stamps = df["stamp_ns"].to_numpy(dtype=np.int64)
     rows = df[(stamps >= interval.start_ns) & (stamps <= interval.end_ns)]
     violating = rows[rows["status"] == "violation"]
-    peak = _peak_row(violating if len(violating) else rows)
+    peak = peak_row(violating if len(violating) else rows)
     terms = [
         {"key": col, "label": label, "value": _value(peak, col), "unit": unit}
         for col, label, unit in BUDGET_TERMS
         if col in peak.index and _value(peak, col) is not None
+    ]
+    rule = rule_params(result.config)
+    # the budget's constants of the configuration (CONTRACT §4), shown beside the pair's terms
+    terms += [
+        {"key": key, "label": label, "value": value, "unit": "m"}
+        for key, label, value in (
+            ("C_int", "C_int (intrusion distance)", rule.intrusion_distance),
+            ("Z_d", "Z_d (sensor uncertainty)", rule.sensor_uncertainty),
+            ("Z_r", "Z_r (robot uncertainty)", rule.robot_uncertainty),
+        )
     ]
     duration_ns = max(int(interval.end_ns - interval.start_ns), width_ns)
     return {
@@ -137,7 +146,7 @@ def evidence_card(
         "segments": sorted({str(s) for s in violating["segment"] if str(s)}),
         "regions": sorted({str(s) for s in violating["body_region"] if str(s)}),
         "terms": terms,
-        "speeds": _speeds(peak, result.config.safety.stopping_time),
+        "speeds": _speeds(peak, rule),
         "binding_velocity": str(peak.get("binding_velocity") or peak.get("checked_velocity") or ""),
         "human_point": _xyz(snap.point_xyz if snap else None),
         "link_point": _xyz(snap.link_xyz if snap else None),

@@ -23,9 +23,11 @@ import pandas as pd
 from ..audit.result import RecordingResult
 from ..errors import UsageError
 from . import plots, stats
+from .budget_bar import budget_bar
 from .coverage import coverage
 from .docctl import DocumentInfo, coverage_context, title_block
 from .evidence import write_cards
+from .rule_terms import rule_record
 from .tables import write_cycles
 from .timefmt import seconds, utc
 from .verdict import EXIT_MEANING, VERDICT_TEXT
@@ -188,8 +190,14 @@ def recording_context(
     status = int(rec["exit_status"])
     _, pfl_origin = plots.pfl_term(result.cycles, result.config.safety.stopping_time)
     doc = (doc or DocumentInfo()).stamped()
+    rule = rec.get("rule") or rule_record(result.config)
     return {
         "title": title_block(doc, verdict, rec),
+        "rule": rule,
+        "budget": budget_bar(rec.get("worst_cycle"), rule["parameters"]),
+        # capsule radii [m] > 0 of the configured segments (derived segments are lines)
+        "capsules": [r for r in (result.config.robot.segment_radii or ()) if r > 0],
+        "n_segments": len(result.config.robot.segments or ()),
         "coverage": coverage_context(coverage(result), rec),
         "cards": cards or [],
         "transient": result.config.safety.contact == "transient",

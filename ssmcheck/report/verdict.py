@@ -20,6 +20,7 @@ import numpy as np
 from ..audit.result import RecordingResult, UnverifiableInterval, ViolationInterval, worst_cycle
 from ..status import ExitStatus, most_severe
 from .coverage import coverage
+from .rule_terms import budget_terms, interval_peak, rule_record
 
 #: Identifies the layout of the verdict document; bump on incompatible changes.
 FORMAT = "ssmcheck-verdict/1"
@@ -35,7 +36,7 @@ EXIT_MEANING: dict[int, str] = {
 VERDICT_TEXT: dict[int, str] = {
     ExitStatus.COMPLIANT: "COMPLIANT",
     ExitStatus.VIOLATION: "VIOLATIONS FOUND",
-    ExitStatus.INPUT_ERROR: "INPUT DAMAGED",
+    ExitStatus.INPUT_ERROR: "INPUT ERROR",
     ExitStatus.NOT_VERIFIABLE: "NOT VERIFIABLE",
 }
 
@@ -166,10 +167,12 @@ def _worst(result: RecordingResult) -> dict[str, Any] | None:
         "segment": _text(row.get("segment")),
         "body_region": _text(row.get("body_region")),
         "checked_velocity": _text(row.get("checked_velocity")),
+        "terms": budget_terms(row),
     }
 
 
-def _violation(v: ViolationInterval) -> dict[str, Any]:
+def _violation(v: ViolationInterval, df: Any) -> dict[str, Any]:
+    peak = interval_peak(df, v.start_ns, v.end_ns)
     return {
         "start_t": _number(v.start_t),
         "end_t": _number(v.end_t),
@@ -181,6 +184,8 @@ def _violation(v: ViolationInterval) -> dict[str, Any]:
         "peak_t": _number(v.peak_t),
         "segment": str(v.segment),
         "body_region": str(v.body_region),
+        # the budget terms at the interval's peak (CONTRACT §4); None where not computed
+        "peak_terms": budget_terms(peak if peak is not None else {}),
     }
 
 
@@ -276,7 +281,8 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "worst_cycle": _worst(result),
         "max_utilisation_measured": _column_stat(result.cycles, "utilisation_measured", "max"),
         "min_delta": {c: _column_stat(result.cycles, c, "min") for c in ("delta", "delta_ssm", "delta_pfl")},
-        "violations": [_violation(v) for v in result.violations],
+        "rule": rule_record(cfg),
+        "violations": [_violation(v, result.cycles) for v in result.violations],
         "unverifiable": [_unverifiable(u) for u in result.unverifiable],
         "productivity": productivity(result),
         "coverage": coverage(result).as_json(),
@@ -288,6 +294,12 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "exit_status": int(status),
         "exit_meaning": EXIT_MEANING[status],
     }
+
+
+def _criterion(recordings: list[dict[str, Any]]) -> str:
+    """What was checked, in words: the rule tags in force (each recording names its own)."""
+    tags = sorted({r["rule"]["tag"] for r in recordings}) or ["lucci2020@1"]
+    return "rule " + ", ".join(tags) + " (formula, clauses and parameters: recordings[].rule)"
 
 
 def _totals(recordings: list[dict[str, Any]]) -> dict[str, int]:
@@ -316,10 +328,7 @@ def build_verdict(
         "tool": {"name": "ssmcheck", "version": versions["ssmcheck"]},
         "dependencies": versions,
         "command": [str(c) for c in command] if command is not None else None,
-        "criterion": (
-            "combined SSM+PFL bound of Lucci et al. (RA-L 2020) with ISO/TS 15066 "
-            "Annex A quasi-static force limits"
-        ),
+        "criterion": _criterion(recordings),
         "recordings": recordings,
         "totals": _totals(recordings),
         "verdict": VERDICT_TEXT[status],

@@ -24,6 +24,7 @@ def _result(tmp_path, stamps_s, status, reasons, gaps=(), first_s=0.0):
     df["stamp_ns"] = [int(round(s * S)) for s in stamps_s]
     df["status"] = status
     df["reason"] = reasons
+    df["event"] = "cloud"  # every cycle a cloud's own unless a test says otherwise
     unv = [UnverifiableInterval(a - first_s, b - first_s, int(a * S), int(b * S), 0, r) for a, b, r in gaps]
     info = RecordingInfo(name="x", first_ns=int(first_s * S), last_ns=int(stamps_s[-1] * S) if n else None)
     return RecordingResult("x", info, make_config(tmp_path), "0" * 64, {}, df, [], unv)

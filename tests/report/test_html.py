@@ -178,7 +178,7 @@ def test_contents(result_factory, tmp_path):
         ({"hostile": False}, "COMPLIANT"),
         ({"violate": [(3, 5)]}, "VIOLATIONS FOUND"),
         ({"unverifiable": [(3, 5)]}, "NOT VERIFIABLE"),
-        ({"damage": True}, "INPUT DAMAGED"),
+        ({"damage": True}, "INPUT ERROR"),
     ],
 )
 def test_verdict_word_for_each_status(result_factory, tmp_path, kw, word):

@@ -10,7 +10,7 @@ import pandas as pd
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ssmcheck.audit import violation_intervals
+from ssmcheck.audit.intervals import violation_intervals
 from ssmcheck.audit.result import CYCLE_COLUMNS
 from ssmcheck.criterion.types import RobotState
 from ssmcheck.logs.types import Cycle

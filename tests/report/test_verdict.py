@@ -161,7 +161,7 @@ def test_overall_status_over_several_recordings(result_factory):
     assert V.build_verdict([ok, unv])["exit_status"] == 3
     assert V.build_verdict([unv, bad, ok])["exit_status"] == 1
     v = V.build_verdict([ok, bad, dmg, unv])
-    assert v["exit_status"] == 2 and v["verdict"] == "INPUT DAMAGED"
+    assert v["exit_status"] == 2 and v["verdict"] == "INPUT ERROR"
     assert [r["exit_status"] for r in v["recordings"]] == [0, 1, 2, 3]
     assert v["totals"]["cycles"] == sum(r["counts"]["cycles"] for r in v["recordings"])
     V.validate_verdict(v)
