@@ -27,7 +27,7 @@ from .budget_bar import budget_bar
 from .coverage import coverage
 from .docctl import DocumentInfo, coverage_context, title_block
 from .evidence import write_cards
-from .rule_terms import rule_record
+from .rule_terms import rule_params, rule_record
 from .tables import write_cycles
 from .timefmt import seconds, utc
 from .verdict import EXIT_MEANING, VERDICT_TEXT
@@ -171,7 +171,9 @@ def render_figures(result: RecordingResult, samples: dict[str, dict[str, np.ndar
     ts = result.config.safety.stopping_time
     return {
         "timeline": plots.timeline(df, result.violations, result.unverifiable),
-        "speed_distance": plots.speed_distance(df, ts, result.config.safety.contact),
+        "speed_distance": plots.speed_distance(
+            df, ts, result.config.safety.contact, rule_params(result.config)
+        ),
         "breakdown": plots.breakdown(df),
         "comparison": plots.comparison(samples),
     }

@@ -21,6 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from ..audit.result import UnverifiableInterval, ViolationInterval  # noqa: E402
+from ..criterion.rules import RuleParams  # noqa: E402
 
 DPI = 110
 RC: Any = {  # matplotlib types rc keys as Literals
@@ -164,11 +165,16 @@ def pfl_term(df: pd.DataFrame, stopping_time: float) -> tuple[float | None, str]
     return max(float(allowed[i]) - d / stopping_time, 0.0), f"estimated as allowed − d/Tₛ {where}"
 
 
-def speed_distance(df: pd.DataFrame, stopping_time: float, contact: str = "quasi-static") -> bytes:
+def speed_distance(
+    df: pd.DataFrame, stopping_time: float, contact: str = "quasi-static", rule: RuleParams | None = None
+) -> bytes:
     """Approach speed against distance at the binding pair, with the SSM, PFL, combined curves.
 
-    contact: the configured contact model; it decides the PFL formula of the legend.
+    contact: the configured contact model; it decides the PFL formula of the legend. rule: with
+    a budget or an iso15066 rule the x axis is d_eff and the SSM curve the rule's SSM term.
     """
+    if rule is not None and not rule.is_paper_default() and "d_eff" in df:
+        return _speed_budget(df, rule, contact)
     with matplotlib.rc_context(RC):
         fig, ax = _figure(9.0, 4.6)
         xcol = "binding_distance" if "binding_distance" in df else "min_distance"
@@ -211,6 +217,49 @@ def speed_distance(df: pd.DataFrame, stopping_time: float, contact: str = "quasi
         ax.set_ylim(min(0.0, float(finite_v.min()) if finite_v.size else 0.0), vmax * 1.1)
         ax.set_xlim(0, xmax)
         ax.set_xlabel(("binding" if xcol == "binding_distance" else "minimum") + " distance d [m]")
+        ax.set_ylabel("approach speed at the binding pair [m/s]")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+        return _png(fig)
+
+
+def _speed_budget(df: pd.DataFrame, rule: RuleParams, contact: str) -> bytes:
+    """speed_distance on d_eff: SSM term max(d_eff, 0)/(T_r + k T_s) (d_eff/T_s for lucci2020)."""
+    with matplotlib.rc_context(RC):
+        fig, ax = _figure(9.0, 4.6)
+        x, v = _col(df, "d_eff"), _col(df, "approach_speed")
+        status = df["status"].astype(str).to_numpy() if "status" in df else np.array([""] * len(df))
+        for name in ("ok", "violation"):
+            m = (status == name) & np.isfinite(x) & np.isfinite(v)
+            ax.plot(x[m], v[m], ".", ms=3 if name == "ok" else 5, color=COLOURS[name], label=f"{name} cycles")
+        finite_x = x[np.isfinite(x)]
+        xmin = min(float(finite_x.min()) * 1.05, 0.0) if finite_x.size else 0.0
+        xmax = max(float(finite_x.max()) * 1.05, 0.1) if finite_x.size else 1.0
+        grid = np.linspace(xmin, xmax, 300)
+        lucci = rule.rule == "lucci2020"
+        ssm = grid / rule.ssm_time if lucci else np.maximum(grid, 0.0) / rule.ssm_time
+        label = "SSM: d_eff/Tₛ" if lucci else f"SSM: max(d_eff, 0)/(T_r + {rule.k:g} Tₛ)"
+        ax.plot(grid, ssm, color=COLOURS["ssm"], lw=1.5, label=label)
+        term = None
+        if rule.has_pfl:
+            pfl = _col(df, "v_pfl")
+            u = _col(df, "utilisation")
+            ok = np.isfinite(pfl) & np.isfinite(u)
+            term = float(pfl[np.argmax(np.where(ok, u, -np.inf))]) if ok.any() else None
+        if term is not None:
+            formula = PFL_FORMULA.get(contact, PFL_FORMULA["transient"])
+            ax.plot(
+                grid,
+                np.full_like(grid, term),
+                color=COLOURS["pfl"],
+                lw=1.5,
+                label=f"PFL: {formula}\n= {term:.3g} m/s",
+            )
+            ax.plot(grid, ssm + term, color=COLOURS["combined"], lw=2, label="combined: SSM + PFL")
+        finite_v = v[np.isfinite(v)]
+        vmax = max(float(finite_v.max()) if finite_v.size else 0.0, (term or 0.0) * 1.5, 0.1)
+        ax.set_ylim(min(0.0, float(finite_v.min()) if finite_v.size else 0.0), vmax * 1.1)
+        ax.set_xlim(xmin, xmax)
+        ax.set_xlabel(f"d_eff at the binding pair [m] (rule {rule.definition.tag}; d minus the budget)")
         ax.set_ylabel("approach speed at the binding pair [m/s]")
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
         return _png(fig)

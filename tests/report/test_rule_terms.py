@@ -75,6 +75,7 @@ def _same(value, expected) -> bool:
     return value == pytest.approx(float(expected), rel=1e-12, abs=1e-15)
 
 
+@pytest.mark.req("SSM-REQ-019", "SSM-REQ-101")
 def test_verdict_validates_and_names_the_rule_and_its_defaults(iso_run):
     verdict, _, _ = iso_run
     V.validate_verdict(verdict)
@@ -91,6 +92,7 @@ def test_verdict_validates_and_names_the_rule_and_its_defaults(iso_run):
     assert "rule iso15066-combined@1" in verdict["criterion"]
 
 
+@pytest.mark.req("SSM-REQ-018", "SSM-REQ-020", "SSM-REQ-101")
 def test_worst_cycle_terms_are_the_table_row_and_the_budget_by_hand(iso_run):
     verdict, cycles, _ = iso_run
     worst = verdict["recordings"][0]["worst_cycle"]
@@ -109,6 +111,7 @@ def test_worst_cycle_terms_are_the_table_row_and_the_budget_by_hand(iso_run):
     assert terms["radius"] == 0.0
 
 
+@pytest.mark.req("SSM-REQ-020", "SSM-REQ-101")
 def test_each_violation_carries_the_terms_at_its_peak(iso_run):
     verdict, cycles, _ = iso_run
     rec = verdict["recordings"][0]
@@ -135,6 +138,7 @@ def test_assumptions_are_true_to_the_configuration(iso_run):
     assert "link thickness is not modelled" in text  # derived segments: lines, radius 0
 
 
+@pytest.mark.req("SSM-REQ-131")
 def test_report_shows_rule_formula_and_the_budget_bar(iso_run):
     verdict, _, html = iso_run
     assert "iso15066-combined@1" in html
