@@ -178,3 +178,25 @@ def test_budget_bar_stacks_to_d_and_marks_an_exceeded_budget():
     assert short["d_pct"] == pytest.approx(100 * 0.3 / 0.66)
     assert budget_bar({"terms": {"d": None, "d_eff": None}}, PARAMS) is None
     assert budget_bar(None, PARAMS) is None
+
+
+@pytest.mark.parametrize(
+    ("rule", "d_eff", "close", "ssm"),
+    [
+        ("iso15066-combined", 0.3, False, 0.3 / (T_R + T_S)),
+        ("iso15066-combined", -0.2, False, 0.0),  # max(d_eff, 0): only the PFL term is left
+        ("iso15066-combined", 0.3, True, 0.0),  # the close-range check binds: no SSM part
+        ("lucci2020", -0.2, False, -0.2 / T_S),  # lucci2020 keeps the signed d_eff
+    ],
+)
+def test_card_splits_the_allowed_speed_by_the_rule(rule, d_eff, close, ssm):
+    from ssmcheck.criterion.rules import parse_rule
+    from ssmcheck.report.cards import _speeds
+
+    table = {"rule": rule, "reaction_time": T_R} if rule != "lucci2020" else {}
+    params = parse_rule(table, T_S)
+    peak = pd.Series(
+        {"allowed_speed": 1.2, "d_eff": d_eff, "binding_distance": 0.9, "close_range": close, "v_pfl": 0.4}
+    )
+    got = _speeds(peak, params)
+    assert got["ssm"] == pytest.approx(ssm, rel=1e-12, abs=1e-15) and got["pfl"] == 0.4
