@@ -23,9 +23,11 @@ import pandas as pd
 from ..audit.result import RecordingResult
 from ..errors import UsageError
 from . import plots, stats
+from .budget_bar import budget_bar
 from .coverage import coverage
 from .docctl import DocumentInfo, coverage_context, title_block
 from .evidence import write_cards
+from .rule_terms import rule_params, rule_record
 from .tables import write_cycles
 from .timefmt import seconds, utc
 from .verdict import EXIT_MEANING, VERDICT_TEXT
@@ -169,7 +171,9 @@ def render_figures(result: RecordingResult, samples: dict[str, dict[str, np.ndar
     ts = result.config.safety.stopping_time
     return {
         "timeline": plots.timeline(df, result.violations, result.unverifiable),
-        "speed_distance": plots.speed_distance(df, ts, result.config.safety.contact),
+        "speed_distance": plots.speed_distance(
+            df, ts, result.config.safety.contact, rule_params(result.config)
+        ),
         "breakdown": plots.breakdown(df),
         "comparison": plots.comparison(samples),
     }
@@ -188,8 +192,14 @@ def recording_context(
     status = int(rec["exit_status"])
     _, pfl_origin = plots.pfl_term(result.cycles, result.config.safety.stopping_time)
     doc = (doc or DocumentInfo()).stamped()
+    rule = rec.get("rule") or rule_record(result.config)
     return {
         "title": title_block(doc, verdict, rec),
+        "rule": rule,
+        "budget": budget_bar(rec.get("worst_cycle"), rule["parameters"]),
+        # capsule radii [m] > 0 of the configured segments (derived segments are lines)
+        "capsules": [r for r in (result.config.robot.segment_radii or ()) if r > 0],
+        "n_segments": len(result.config.robot.segments or ()),
         "coverage": coverage_context(coverage(result), rec),
         "cards": cards or [],
         "transient": result.config.safety.contact == "transient",
