@@ -61,7 +61,10 @@ def test_violating_log_recording(logs, tmp_path):
     summary = [r for r in warn if ": t=" in r["TextLog:text"][0]]
     assert stamps_ns([r["stamp"] for r in summary]).tolist() == [stamps[1], stamps[5]]
     ends = [r for r in warn if r["TextLog:text"][0].endswith(": end")]
-    assert stamps_ns([r["stamp"] for r in ends]).tolist() == [stamps[2], stamps[5]]
+    # each interval ends at its last violating instant (the state cycles hold the command)
+    row_stamps, viol = stamps_ns([r["stamp"] for r in rows]), held > 1
+    last = [row_stamps[i] for i in range(len(viol)) if viol[i] and (i + 1 == len(viol) or not viol[i + 1])]
+    assert stamps_ns([r["stamp"] for r in ends]).tolist() == last
     violating = [i for i in range(len(rows)) if held[i] > 1]
     assert [r["cycle"] for r in ents["/world/violation"].rows_with("Arrows3D:origins")] == violating
     assert any("Asset3D:blob" in e.static for p, e in ents.items() if "/visual_geometries/" in p)
