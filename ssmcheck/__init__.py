@@ -4,4 +4,4 @@ The bound is Lucci, Lacevic, Zanchettin & Rocco (IEEE RA-L 2020) with ISO/TS 150
 Annex A force limits; see docs/method.md.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
