@@ -25,7 +25,7 @@ from mcap_ros2.writer import Writer
 
 from ssmcheck.config import transform_matrix
 from ssmcheck.errors import InputError
-from ssmcheck.logs import fastcdr
+from ssmcheck.logs import fastcdr, fastcdr_shapes
 from ssmcheck.logs.decode import Decoders
 from ssmcheck.logs.frames import FrameTree
 from ssmcheck.logs.normalise import CloudProcessor
@@ -118,7 +118,7 @@ def written(schema_name: str, messages: list[dict], definition: str | None = Non
 
 def big_endian(schema_name: str, message: dict) -> bytes:
     """message as big-endian CDR (0x00 0x00 header) with mcap-ros2-support's CdrWriter."""
-    defs = fastcdr._msgdefs(schema_name, DEFS[schema_name])
+    defs = fastcdr_shapes._msgdefs(schema_name, DEFS[schema_name])
     out = io.BytesIO()
     writer = CdrWriter(out, kind=EncapsulationKind.CDR_BE)
     _write_complex_type(defs[schema_name].msg_name, defs[schema_name].fields, defs, message, writer)
