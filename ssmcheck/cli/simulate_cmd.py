@@ -35,9 +35,12 @@ def _progress(enabled: bool) -> Iterator[Any]:
 
 
 def _refuse_overwrite(output: Path, force: bool) -> None:
-    """Without --force an existing OUT.mcap or OUT.toml is a usage error (exit 2), nothing written."""
+    """Without --force an existing OUT.mcap or OUT.toml is a usage error (exit 2), nothing written;
+    so is an output directory that does not exist (it is not created)."""
     from ..errors import UsageError
 
+    if not output.parent.is_dir():
+        raise UsageError(f"the output directory {str(output.parent)!r} does not exist", file=str(output))
     for path in (output, output.with_suffix(".toml")):
         if path.is_dir():
             raise UsageError("is a directory, not a file", file=str(path))
@@ -100,6 +103,14 @@ def _refuse_overwrite(output: Path, force: bool) -> None:
     type=click.IntRange(1, 8),
     help="Keep every n-th camera pixel per direction (1 = full 512x424 density, ~5,600 points).",
 )
+@click.option(
+    "--rule",
+    default="lucci2020",
+    show_default=True,
+    type=click.Choice(["lucci2020", "iso15066-ssm", "iso15066-combined"]),
+    help="Criterion of the online controller, written to OUT.toml [safety] rule so that the audit "
+    "uses the same one (iso rules: reaction_time = 0.1 s, the ISO 13855 human speed).",
+)
 @click.option("--quiet", is_flag=True, help="No progress bar and no summary.")
 @click.option("--force", is_flag=True, help="Overwrite OUT.mcap / OUT.toml when they exist.")
 @guarded
@@ -113,6 +124,7 @@ def simulate_command(
     fault: str | None,
     cloud_rate: float,
     decimation: int,
+    rule: str,
     quiet: bool,
     force: bool,
 ) -> None:
@@ -127,6 +139,7 @@ def simulate_command(
       ssmcheck simulate -o run.mcap --scenario handover
       ssmcheck simulate -o ssm.mcap --scenario handover --policy ssm --seed 3 --duration 30
       ssmcheck simulate -o ur5.mcap --scenario intrusion --robot ur5
+      ssmcheck simulate -o iso.mcap --scenario handover --rule iso15066-combined --duration 3
       ssmcheck simulate -o bad.mcap --scenario handover --fault sign
       ssmcheck verify bad.mcap --config bad.toml      # exits 1
     """
@@ -141,6 +154,7 @@ def simulate_command(
         fault=fault,
         cloud_rate=cloud_rate,
         decimation=decimation,
+        rule=rule,
     )
     if output.suffix != ".mcap":
         output = output.with_name(output.name + ".mcap")

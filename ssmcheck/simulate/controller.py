@@ -11,7 +11,8 @@ rate: the whole horizon is covered, not only the next cloud stamp):
 
 - **robot**: the path is known and delta <= 1, so the path parameter at an audited stamp lies
   in [sigma_k, sigma_k + reaction_delay x (the largest delta in effect or queued) + period +
-  3 ticks]; the engine is evaluated at ``n_samples`` configurations spread over that range, and
+  4 ticks] (the robot's rate ramps to a new delta over one tick: the measured velocity is
+  the rate at the measured position, so it integrates to the positions); the engine is evaluated at ``n_samples`` configurations spread over that range, and
   every human point is also moved by how far a robot segment point can travel between two
   samples (half a spacing, at full speed, +20 %);
 - **human**: every point is moved toward the robot by the distance a body point can cover in
@@ -25,7 +26,10 @@ rate: the whole horizon is covered, not only the next cloud stamp):
 - the points are dilated toward each segment separately (one engine call per segment), so the
   distance to every segment shrinks by the full margin, not only to the nearest one;
 - whatever the policy, the delta is at most the combined criterion's delta (the one audited);
-  it is multiplied by ``safety_factor``.
+  it is multiplied by ``safety_factor``;
+- the rule is the cell's (``ssmcheck simulate --rule``): the engine is called with the rule
+  and its distance budget at cloud_age = H, the oldest cloud an audited instant of this delta
+  can hold (the budget only grows with the cloud's age, so every audited instant is covered).
 
 Faults (for the auditor to catch; each is a realistic integration bug):
 - ``late``: delta is applied one cloud period later than intended (a buffered queue) and the
@@ -43,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..criterion import HumanPoints, RobotState, evaluate_cycle
+from ..criterion import HumanPoints, RobotState, RuleParams, evaluate_cycle
 
 POLICIES = ("ssm", "pfl", "mixed")
 FAULTS = ("late", "drop", "ignore-region", "sign")
@@ -58,7 +62,9 @@ class ControllerSettings:
     scenario's maximum body-point speed over the horizon when larger); n_samples: robot configurations evaluated over
     the horizon; robot_margin_factor: safety factor on the robot's travel between samples;
     safety_factor in (0, 1]; ignored_labels: label ids dropped by the ``ignore-region`` fault;
-    drop_every / drop_for [s]: the ``drop`` fault's burst pattern."""
+    drop_every / drop_for [s]: the ``drop`` fault's burst pattern; rule: the cell's rule and
+    budget as the audit reads it (None: lucci2020 without budget, the paper's criterion), its
+    stopping_time replaced by ``stopping_time``."""
 
     policy: str = "mixed"
     fault: str | None = None
@@ -73,6 +79,7 @@ class ControllerSettings:
     ignored_labels: tuple[int, ...] = (7, 8, 9)
     drop_every: float = 2.0
     drop_for: float = 0.7
+    rule: RuleParams | None = None
 
 
 def approach_dilation(points: np.ndarray, state: RobotState, margin: np.ndarray | float) -> np.ndarray:
@@ -98,7 +105,8 @@ def approach_dilation(points: np.ndarray, state: RobotState, margin: np.ndarray 
 def segment_state(state: RobotState, j: int) -> RobotState:
     """The one-segment RobotState of segment j."""
     sl = slice(j, j + 1)
-    return RobotState(state.r_a[sl], state.r_b[sl], state.J_a[sl], state.J_b[sl], state.B_inv)
+    radius = None if state.radius is None else state.radius[sl]
+    return RobotState(state.r_a[sl], state.r_b[sl], state.J_a[sl], state.J_b[sl], state.B_inv, radius)
 
 
 def segment_point_speed(state: RobotState, qd: np.ndarray) -> float:
@@ -130,9 +138,10 @@ class Controller:
     def sigma_range(self, sigma: float) -> tuple[float, float]:
         """Path parameters [nominal s] the robot can reach by an audited stamp of this delta,
         from `sigma` at the cloud's stamp: the delta in effect or queued until it applies, then
-        at most full speed."""
+        at most full speed; one more tick at full speed because the robot's rate lags the
+        command by one tick (it ramps to each new delta, see run.RateRamp)."""
         known = max([self.delta] + [d for _, d in self.pending])
-        return sigma, sigma + known * self.s.reaction_delay + self.period + 3 * self.s.tick
+        return sigma, sigma + known * self.s.reaction_delay + self.period + 4 * self.s.tick
 
     def decide(
         self,
@@ -157,7 +166,9 @@ class Controller:
             for j in range(state.n_segments):
                 seg = segment_state(state, j)
                 dil = HumanPoints(approach_dilation(pts, seg, margin), C, mh, reg)
-                ev = evaluate_cycle(seg, qd, dil, s.stopping_time, s.d_min)
+                ev = evaluate_cycle(
+                    seg, qd, dil, s.stopping_time, s.d_min, rule=s.rule, cloud_age=self.horizon()
+                )
                 policy = {"ssm": ev.delta_ssm, "pfl": ev.delta_pfl, "mixed": ev.delta}[s.policy]
                 delta = min(delta, ev.delta, policy)
         return float(min(1.0, max(0.0, delta * s.safety_factor)))

@@ -13,12 +13,12 @@ import numpy as np
 from mcap_ros2.writer import Writer
 
 from ..config import load_config
-from ..criterion import HumanPoints
+from ..criterion import HumanPoints, RobotState, RuleParams
 from ..errors import UsageError
 from ..robot import RobotModel
 from . import msgs
 from .camera import DepthCamera
-from .cell import STOPPING_TIMES, TOPICS, cell_toml, write_cell
+from .cell import SIM_RULES, STOPPING_TIMES, TOPICS, CellRule, cell_toml, write_cell
 from .controller import FAULTS, POLICIES, Controller, ControllerSettings, segment_point_speed
 from .scenarios import SCENARIOS, TABLE, HumanMotion, camera
 from .tasks import held_value, make_task
@@ -30,7 +30,8 @@ CAMERA_LATENCY = 0.025  # cloud stamp -> recorded (log time) [s]
 @dataclass(frozen=True)
 class SimSpec:
     """What to simulate. duration [s]; state_rate, cloud_rate [Hz]; decimation: camera
-    pixel decimation (1 = full 512x424 density); force_scale as in [safety]."""
+    pixel decimation (1 = full 512x424 density); force_scale as in [safety]; rule: the
+    criterion of the cell, used both online (the controller) and by the audit (OUT.toml)."""
 
     scenario: str = "handover"
     policy: str = "mixed"
@@ -43,6 +44,7 @@ class SimSpec:
     decimation: int = 1
     force_scale: float = 1.0
     d_min: float = 0.05
+    rule: str = "lucci2020"
 
     def validate(self) -> None:
         """UsageError for an unknown scenario, policy, robot or fault, or bad numbers."""
@@ -57,6 +59,7 @@ class SimSpec:
                 self.fault is None or self.fault in FAULTS,
                 f"unknown fault {self.fault!r} (known: {', '.join(FAULTS)})",
             ),
+            (self.rule in SIM_RULES, f"unknown rule {self.rule!r} (known: {', '.join(SIM_RULES)})"),
             (0 < self.duration <= 3600, "duration must lie in (0, 3600] s"),
             (10 <= self.cloud_rate <= 30, "cloud rate must lie in [10, 30] Hz"),
             (self.state_rate >= 100, "joint state rate must be >= 100 Hz"),
@@ -105,6 +108,28 @@ class _Recorder:
             w.finish()
 
 
+@dataclass(frozen=True)
+class RateRamp:
+    """The path parameter over one tick: the rate [nominal s / s] goes linearly from `rate`
+    to `target` (the delta commanded at the tick) in `tick` [s], starting at `sigma` [s]."""
+
+    sigma: float
+    rate: float
+    target: float
+    tick: float
+
+    def sigma_after(self, s: float) -> float:
+        """The path parameter s [s] after the tick's start (0 <= s <= tick)."""
+        return self.sigma + self.rate * s + 0.5 * (self.target - self.rate) * s * s / self.tick
+
+
+def _engine_rule(cfg) -> RuleParams | None:
+    """The cell's rule as the audit reads it from OUT.toml; None for the paper's criterion
+    (lucci2020 without budget: the engine's fast path, bit for bit the same)."""
+    rule = cfg.safety.rule
+    return None if rule is None or rule.is_paper_default() else rule
+
+
 def _ns(t: float) -> int:
     return START_NS + int(round(t * 1e9))
 
@@ -113,19 +138,25 @@ def simulate(spec: SimSpec, out: str | Path, progress: Callable[[float], None] |
     """Run the scenario and write OUT.mcap and OUT.toml (the cell to verify it with)."""
     spec.validate()
     out = Path(out)
+    if not out.parent.is_dir():
+        # not created on the user's behalf: a mistyped directory would silently scatter logs
+        raise UsageError(
+            f"the output directory {str(out.parent)!r} does not exist (create it first)", file=str(out)
+        )
     toml_path = out.with_suffix(".toml")
-    ts = STOPPING_TIMES[spec.robot]
+    rule = CellRule.of(spec.rule, spec.robot)
     comment = (
         f"Cell of {out.name}, written by: ssmcheck simulate -o {out.name} --scenario {spec.scenario} "
         f"--policy {spec.policy} --seed {spec.seed} --duration {spec.duration:g} --robot {spec.robot}"
         + (f" --fault {spec.fault}" if spec.fault else "")
+        + (f" --rule {spec.rule}" if spec.rule != "lucci2020" else "")
         + f" --cloud-rate {spec.cloud_rate:g} --decimation {spec.decimation}"
-        + "\nstopping_time is the one the online controller used."
+        + "\nThe rule, stopping_time (and reaction_time) are the ones the online controller used."
     )
-    write_cell(toml_path, cell_toml(spec.robot, ts, spec.d_min, spec.force_scale, comment))
+    write_cell(toml_path, cell_toml(spec.robot, rule, spec.d_min, spec.force_scale, comment))
     cfg = load_config(toml_path)
     model = RobotModel.from_config(cfg)
-    sim = _Simulation(spec, cfg, model, ts)
+    sim = _Simulation(spec, cfg, model, rule.stopping_time)
     rec = sim.run(progress)
     rec.write(out)
     return SimSummary(
@@ -159,6 +190,7 @@ class _Simulation:
                 stopping_time=ts,
                 d_min=spec.d_min,
                 tick=1.0 / spec.state_rate,
+                rule=_engine_rule(cfg),
             ),
             self.cloud_period,
         )
@@ -188,7 +220,10 @@ class _Simulation:
         )
         dt = 1.0 / spec.state_rate
         n_ticks = int(round(spec.duration * spec.state_rate))
-        sigma, last_cmd = 0.0, np.zeros(len(self.names))
+        # The robot reaches a commanded path rate one tick later, ramping linearly meanwhile:
+        # the measured velocity (rate x path tangent, at the measured position) then integrates
+        # to the position steps exactly by the trapezoid rule (the plausibility gate's check).
+        sigma, rate = 0.0, 0.0
         next_cloud = 0.0137  # clouds are not aligned with ticks
         for i in range(n_ticks + 1):
             t = i * dt
@@ -196,19 +231,19 @@ class _Simulation:
                 rec.add(TOPICS["scaling"], "f64", msgs.float64(self.ctrl.delta), _ns(t))
                 self.deltas.append(self.ctrl.delta)
             q = self.full(self.task.position(sigma))
-            qd_cmd = np.zeros(len(self.names))
-            qd_cmd[self.idx] = self.ctrl.delta * self.task.velocity(sigma)
-            meas = last_cmd + self.rng.normal(0.0, 2e-4, len(last_cmd)) * (last_cmd != 0)
+            tangent = self.full_velocity(sigma)
+            qd_cmd = self.ctrl.delta * tangent
+            meas = rate * tangent
+            meas = meas + self.rng.normal(0.0, 2e-4, len(meas)) * (meas != 0)
             rec.add(TOPICS["joint_states"], "js", msgs.joint_state(_ns(t), self.names, q, meas), _ns(t))
             rec.add(TOPICS["joint_command"], "js", msgs.joint_state(_ns(t), self.names, q, qd_cmd), _ns(t))
             self.n_states += 1
+            ramp = RateRamp(sigma, rate, self.ctrl.delta, dt)
             while next_cloud <= t + dt and next_cloud <= spec.duration:
-                # a cloud between this tick and the next: robot position interpolated
-                frac = (next_cloud - t) / dt
-                self.cloud(rec, next_cloud, sigma + frac * self.ctrl.delta * dt)
+                # a cloud between this tick and the next: the robot where the ramp has it
+                self.cloud(rec, next_cloud, ramp.sigma_after(next_cloud - t))
                 next_cloud += self.cloud_period
-            last_cmd = qd_cmd
-            sigma += self.ctrl.delta * dt
+            sigma, rate = ramp.sigma_after(dt), self.ctrl.delta
             if progress is not None and i % 50 == 0:
                 progress(min(1.0, t / spec.duration))
         if progress is not None:
@@ -240,7 +275,7 @@ class _Simulation:
         delta = self.ctrl.decide([(st, qd) for _, st, qd in samples], humans, labels, margin)
         self.ctrl.schedule(t, delta)
 
-    def robot_samples(self, sigma: float) -> list[tuple[float, object, np.ndarray]]:
+    def robot_samples(self, sigma: float) -> list[tuple[float, RobotState, np.ndarray]]:
         """(sigma, RobotState, nominal qd) at the configurations the next delta can be audited at
         (only the cloud's own with the ``late`` fault, which does not look ahead)."""
         if self.spec.fault == "late":
@@ -251,7 +286,7 @@ class _Simulation:
         states = self.model.states(np.array([self.full(self.task.position(x)) for x in sigmas]))
         return [(float(x), st, self.full_velocity(x)) for x, st in zip(sigmas, states)]
 
-    def robot_margin(self, samples: list[tuple[float, object, np.ndarray]]) -> float:
+    def robot_margin(self, samples: list[tuple[float, RobotState, np.ndarray]]) -> float:
         """How far [m] a robot segment point can move between a sample and the nearest one (half
         the spacing at full speed, times the controller's robot_margin_factor)."""
         if len(samples) < 2:

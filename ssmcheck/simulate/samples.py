@@ -1,4 +1,4 @@
-"""Regenerate sample_logs/: ``python -m ssmcheck.simulate.samples [DIR]``.
+"""Regenerate sample_logs/: ``python -m ssmcheck.simulate.samples [DIR [NAME ...]]``.
 
 Each entry: file name, the `ssmcheck simulate` options, and the expected `verify` exit status.
 The sample logs keep clouds modest (10 Hz, pixel decimation 2: ~1,400 points per cloud) so the
@@ -44,6 +44,20 @@ SAMPLES: list[tuple[str, dict, int, str]] = [
         0,
         "compliant UR5 cell; the operator walks in and out (empty clouds while away)",
     ),
+    (
+        # short and sparse: the budgeted engine (iso rules) is numpy-only, ~0.1 s per cycle
+        "handover_iso",
+        {
+            "scenario": "handover",
+            "policy": "mixed",
+            "seed": 1,
+            "duration": 2.0,
+            "rule": "iso15066-combined",
+            "decimation": 4,
+        },
+        0,
+        "compliant under iso15066-combined (T_r = 0.1 s, ISO 13855 human speed), online and audited",
+    ),
 ]
 
 
@@ -58,16 +72,21 @@ def command(name: str, options: dict) -> str:
         parts.append(f"--robot {opts['robot']}")
     if opts.get("fault"):
         parts.append(f"--fault {opts['fault']}")
+    if opts.get("rule", "lucci2020") != "lucci2020":
+        parts.append(f"--rule {opts['rule']}")
     parts.append(f"--cloud-rate {opts['cloud_rate']:g} --decimation {opts['decimation']}")
     return " ".join(parts)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Write every sample log (and its .toml) into DIR (default: sample_logs)."""
+    """Write every sample log (and its .toml) into DIR (default: sample_logs), or only NAMEs."""
     argv = sys.argv[1:] if argv is None else argv
     out = Path(argv[0] if argv else "sample_logs")
     out.mkdir(parents=True, exist_ok=True)
+    names = set(argv[1:])  # optional: only these samples
     for name, options, _, _ in SAMPLES:
+        if names and name not in names:
+            continue
         summary = simulate(SimSpec(**{**COMMON, **options}), out / f"{name}.mcap")
         print(f"{summary.mcap}: {summary.mcap.stat().st_size / 1e6:.2f} MB, {summary.n_clouds} clouds")
     return 0
