@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+import os
 from typing import Any
 
 
@@ -21,8 +22,13 @@ def utc(stamp_ns: Any, digits: int = 3) -> str:
 
 
 def now_utc() -> str:
-    """The current time, ISO 8601 UTC to the second."""
-    return _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+    """The current time, ISO 8601 UTC to the second; SOURCE_DATE_EPOCH [s] when set (the
+    reproducible-builds convention: a report regenerated from the same inputs is byte-identical)."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
+    now = (
+        _dt.datetime.fromtimestamp(int(epoch), _dt.UTC) if epoch.isdigit() else _dt.datetime.now(_dt.UTC)
+    )
+    return now.replace(microsecond=0).isoformat().replace("+00:00", "Z")
 
 
 def seconds(value: Any) -> str:
