@@ -79,6 +79,7 @@ def open_timeline(
         margin_ns=margin_ns,
         hash_files=False,
         limits=JointLimits.of(model),
+        link_poses=model,  # eye-in-hand clouds: forward kinematics at each cloud's stamp
     )
 
 
@@ -136,7 +137,9 @@ class Timeline:
         held = self._held_humans
         if held is not None and held[0] is c.points:
             return held[1]
-        region = np.asarray(c.region, dtype=np.int16 if len(self.region_names) < 32000 else np.intp)
+        region: np.ndarray = np.asarray(
+            c.region, dtype=np.int16 if len(self.region_names) < 32000 else np.intp
+        )
         humans = HumanPoints(
             points=np.asarray(c.points, dtype=float), C=self.C[region], mh_inv=self.mh[region], region=region
         )

@@ -26,6 +26,7 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 
 from ..config import SafetyConfig
+from .eye_in_hand import LinkPoses, place_held
 from .series import KEEP_NS, CloudBuffer, JointStates, PendingCloud, Sample, Series, interpolate
 from .types import Cycle, Interval
 
@@ -68,6 +69,7 @@ class CycleAssembler:
         state_topic: str = "",
         command_topic: str = "",
         joint_names: Sequence[str] = (),
+        link_poses: LinkPoses | None = None,
     ) -> None:
         self.max_state_age = int(round(safety.max_state_age * 1e9))
         self.max_command_age = int(round(safety.max_command_age * 1e9))
@@ -75,6 +77,7 @@ class CycleAssembler:
         self.continuous = np.asarray(continuous, dtype=bool)
         self.n_joints = len(self.continuous)
         self.has_command, self.has_scaling = has_command, has_scaling
+        self.link_poses = link_poses  # places clouds of a moving link at their stamps
         self.state_topic, self.command_topic = state_topic, command_topic
         self.states = JointStates(self.max_state_age, self.continuous, joint_names, state_topic)
         self.commands = Series(self.max_command_age)
@@ -185,6 +188,7 @@ class CycleAssembler:
         if cloud is None:  # a stamp behind the cycles already emitted, its cloud no longer kept
             cloud = PendingCloud(s, -1, 0, "", np.zeros((0, 3)), np.zeros(0, dtype=np.int64))
             cloud.stamp_problem = "stamp behind the cycles already checked: its held cloud is not known"
+        place_held(cloud, self.states, self.n_joints, self.link_poses)  # eye-in-hand: at its stamp
         if flags & CLOUD:
             self._track_gap(s)
         st = self.states.at(s, self.n_joints)
@@ -224,8 +228,7 @@ class CycleAssembler:
             out.append(
                 f"cloud too old: {age / 1e9:.2f} s (max_cloud_period {self.max_cloud_period / 1e9:g} s)"
             )
-        if c.stamp_problem:
-            out.append(c.stamp_problem)
+        out += [p for p in (c.stamp_problem, c.place_problem) if p]
         if c.n_raw and not len(c.points) and c.n_nonfinite:
             out.append(f"all {c.n_raw} cloud points dropped ({c.n_nonfinite} non-finite)")
         return out
@@ -320,6 +323,8 @@ def _hash_cloud(h: hashlib.blake2b, c: PendingCloud) -> None:
                 c.n_nonfinite,
                 c.n_raw,
                 c.stamp_problem,
+                None if c.link is None else c.link.link,
+                c.place_problem,
                 c.points.dtype.str,
                 c.points.shape,
                 c.region.dtype.str,

@@ -2,7 +2,9 @@
 
 JointMapper: a JointState's names -> the model's joint order (fixed joints, continuous joints,
 unknown names reported once). CloudProcessor: a decoded cloud -> finite points [m] in the base
-frame with each point's body-region index (labels mapped through the cell's [labels]).
+frame with each point's body-region index (labels mapped through the cell's [labels]); a cloud
+of a camera on a moving link keeps its points in that link's frame until the assembler places
+it at the cloud's stamp (eye_in_hand).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from ..config import CellConfig
 from ..errors import InputError
 from .assembler import PendingCloud, Sample
 from .decode import JointSample
+from .eye_in_hand import LinkFrame, LinkPoses, moving_link
 from .frames import FrameTree
 from .pointcloud import CloudData, unlabelled_region
 
@@ -116,15 +119,28 @@ class JointMapper:
 class CloudProcessor:
     """Decoded cloud -> finite points in the base frame with region indices."""
 
-    def __init__(self, cfg: CellConfig, tree: FrameTree, base_frame: str | None, topic: str) -> None:
+    def __init__(
+        self,
+        cfg: CellConfig,
+        tree: FrameTree,
+        base_frame: str | None,
+        topic: str,
+        link_poses: LinkPoses | None = None,
+    ) -> None:
         self.cfg, self.tree, self.base, self.topic = cfg, tree, base_frame, topic
+        self.link_poses = link_poses  # the robot's moving links (None: static frames only)
         self._frames: dict[str, np.ndarray | None] = {}
+        self._links: dict[str, LinkFrame] = {}  # cloud frame -> the moving link it is fixed to
         self._labels: dict[int, int] = {}
         self._lut = np.zeros(0, dtype=np.int64)  # label -> region index, -1 ignored, UNRESOLVED
         self.notes: list[str] = []
 
     def transform(self, frame: str, file: str) -> np.ndarray | None:
-        """4x4 cloud-frame -> base matrix; None for the identity."""
+        """4x4 cloud-frame -> base matrix; None for the identity (or a moving link's frame).
+
+        A frame fixed to a moving link of the robot (see eye_in_hand) is recorded in _links:
+        its matrix goes to the link's frame, and the assembler places the cloud at its stamp.
+        """
         if frame in self._frames:
             return self._frames[frame]
         if self.base is None:
@@ -140,6 +156,9 @@ class CloudProcessor:
                     f"cloud has an empty frame_id (base frame is {self.base!r})", file=file, where=self.topic
                 )
             m = self.tree.lookup(self.base, frame)
+            if m is None and self._moving(frame):
+                self._frames[frame] = None
+                return None
             if m is None:
                 known = ", ".join(sorted(self.tree.edges)) or "none"
                 raise InputError(
@@ -153,6 +172,21 @@ class CloudProcessor:
             )
         self._frames[frame] = m
         return m
+
+    def _moving(self, frame: str) -> bool:
+        """Whether `frame` is (fixed to) a moving link of the robot; records it in _links."""
+        link = moving_link(self.tree, frame, self.link_poses)
+        if link is None:
+            return False
+        to_link = self.tree.lookup(link, frame)
+        assert to_link is not None  # moving_link found it connected
+        self._links[frame] = LinkFrame(link, to_link)
+        how = f"fixed to {link!r} ({self.tree.path(link, frame)})" if link != frame else "a moving link"
+        self.notes.append(
+            f"clouds in frame {frame!r} ({how}) placed in {self.base!r} by the forward kinematics at "
+            "each cloud's stamp (eye-in-hand)"
+        )
+        return True
 
     def region_of(self, label: int, file: str) -> int:
         hit = self._labels.get(label)
@@ -197,6 +231,9 @@ class CloudProcessor:
         """Finite points with a region (ignored labels dropped), in the base frame [m]."""
         unlabelled = None if cloud.label is not None else unlabelled_region(self.cfg, file, self.topic)
         m = self.transform(cloud.frame_id, file)
+        link = self._links.get(cloud.frame_id)
+        if link is not None and link.link != cloud.frame_id:
+            m = link.to_link  # to the link's frame here, to the base at the stamp (eye_in_hand)
         xyz = cloud.xyz
         label = cloud.label if cloud.label is not None else np.zeros(len(xyz), dtype=np.int64)
         n_raw = len(xyz)
@@ -222,4 +259,5 @@ class CloudProcessor:
             n_dropped=n_raw - len(xyz),
             n_nonfinite=n_raw - n_finite,
             n_raw=n_raw,
+            link=link,
         )

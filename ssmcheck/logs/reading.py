@@ -69,6 +69,7 @@ class MessagePass:
             t.joint_states,
             t.joint_command or "",
             rec.joint_names,
+            rec.link_poses,
         )
         self.damage: dict[int, list[Damage]] = {}
         # range of (stamp - log time) [ns] over the messages: damage found in log time is widened
@@ -83,7 +84,7 @@ class MessagePass:
 
     def run(self) -> Iterator[Cycle]:
         tree = self._frame_tree()
-        self.clouds = CloudProcessor(self.cfg, tree, self.rec.base_frame, self.cfg.topics.human_cloud)
+        self.clouds = self._cloud_processor(tree)
         try:
             for msg in merged_messages(self.rec.files, list(self.roles), self.damage):
                 self._take(msg)
@@ -106,7 +107,7 @@ class MessagePass:
         rep = self.report
         assert rep is not None
         tree = self._frame_tree()
-        self.clouds = CloudProcessor(self.cfg, tree, self.rec.base_frame, self.cfg.topics.human_cloud)
+        self.clouds = self._cloud_processor(tree)
         start = None if lo is None else lo - (self.rec.margin_ns or 0)
         self.counting = lo is None
         marks = (len(self.asm.gaps), self.asm.out_of_order)
@@ -133,6 +134,10 @@ class MessagePass:
         if self.unsafe:  # something reached behind the start digest's horizon: not provably exact
             rep.start_state = f"unsafe: {rep.start_state}"
         self._finish_window(tree, rep, marks)
+
+    def _cloud_processor(self, tree: FrameTree) -> CloudProcessor:
+        rec = self.rec
+        return CloudProcessor(self.cfg, tree, rec.base_frame, self.cfg.topics.human_cloud, rec.link_poses)
 
     def _open_window(self, rep: WindowReport) -> tuple[int, int]:
         """At the window's start: digest the state, arm the horizon checks, start counting."""

@@ -9,6 +9,7 @@ from pathlib import Path
 from ..config import CellConfig
 from ..errors import InputError
 from .decode import check_role
+from .eye_in_hand import LinkPoses
 from .plausibility import JointLimits
 from .reading import TF_STATIC, MessagePass, roles
 from .source import sha256_file
@@ -33,6 +34,7 @@ class Recording:
     window_report: WindowReport | None = None
     data_files: list[Path] = field(default_factory=list)  # the input files, hashed
     limits: JointLimits | None = None  # the model's joint limits for the motion plausibility checks
+    link_poses: LinkPoses | None = None  # the robot's moving links, for eye-in-hand clouds
 
     def cycles(self) -> Iterator[Cycle]:
         """Cycles in stamp order; every one is yielded (unverifiable ones carry a reason).
@@ -89,6 +91,7 @@ def open_recording(
     margin_ns: int | None = None,
     hash_files: bool = True,
     limits: JointLimits | None = None,
+    link_poses: LinkPoses | None = None,
 ) -> Recording:
     """Open one LOG argument (an .mcap file or a ROS 2 bag directory) for the audit.
 
@@ -100,6 +103,8 @@ def open_recording(
     (merge several with merge_windows). Needs `windowable()` (else ValueError).
     hash_files: False skips the SHA-256 of the files (info.files left empty).
     limits: the model's joint limits for the motion plausibility checks (None: not checked).
+    link_poses: the robot's link poses by forward kinematics (robot.RobotModel): a cloud in (or
+    fixed to) a moving link's frame is placed at its stamp (None: such a cloud is an input error).
     Raises InputError for unreadable input (not MCAP, missing topic, unsupported schema).
     """
     if len(joint_names) != len(continuous):
@@ -116,6 +121,7 @@ def open_recording(
         [str(f.path) for f in log.files],
         limits=limits,
         data_files=log.data_files,
+        link_poses=link_poses,
     )
     for f in log.files:
         f.scan_channels()

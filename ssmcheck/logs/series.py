@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .eye_in_hand import LinkFrame
+
 #: Samples older than this [ns] behind the newest one are dropped even with no cycle pending.
 KEEP_NS = 10_000_000_000
 
@@ -263,7 +265,10 @@ class JointStates:
 
 @dataclass(order=True)
 class PendingCloud:
-    """A decoded cloud: points in the base frame [m], regions, counts; held by later cycles."""
+    """A decoded cloud: points in the base frame [m], regions, counts; held by later cycles.
+
+    link: not None while the points are in a moving link's frame (eye_in_hand.place_held).
+    """
 
     stamp_ns: int
     seq: int
@@ -275,6 +280,8 @@ class PendingCloud:
     n_nonfinite: int = field(compare=False, default=0)
     n_raw: int = field(compare=False, default=0)
     stamp_problem: str = field(compare=False, default="")
+    link: LinkFrame | None = field(compare=False, default=None)  # points in a moving link's frame
+    place_problem: str = field(compare=False, default="")  # why a moving link's cloud is not placed
 
 
 class CloudBuffer:

@@ -17,7 +17,7 @@ from ..errors import ConfigError, InputError, ModelError
 from . import builtin as builtin_mod
 from .coords import JointCoordinates
 from .description import FramePose, VisualDescription, description_path, fixed_frame_poses, visual_description
-from .frame_ids import frame_id
+from .frame_ids import find_frame, frame_id
 from .kinematics import BaseTransform, Evaluator
 from .mapping import JointMapping, check_joint_map, map_log_joints
 from .mass import chain_bodies, check_masses
@@ -93,6 +93,7 @@ class RobotModel:
         self.package_dirs: list[Path] = package_dirs(info, self._builtin_share())
         self.package_paths: dict[str, Path] = {}  # [robot] package_paths (from_config)
         self.sha256 = self._hash()
+        self._moving: frozenset[str] | None = None  # see moving_frames
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -177,6 +178,34 @@ class RobotModel:
         p = data.oMf[frame_id(self.model, name)].translation.copy()
         base = self._eval.base
         return (p - base.p) @ base.R
+
+    @property
+    def moving_frames(self) -> frozenset[str]:
+        """Names of the frames that move with the log's joints (eye-in-hand cloud frames)."""
+        if self._moving is None:
+            G = self.coords.G  # rows: pinocchio velocity index; non-zero: driven by a log joint
+
+            def moves(fid: int) -> bool:
+                joints = self.model.supports[self.model.frames[fid].parentJoint]
+                return any(np.any(G[self.model.joints[j].idx_v] != 0) for j in joints if j > 0)
+
+            names = {f.name for f in self.model.frames}
+            self._moving = frozenset(n for n in names if moves(find_frame(self.model, n) or 0))
+        return self._moving
+
+    def link_pose(self, frame: str, q: np.ndarray) -> np.ndarray | None:
+        """4x4 pose of a model frame in base_frame [m] at q (n,) by forward kinematics; None: no frame."""
+        fid = find_frame(self.model, frame)
+        if fid is None:
+            return None
+        data = self.model.createData()
+        qf = self.coords.full_configurations(self._check_q(q, 1)[None, :])[0]
+        pin.framesForwardKinematics(self.model, data, qf)
+        oMf, base = data.oMf[fid], self._eval.base
+        pose = np.eye(4)
+        pose[:3, :3] = base.R.T @ oMf.rotation
+        pose[:3, 3] = base.R.T @ (oMf.translation - base.p)
+        return pose
 
     def urdf_joint_values(self, q: np.ndarray) -> dict[str, float]:
         """Every non-fixed URDF joint (moving, held, mimic) -> value [rad or m], to pose a viewer."""

@@ -1,0 +1,245 @@
+"""Eye-in-hand clouds: a camera fixed to panda_hand while the arm moves (CONTRACT §3, issue 15).
+
+The camera frame is fixed to panda_hand by /tf_static or by the [cloud] transform; the cloud
+points are written in the camera frame. The expected base-frame points come from pinocchio
+called directly on the URDF (not the project's robot code) at q linearly interpolated, in the
+test, between the joint states on both sides of each cloud's stamp (clouds are stamped 3 ms
+after a joint state, so q at the stamp is never a logged sample).
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from mcap.writer import CompressionType
+from mcap_ros2.writer import Writer
+
+from ssmcheck.audit.timeline import open_timeline
+from ssmcheck.config import transform_matrix
+from ssmcheck.errors import InputError
+from ssmcheck.logs.windowing import merge_windows
+from ssmcheck.robot import RobotModel, builtin_urdf_path
+
+from .logwriter import (
+    JOINT_STATE_DEF,
+    PANDA,
+    POINT_CLOUD2_DEF,
+    T0,
+    TF_DEF,
+    cell,
+    cloud_msg,
+    stamp,
+    tf_msg,
+    traj,
+    traj_d,
+)
+
+CAM_T = (0.05, -0.02, 0.06)  # camera in panda_hand [m]
+CAM_Q = (0.0, math.sin(0.35), 0.0, math.cos(0.35))  # xyzw: 0.7 rad about y
+STATE_RATE, CLOUD_RATE = 100.0, 10.0  # [Hz]
+CLOUD_SHIFT = 0.003  # [s] cloud stamps after the state at k / STATE_RATE
+DURATION = 3.0  # [s]
+STALE = (0.95, 1.06)  # [s] no joint state strictly inside: the cloud at 1.003 s has no q
+
+
+def cam_points(t: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cloud points in the camera frame [m] (a 'human' about 0.5 m along its z axis), labels 0 / 3."""
+    rng = np.random.default_rng(round(t * 1000))  # the stamp in whole ms: the same on both sides
+    xyz = np.array([0.0, 0.1 * math.sin(t), 0.5]) + 0.1 * rng.standard_normal((40, 3))
+    return xyz, np.where(np.arange(40) % 2, 3, 0)
+
+
+def write(path: Path, *, frame: str = "camera", tf: bool = True, stale: bool = False) -> Path:
+    """States at STATE_RATE, clouds at CLOUD_RATE + CLOUD_SHIFT in `frame`, /tf_static camera."""
+    events = []
+    with open(path, "wb") as fh:
+        w = Writer(fh, chunk_size=32 * 1024, compression=CompressionType.ZSTD)
+        js = w.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_DEF)
+        pc = w.register_msgdef("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)
+        if tf:
+            tfs = w.register_msgdef("tf2_msgs/msg/TFMessage", TF_DEF)
+            w.write_message("/tf_static", tfs, tf_msg("panda_hand", "camera", CAM_T, CAM_Q), log_time=T0)
+        for k in range(int(DURATION * STATE_RATE) + 1):
+            t = k / STATE_RATE
+            if stale and STALE[0] < t < STALE[1]:
+                continue
+            ns = T0 + round(t * 1e9)
+            msg = {
+                "header": {"stamp": stamp(ns), "frame_id": ""},
+                "name": PANDA,
+                "position": list(traj(t, 7)),
+                "velocity": list(traj_d(t, 7)),
+                "effort": [],
+            }
+            events.append((ns + 1_000_000, "/joint_states", js, msg))
+        for k in range(int(DURATION * CLOUD_RATE)):
+            t = k / CLOUD_RATE + CLOUD_SHIFT
+            ns = T0 + round(t * 1e9)
+            xyz, label = cam_points(t)
+            events.append((ns + 20_000_000, "/human/points", pc, cloud_msg(ns, frame, xyz, label)))
+        for log_time, topic, schema, msg in sorted(events, key=lambda e: e[0]):
+            w.write_message(topic, schema, msg, log_time=log_time)
+        w.finish()
+    return path
+
+
+def q_at(t: float) -> np.ndarray:
+    """q [rad] at t [s]: linear between the logged states on both sides (computed here)."""
+    k = math.floor(t * STATE_RATE + 1e-9)
+    t0, t1 = k / STATE_RATE, (k + 1) / STATE_RATE
+    a = (t - t0) / (t1 - t0)
+    return (1 - a) * traj(t0, 7) + a * traj(t1, 7)
+
+
+def expected_points(t: float, in_hand: bool = False) -> np.ndarray:
+    """Base-frame points [m] of the cloud stamped t, by pinocchio on the URDF directly.
+
+    in_hand: the cloud's points are in panda_hand's frame (else in the camera's).
+    """
+    model = pin.buildModelFromUrdf(str(builtin_urdf_path("panda")))
+    data = model.createData()
+    q = np.concatenate([q_at(t), np.zeros(model.nq - 7)])  # the fingers do not move the hand
+    pin.framesForwardKinematics(model, data, q)
+    hand = data.oMf[model.getFrameId("panda_hand", pin.FrameType.BODY)]
+    link0 = data.oMf[model.getFrameId("panda_link0", pin.FrameType.BODY)]
+    base_hand = link0.inverse() * hand
+    cam = transform_matrix(CAM_T, CAM_Q)
+    xyz = cam_points(t)[0].astype(np.float32).astype(float)  # as the float32 cloud carries them
+    if not in_hand:
+        xyz = xyz @ cam[:3, :3].T + cam[:3, 3]
+    return xyz @ base_hand.rotation.T + base_hand.translation
+
+
+HELD = {"robot": {"fixed_joints": {"panda_finger_joint1": 0.0}}}
+
+
+def eih_cell(extra: dict | None = None):
+    """The test cell: measured velocities (no command topic), the fingers held."""
+    return cell(command=False, extra={**HELD, **(extra or {})})
+
+
+CLOUD_TRANSFORM = {
+    "cloud": {
+        "transform": {
+            "parent": "panda_hand",
+            "child": "camera",
+            "translation": list(CAM_T),
+            "rotation_xyzw": list(CAM_Q),
+        }
+    }
+}
+
+
+@pytest.fixture(scope="module")
+def model() -> RobotModel:
+    return RobotModel.from_config(eih_cell())
+
+
+def timeline_cycles(log: Path, cfg, model, window=None) -> list:
+    rec = open_timeline([log], cfg, model, window=window)
+    return list(rec.cycles()), rec
+
+
+def cloud_time(c) -> float:
+    """The cloud's stamp [s from T0], as written (whole milliseconds)."""
+    return round((c.cloud_stamp_ns - T0) / 1e6) / 1e3
+
+
+@pytest.mark.parametrize("how", ["tf_static", "cloud_transform", "hand_frame"])
+def test_points_follow_the_hand_at_the_cloud_stamp(tmp_path, model, how):
+    extra = CLOUD_TRANSFORM if how == "cloud_transform" else None
+    cfg = eih_cell(extra)
+    if how == "hand_frame":  # the cloud published in panda_hand itself: no static transform at all
+        log = write(tmp_path / "a.mcap", frame="panda_hand", tf=False)
+    else:
+        log = write(tmp_path / "a.mcap", tf=how == "tf_static")
+    got, rec = timeline_cycles(log, cfg, model)
+    assert len(got) > 250
+    checked = [c for c in got if c.reason is None]
+    assert len(checked) > 250
+    held = {}
+    for c in checked:
+        t = cloud_time(c)
+        want = expected_points(t, in_hand=how == "hand_frame")
+        assert np.allclose(c.points, want, rtol=0.0, atol=1e-9), c.stamp_ns
+        held.setdefault(c.cloud_stamp_ns, c.points)
+        assert c.points is held[c.cloud_stamp_ns]  # every cycle keeps the points of the cloud's stamp
+    assert any("eye-in-hand" in n for n in rec.info.notes)
+
+
+def test_points_move_with_the_arm(tmp_path, model):
+    """The same camera-frame cloud lands elsewhere as the hand moves (the test is not vacuous)."""
+    got, _ = timeline_cycles(write(tmp_path / "a.mcap"), eih_cell(), model)
+    firsts = {c.cloud_stamp_ns: c.points.mean(axis=0) for c in got if c.reason is None}
+    centres = np.array(list(firsts.values()))
+    assert np.ptp(centres, axis=0).max() > 0.1  # [m]
+
+
+def test_stale_joint_state_at_the_cloud_stamp_is_unverifiable(tmp_path, model):
+    got, _ = timeline_cycles(write(tmp_path / "s.mcap", stale=True), eih_cell(), model)
+    stale_cloud = T0 + round((1.0 + CLOUD_SHIFT) * 1e9)
+    holding = [c for c in got if c.cloud_stamp_ns == stale_cloud]
+    assert len(holding) > 5
+    for c in holding:
+        assert (
+            c.reason is not None and "pose of camera link 'panda_hand' at the cloud stamp unknown" in c.reason
+        )
+    # cycles with fresh states of their own still hold the cloud: unverifiable for the cloud alone
+    fresh = [c for c in holding if (c.stamp_ns - T0) / 1e9 > STALE[1]]
+    want = "stale joint state on /joint_states: 0.053 s before, 0.057 s after the cloud stamp"
+    assert fresh and all(c.reason.startswith("pose of camera link") and want in c.reason for c in fresh)
+    assert all(";" not in c.reason for c in fresh)  # their own q is fine: the cloud is the only reason
+    assert all(c.reason is None for c in got if c.cloud_stamp_ns > stale_cloud and c.stamp_ns - T0 > 1.2e9)
+
+
+def test_unknown_frame_is_an_input_error(tmp_path, model):
+    log = write(tmp_path / "u.mcap", frame="somewhere", tf=True)
+    with pytest.raises(InputError, match="no transform from cloud frame 'somewhere'"):
+        timeline_cycles(log, eih_cell(), model)
+
+
+def test_windows_equal_one_pass(tmp_path, model):
+    log = write(tmp_path / "w.mcap")
+    cfg = eih_cell()
+    one, rec_one = timeline_cycles(log, cfg, model)
+    edges = [None, T0 + 700_000_000, T0 + 1_450_000_000, T0 + 2_200_000_000, None]
+    parts, reports = [], []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        cycles, rec = timeline_cycles(log, cfg, model, window=(lo, hi))
+        parts += cycles
+        reports.append(rec.window_report)
+    for a, b in zip(reports[:-1], reports[1:]):
+        assert a.end_state == b.start_state
+    assert len(parts) == len(one)
+    for a, b in zip(one, parts):
+        assert a.stamp_ns == b.stamp_ns and a.reason == b.reason and a.cloud_stamp_ns == b.cloud_stamp_ns
+        assert a.points.tobytes() == b.points.tobytes()
+    merged = merge_windows(rec, reports)
+    assert merged.notes == rec_one.info.notes
+    assert any("eye-in-hand" in n for n in merged.notes)
+
+
+def test_verify_exit_codes(tmp_path):
+    """The command line: an eye-in-hand log is checked (exit 0 or 1); an unknown frame exits 2."""
+    good = write(tmp_path / "g.mcap")
+    bad = write(tmp_path / "b.mcap", frame="somewhere")
+    toml = tmp_path / "cell.toml"
+    toml.write_text(
+        '[robot]\nbuiltin = "panda"\nbase_frame = "panda_link0"\n'
+        "fixed_joints = { panda_finger_joint1 = 0.0 }\n"
+        '[topics]\njoint_states = "/joint_states"\nhuman_cloud = "/human/points"\n'
+        "[safety]\nstopping_time = 0.25\n"
+        '[labels]\n0 = "skull_forehead"\n3 = "upper_arm"\n'
+    )
+    run = [sys.executable, "-m", "ssmcheck", "verify", "--config", str(toml)]
+    ok = subprocess.run([*run, str(good), "--json", str(tmp_path / "g.json")], capture_output=True, text=True)
+    assert ok.returncode in (0, 1, 3), ok.stderr
+    err = subprocess.run([*run, str(bad), "--json", str(tmp_path / "b.json")], capture_output=True, text=True)
+    assert err.returncode == 2
+    assert "no transform from cloud frame 'somewhere'" in err.stderr
