@@ -9,6 +9,7 @@ after a joint state, so q at the stamp is never a logged sample).
 
 from __future__ import annotations
 
+import csv
 import math
 import subprocess
 import sys
@@ -55,8 +56,13 @@ def cam_points(t: float) -> tuple[np.ndarray, np.ndarray]:
     return xyz, np.where(np.arange(40) % 2, 3, 0)
 
 
-def write(path: Path, *, frame: str = "camera", tf: bool = True, stale: bool = False) -> Path:
-    """States at STATE_RATE, clouds at CLOUD_RATE + CLOUD_SHIFT in `frame`, /tf_static camera."""
+def write(
+    path: Path, *, frame: str = "camera", tf: bool = True, stale: bool = False, placed: bool = False
+) -> Path:
+    """States at STATE_RATE, clouds at CLOUD_RATE + CLOUD_SHIFT in `frame`, /tf_static camera.
+
+    placed: the clouds carry expected_points (base frame, float64) instead of the camera's.
+    """
     events = []
     with open(path, "wb") as fh:
         w = Writer(fh, chunk_size=32 * 1024, compression=CompressionType.ZSTD)
@@ -82,7 +88,10 @@ def write(path: Path, *, frame: str = "camera", tf: bool = True, stale: bool = F
             t = k / CLOUD_RATE + CLOUD_SHIFT
             ns = T0 + round(t * 1e9)
             xyz, label = cam_points(t)
-            events.append((ns + 20_000_000, "/human/points", pc, cloud_msg(ns, frame, xyz, label)))
+            kind = 8 if placed else 7  # float64 / float32 coordinates
+            xyz = expected_points(round(t * 1000) / 1000) if placed else xyz
+            msg = cloud_msg(ns, frame, xyz, label, xyz_type=kind)
+            events.append((ns + 20_000_000, "/human/points", pc, msg))
         for log_time, topic, schema, msg in sorted(events, key=lambda e: e[0]):
             w.write_message(topic, schema, msg, log_time=log_time)
         w.finish()
@@ -225,21 +234,71 @@ def test_windows_equal_one_pass(tmp_path, model):
     assert any("eye-in-hand" in n for n in merged.notes)
 
 
-def test_verify_exit_codes(tmp_path):
-    """The command line: an eye-in-hand log is checked (exit 0 or 1); an unknown frame exits 2."""
-    good = write(tmp_path / "g.mcap")
-    bad = write(tmp_path / "b.mcap", frame="somewhere")
-    toml = tmp_path / "cell.toml"
-    toml.write_text(
-        '[robot]\nbuiltin = "panda"\nbase_frame = "panda_link0"\n'
-        "fixed_joints = { panda_finger_joint1 = 0.0 }\n"
-        '[topics]\njoint_states = "/joint_states"\nhuman_cloud = "/human/points"\n'
-        "[safety]\nstopping_time = 0.25\n"
-        '[labels]\n0 = "skull_forehead"\n3 = "upper_arm"\n'
+CELL_TOML = (
+    '[robot]\nbuiltin = "panda"\nbase_frame = "panda_link0"\n'
+    "fixed_joints = { panda_finger_joint1 = 0.0 }\n"
+    '[topics]\njoint_states = "/joint_states"\nhuman_cloud = "/human/points"\n'
+    "[safety]\nstopping_time = 0.25\n"
+    '[labels]\n0 = "skull_forehead"\n3 = "upper_arm"\n'
+)
+
+
+def verify(tmp: Path, log: Path) -> tuple[subprocess.CompletedProcess, list[dict]]:
+    """`ssmcheck verify` of log with the test cell; (the run, the cycles table's rows)."""
+    toml = tmp / "cell.toml"
+    toml.write_text(CELL_TOML)
+    out = tmp / f"{log.stem}.csv"
+    run = [sys.executable, "-m", "ssmcheck", "verify", str(log), "--config", str(toml), "--cycles", str(out)]
+    done = subprocess.run(run, capture_output=True, text=True)
+    rows = list(csv.DictReader(out.open())) if out.exists() else []
+    return done, rows
+
+
+def segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance [m] of each point p (N, 3) to the segment a-b."""
+    ab = b - a
+    s = np.clip((p - a) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(p - (a + s[:, None] * ab), axis=1)
+
+
+def test_verdict_against_independent_kinematics(tmp_path, model):
+    """The eye-in-hand log gives the cycles table of the same scene logged in the base frame.
+
+    The base-frame log's clouds are the test's own pinocchio placement of the camera points
+    (float64); the eye-in-hand minimum distances also match the test's own computation from
+    pinocchio's segment end points at the cycle's q and the cloud's placement at its stamp.
+    """
+    eih_run, eih = verify(tmp_path, write(tmp_path / "eih.mcap"))
+    base_run, base = verify(
+        tmp_path, write(tmp_path / "base.mcap", frame="panda_link0", tf=False, placed=True)
     )
-    run = [sys.executable, "-m", "ssmcheck", "verify", "--config", str(toml)]
-    ok = subprocess.run([*run, str(good), "--json", str(tmp_path / "g.json")], capture_output=True, text=True)
-    assert ok.returncode in (0, 1, 3), ok.stderr
-    err = subprocess.run([*run, str(bad), "--json", str(tmp_path / "b.json")], capture_output=True, text=True)
-    assert err.returncode == 2
-    assert "no transform from cloud frame 'somewhere'" in err.stderr
+    assert eih_run.returncode == base_run.returncode == 0, eih_run.stderr + base_run.stderr
+    assert len(eih) == len(base) > 250
+    for a, b in zip(eih, base):
+        # the binding segment is not compared: the nearest point often lies nearest to a joint
+        # two segments share, and the last bit of rounding picks one of them
+        assert (a["stamp_ns"], a["status"], a["cloud_stamp_ns"]) == (
+            b["stamp_ns"],
+            b["status"],
+            b["cloud_stamp_ns"],
+        )
+        for col in ("utilisation", "min_distance", "margin", "delta"):
+            if a[col] == "" or b[col] == "":
+                assert a[col] == b[col], col
+            else:
+                assert float(a[col]) == pytest.approx(float(b[col]), abs=1e-9), col
+    pm = pin.buildModelFromUrdf(str(builtin_urdf_path("panda")))
+    data = pm.createData()
+    for row in eih[::7]:
+        t = round((int(row["stamp_ns"]) - T0) / 1e6) / 1e3
+        pin.framesForwardKinematics(pm, data, np.concatenate([q_at(t), np.zeros(pm.nq - 7)]))
+        pos = {f.name: data.oMf[i].translation for i, f in enumerate(pm.frames)}
+        points = expected_points(round((int(row["cloud_stamp_ns"]) - T0) / 1e6) / 1e3)
+        d = min(segment_distance(points, pos[x], pos[y]).min() for x, y in model.segments)
+        assert float(row["min_distance"]) == pytest.approx(d, abs=1e-6)
+
+
+def test_unknown_frame_exits_2(tmp_path):
+    done, _ = verify(tmp_path, write(tmp_path / "b.mcap", frame="somewhere"))
+    assert done.returncode == 2
+    assert "no transform from cloud frame 'somewhere'" in done.stderr
