@@ -68,6 +68,7 @@ def open_log(log: Path, cfg: CellConfig, model: RobotModel) -> Recording:
         model.continuous,
         base_frame=getattr(model, "base_frame", None),
         hash_files=False,
+        link_poses=model,  # eye-in-hand clouds, as audit/timeline.py opens them
     )
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from ..config import CellConfig
 from ..errors import InputError, SsmcheckError
 from .decode import StaticTransform
+from .eye_in_hand import LinkPoses, moving_link
 from .frames import FrameTree, urdf_frames
 
 if TYPE_CHECKING:
@@ -46,7 +47,7 @@ def with_config(
     out["robot"], joints = _robot(cfg, report)
     if joints is not None:
         _joint_names(cfg, joints, ins, report)
-        _frames(cfg, joints[2], ins, report)
+        _frames(cfg, joints[2], ins, report, joints[3])
     if joints is not None and len(report.problems) == before:
         out["cycles"] = _cycles(paths, cfg, joints, report)
     elif joints is not None:
@@ -91,7 +92,7 @@ def _robot(cfg: CellConfig, report: InspectReport) -> tuple[dict[str, Any] | Non
     except SsmcheckError as exc:
         report.problems.append(exc.one_line())
         return None, None
-    return summary, (list(model.joint_names), list(model.continuous), model.base_frame)
+    return summary, (list(model.joint_names), list(model.continuous), model.base_frame, model)
 
 
 def _joint_names(cfg: CellConfig, joints: tuple, ins: _Inspector, report: InspectReport) -> None:
@@ -110,8 +111,10 @@ def _joint_names(cfg: CellConfig, joints: tuple, ins: _Inspector, report: Inspec
         report.notes.extend(mapper.notes)
 
 
-def _frames(cfg: CellConfig, model_base: str, ins: _Inspector, report: InspectReport) -> None:
-    """Every cloud frame must reach the base frame (URDF, /tf_static, [cloud] transform)."""
+def _frames(
+    cfg: CellConfig, model_base: str, ins: _Inspector, report: InspectReport, poses: LinkPoses | None = None
+) -> None:
+    """Every cloud frame must reach the base frame (URDF, /tf_static, [cloud] transform) or a moving link."""
     base = cfg.robot.base_frame or model_base
     tree = FrameTree()
     for t in urdf_frames(cfg, base):
@@ -126,7 +129,7 @@ def _frames(cfg: CellConfig, model_base: str, ins: _Inspector, report: InspectRe
         if frame == base:
             continue
         m = tree.lookup(base, frame) if frame else None
-        if m is None or not np.all(np.isfinite(m)):
+        if (m is None or not np.all(np.isfinite(m))) and moving_link(tree, frame, poses) is None:
             known = ", ".join(sorted(tree.edges)) or "none"
             report.problems.append(
                 f"{report.log}: {cfg.topics.human_cloud}: no transform from cloud frame {frame!r} to base "
@@ -137,11 +140,11 @@ def _frames(cfg: CellConfig, model_base: str, ins: _Inspector, report: InspectRe
 def _cycles(paths: Sequence[Path], cfg: CellConfig, joints: tuple, report: InspectReport) -> dict[str, Any]:
     from .recording import open_recording
 
-    names, continuous, base = joints
+    names, continuous, base, poses = joints
     reasons: Counter = Counter()
     n = 0
     try:
-        rec = open_recording(paths, cfg, names, continuous, base_frame=base)
+        rec = open_recording(paths, cfg, names, continuous, base_frame=base, link_poses=poses)
         for c in rec.cycles():
             n += 1
             if c.reason:

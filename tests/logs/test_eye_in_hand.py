@@ -10,6 +10,7 @@ after a joint state, so q at the stamp is never a logged sample).
 from __future__ import annotations
 
 import csv
+import json
 import math
 import subprocess
 import sys
@@ -302,3 +303,19 @@ def test_unknown_frame_exits_2(tmp_path):
     done, _ = verify(tmp_path, write(tmp_path / "b.mcap", frame="somewhere"))
     assert done.returncode == 2
     assert "no transform from cloud frame 'somewhere'" in done.stderr
+
+
+def inspect_json(tmp: Path, log: Path) -> dict:
+    """`ssmcheck inspect LOG --config --json` of log with the test cell."""
+    toml = tmp / "cell.toml"
+    toml.write_text(CELL_TOML)
+    run = [sys.executable, "-m", "ssmcheck", "inspect", str(log), "--config", str(toml), "--json"]
+    return json.loads(subprocess.run(run, capture_output=True, text=True, check=False).stdout)
+
+
+def test_inspect_config_accepts_the_wrist_camera_and_flags_an_unknown_frame(tmp_path):
+    good = inspect_json(tmp_path, write(tmp_path / "g.mcap"))
+    assert good["problems"] == []
+    assert good["config"]["cycles"]["cycles"] > 250 and good["config"]["cycles"]["unverifiable"] == 0
+    bad = inspect_json(tmp_path, write(tmp_path / "u.mcap", frame="somewhere"))
+    assert any("no transform from cloud frame 'somewhere'" in p for p in bad["problems"])
