@@ -319,3 +319,34 @@ def test_inspect_config_accepts_the_wrist_camera_and_flags_an_unknown_frame(tmp_
     assert good["config"]["cycles"]["cycles"] > 250 and good["config"]["cycles"]["unverifiable"] == 0
     bad = inspect_json(tmp_path, write(tmp_path / "u.mcap", frame="somewhere"))
     assert any("no transform from cloud frame 'somewhere'" in p for p in bad["problems"])
+
+
+@pytest.mark.parametrize("window_s", [0.7, 1.3])
+def test_audit_windows_give_the_one_pass_outputs(tmp_path, window_s):
+    """The audit split over windows (--jobs) writes the one pass's cycles table and verdict."""
+    from ssmcheck.audit import AuditOptions, audit_recording, plan_windows
+    from ssmcheck.audit.windows import audit_windows
+    from ssmcheck.config import load_config
+    from ssmcheck.logs import open_recording
+    from ssmcheck.report.tables import write_cycles
+    from ssmcheck.report.verdict import build_verdict, dumps
+
+    toml = tmp_path / "cell.toml"
+    toml.write_text(CELL_TOML)
+    cfg = load_config(toml)
+    model = RobotModel.from_config(cfg)
+    log = write(tmp_path / "s.mcap", stale=True)  # with cycles unverifiable for their cloud alone
+    one = audit_recording(log, cfg, model)
+    assert any("pose of camera link" in str(r) for r in one.cycles["reason"])
+    opts = AuditOptions(jobs=2, window_s=window_s)
+    rec = open_recording([log], cfg, model.joint_names, model.continuous, hash_files=False)
+    assert len(plan_windows(rec, cfg, opts)) >= 3
+    windowed = audit_windows([log], rec, cfg, model, opts, None)
+    assert windowed is not None  # the window path itself, not the one-pass fallback
+
+    def outputs(name: str, result) -> tuple:
+        path = tmp_path / f"{name}.csv"
+        write_cycles(path, [result])
+        return dumps(build_verdict([result])), path.read_bytes()
+
+    assert outputs("w", windowed) == outputs("one", one)
