@@ -42,7 +42,7 @@ class LinkPoses(Protocol):
 class LinkFrame:
     """Where a moving cloud's points are, until placed: in `link`'s frame [m].
 
-    to_link: the static 4x4 cloud-frame -> link matrix applied already (kept for the notes).
+    to_link: the static 4x4 cloud-frame -> link matrix (applied when the cloud is decoded).
     """
 
     link: str

@@ -23,7 +23,7 @@ from mcap.writer import CompressionType
 from mcap_ros2.writer import Writer
 
 from ssmcheck.audit.timeline import open_timeline
-from ssmcheck.config import transform_matrix
+from ssmcheck.config import parse_config, transform_matrix
 from ssmcheck.errors import InputError
 from ssmcheck.logs.windowing import merge_windows
 from ssmcheck.robot import RobotModel, builtin_urdf_path
@@ -350,3 +350,55 @@ def test_audit_windows_give_the_one_pass_outputs(tmp_path, window_s):
         return dumps(build_verdict([result])), path.read_bytes()
 
     assert outputs("w", windowed) == outputs("one", one)
+
+
+def test_model_moving_frames_and_link_pose(model):
+    """RobotModel as the reader's LinkPoses: which frames move, and their poses by pinocchio."""
+    moving = model.moving_frames
+    assert {"panda_hand", "panda_link7", "panda_link1", "panda_hand_tcp"} <= moving
+    assert not {"panda_link0", "universe"} & moving
+    assert model.link_pose("no_such_frame", q_at(0.5)) is None
+    pm = pin.buildModelFromUrdf(str(builtin_urdf_path("panda")))
+    data = pm.createData()
+    for t in (0.0, 0.505, 1.7):
+        pin.framesForwardKinematics(pm, data, np.concatenate([q_at(t), np.zeros(pm.nq - 7)]))
+        want = data.oMf[pm.getFrameId("panda_hand", pin.FrameType.BODY)].homogeneous
+        assert np.allclose(model.link_pose("panda_hand", q_at(t)), want, rtol=0.0, atol=1e-12)
+
+
+def test_base_frame_above_the_urdf_root(tmp_path):
+    """base_frame is not the URDF root (the arm on a tilted pedestal): poses are in base_frame."""
+    text = builtin_urdf_path("panda").read_text()
+    pedestal = (
+        '<link name="world"/><link name="base"/>'
+        '<joint name="to_base" type="fixed"><parent link="world"/><child link="base"/>'
+        '<origin xyz="2.0 -1.0 0.3" rpy="0.0 0.0 1.1"/></joint>'
+        '<joint name="pedestal" type="fixed"><parent link="base"/><child link="panda_link0"/>'
+        '<origin xyz="0.1 0.2 0.8" rpy="0.3 -0.2 0.5"/></joint>'
+    )
+    urdf = tmp_path / "panda_on_pedestal.urdf"
+    urdf.write_text(text.replace("</robot>", pedestal + "</robot>"))
+    cfg = parse_config(
+        {
+            "robot": {"urdf": str(urdf), "base_frame": "base", "fixed_joints": {"panda_finger_joint1": 0.0}},
+            "topics": {"joint_states": "/joint_states", "human_cloud": "/human/points"},
+            "safety": {"stopping_time": 0.25},
+            "labels": {"0": "skull_forehead", "3": "upper_arm"},
+        },
+        None,
+    )
+    model = RobotModel.from_config(cfg)
+    got, _ = timeline_cycles(write(tmp_path / "p.mcap"), cfg, model)
+    checked = [c for c in got if c.reason is None]
+    assert len(checked) > 250
+    pm = pin.buildModelFromUrdf(str(urdf))
+    data = pm.createData()
+    cam = transform_matrix(CAM_T, CAM_Q)
+    for c in checked[::5]:
+        t = cloud_time(c)
+        pin.framesForwardKinematics(pm, data, np.concatenate([q_at(t), np.zeros(pm.nq - 7)]))
+        base = data.oMf[pm.getFrameId("base", pin.FrameType.BODY)]
+        hand = base.inverse() * data.oMf[pm.getFrameId("panda_hand", pin.FrameType.BODY)]
+        xyz = cam_points(t)[0].astype(np.float32).astype(float) @ cam[:3, :3].T + cam[:3, 3]
+        want = xyz @ hand.rotation.T + hand.translation
+        assert np.allclose(c.points, want, rtol=0.0, atol=1e-9)
