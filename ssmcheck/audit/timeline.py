@@ -80,6 +80,7 @@ def open_timeline(
         margin_ns=margin_ns,
         hash_files=False,
         limits=JointLimits.of(model),
+        link_poses=model,  # eye-in-hand clouds: forward kinematics at each cloud's stamp
     )
 
 

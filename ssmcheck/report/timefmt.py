@@ -25,9 +25,7 @@ def now_utc() -> str:
     """The current time, ISO 8601 UTC to the second; SOURCE_DATE_EPOCH [s] when set (the
     reproducible-builds convention: a report regenerated from the same inputs is byte-identical)."""
     epoch = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
-    now = (
-        _dt.datetime.fromtimestamp(int(epoch), _dt.UTC) if epoch.isdigit() else _dt.datetime.now(_dt.UTC)
-    )
+    now = _dt.datetime.fromtimestamp(int(epoch), _dt.UTC) if epoch.isdigit() else _dt.datetime.now(_dt.UTC)
     return now.replace(microsecond=0).isoformat().replace("+00:00", "Z")
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import os
 import sys
 import tempfile
 from collections.abc import Callable
@@ -27,6 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+# the report's generation time, fixed (as in tests/conftest.py) so that reports compare by bytes
+os.environ.setdefault("SOURCE_DATE_EPOCH", "1765929600")
 GOLDEN = Path(__file__).with_name("golden_outputs.json")
 SAMPLES = ROOT / "sample_logs"
 SAMPLE_NAMES = (
