@@ -114,6 +114,7 @@ group = "g"
 text = "planned: needs no test"
 source = "CONTRACT §1"
 status = "planned"
+why = "not in this version"
 """
 
 FAKE_TESTS = """
@@ -160,6 +161,8 @@ def test_module_level_marks_and_non_literal_ids():
         (lambda t: t.replace('id = "SSM-REQ-901"', 'id = "REQ-1"'), "malformed"),
         (lambda t: t.replace('status = "planned"', 'status = "maybe"'), "unknown group or status"),
         (lambda t: t.replace('group = "g"\ntext = "shown"', 'group = "h"\ntext = "shown"'), "unknown group"),
+        (lambda t: t.replace('why = "not in this version"\n', ""), "needs a why"),
+        (lambda t: t.replace('text = "shown"', 'text = "shown"\nwhy = "x"'), "needs a why"),
     ],
 )
 def test_requirement_file_errors(edit, message):
@@ -179,3 +182,12 @@ def test_every_group_has_a_requirement_and_sources_cite_a_clause():
     assert {r.group for r in reqs.requirements} == set(reqs.groups)
     for r in reqs.requirements:
         assert "CONTRACT §" in r.source or "ISO" in r.source or "IEC" in r.source, r.id
+
+
+def test_every_planned_requirement_says_why_in_the_document():
+    reqs = load_requirements()
+    doc = render_markdown(reqs, cases_by_requirement())
+    planned = [r for r in reqs.requirements if not r.applicable]
+    assert planned, "no planned requirement left: drop this test's premise"
+    for r in planned:
+        assert f"| planned: {r.why} |" in doc, r.id

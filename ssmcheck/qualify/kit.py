@@ -33,13 +33,16 @@ SELF_CHECKS = {
 
 def all_cases() -> list[Case]:
     """Every validation case shipped with this installation, in run order."""
-    from . import cases_cli, cases_exact, cases_inputs, cases_outputs
+    from . import cases_cli, cases_exact, cases_inputs, cases_io, cases_outputs, cases_rules, cases_trust
 
     return [
         *cases_exact.CASES,
+        *cases_rules.CASES,
         *cases_inputs.TIMELINE,
         *cases_inputs.READERS,
         *cases_outputs.INPUT_CASES,
+        *cases_trust.CASES,
+        *cases_io.CASES,
         *cases_cli.CLI_CASES,
     ]
 

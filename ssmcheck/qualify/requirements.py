@@ -25,6 +25,7 @@ class Requirement:
     text: str
     source: str
     status: str
+    why: str = ""  #: planned only: why this version does not implement it
 
     @property
     def applicable(self) -> bool:
@@ -54,7 +55,14 @@ def parse_requirements(text: str) -> RequirementSet:
     data = tomllib.loads(text)
     groups = tuple(data["groups"])
     reqs = tuple(
-        Requirement(id=r["id"], group=r["group"], text=r["text"], source=r["source"], status=r["status"])
+        Requirement(
+            id=r["id"],
+            group=r["group"],
+            text=r["text"],
+            source=r["source"],
+            status=r["status"],
+            why=r.get("why", ""),
+        )
         for r in data["requirement"]
     )
     seen: set[str] = set()
@@ -63,6 +71,8 @@ def parse_requirements(text: str) -> RequirementSet:
             raise ValueError(f"requirements.toml: {r.id}: malformed or repeated id")
         if r.group not in groups or r.status not in STATUSES or not r.source.strip():
             raise ValueError(f"requirements.toml: {r.id}: unknown group or status, or no source")
+        if (r.status == "planned") != bool(r.why.strip()):
+            raise ValueError(f"requirements.toml: {r.id}: a planned requirement needs a why, only it")
         seen.add(r.id)
     return RequirementSet(groups, reqs)
 
@@ -88,8 +98,8 @@ def render_markdown(reqs: RequirementSet, cases: Mapping[str, Sequence[str]]) ->
         "(CONTRACT.md) or the standard clause it comes from. `implemented`: the code is in this",
         "version, the requirement is traced to tests (`@pytest.mark.req`) and to validation cases",
         "that `ssmcheck qualify` re-runs on the installation. `planned`: the contract states it but",
-        "this version does not implement it yet; `ssmcheck qualify` lists it as *not applicable in",
-        "this version* (neither passed nor failed).",
+        "this version does not implement it yet (the status says why); `ssmcheck qualify` lists it",
+        "as *not applicable in this version* (neither passed nor failed).",
         "",
         f"{len(reqs.requirements)} requirements, {n_impl} implemented, "
         f"{len(reqs.requirements) - n_impl} planned.",
@@ -101,7 +111,8 @@ def render_markdown(reqs: RequirementSet, cases: Mapping[str, Sequence[str]]) ->
             if r.group == group:
                 text = r.text.replace("|", "\\|")
                 shown = ", ".join(f"`{c}`" for c in cases.get(r.id, ())) or "—"
-                lines.append(f"| {r.id} | {text} | {r.source} | {r.status} | {shown} |")
+                status = f"{r.status}: {r.why}" if r.why else r.status
+                lines.append(f"| {r.id} | {text} | {r.source} | {status} | {shown} |")
     return "\n".join(lines) + "\n"
 
 

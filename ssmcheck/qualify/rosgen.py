@@ -52,6 +52,14 @@ TF_DEF = (
     + "MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
 )
 
+ARRAY_DEF = (
+    "MultiArrayLayout layout\nfloat64[] data\n"
+    + SEP
+    + "MSG: std_msgs/MultiArrayLayout\nMultiArrayDimension[] dim\nuint32 data_offset\n"
+    + SEP
+    + "MSG: std_msgs/MultiArrayDimension\nstring label\nuint32 size\nuint32 stride\n"
+)
+
 T0 = 1_700_000_000_000_000_000  #: [ns] stamp of the first message of every generated log
 CHUNK = 8 * 1024  #: [bytes] small chunks: a 2 s log has many, so damage hits one of several
 
@@ -94,6 +102,17 @@ class LogPlan:
     #: register the cloud topic even when no cloud is written (a recording without any cycle)
     cloud_channel: bool = False
     static_tf: StaticTransform | None = None
+    #: a second /tf_static pose of the same child at 0.5 s (a transform that changes)
+    static_tf_change: StaticTransform | None = None
+    #: the commanded velocity [rad/s] when it differs from qd (a spiked command)
+    command_qd: Trajectory | None = None
+    #: commands as std_msgs/Float64MultiArray (joints in `joints` order) instead of JointState
+    command_array: bool = False
+    #: one JointState message per joint at every state stamp (partial messages)
+    split_states: bool = False
+    #: clouds without a label field; clouds whose y field overlaps x
+    labelled: bool = True
+    overlap_fields: bool = False
 
     def state_times(self) -> list[float]:
         n = round(self.duration * self.state_rate)
@@ -113,8 +132,18 @@ def _stamp(ns: int) -> dict:
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
-def cloud_msg(ns: int, frame: str, xyz: np.ndarray, label: np.ndarray, *, float64: bool = True) -> dict:
-    """A PointCloud2 message: fields x, y, z (float64 or float32) and label (uint16), 2 pad bytes."""
+def cloud_msg(
+    ns: int,
+    frame: str,
+    xyz: np.ndarray,
+    label: np.ndarray,
+    *,
+    float64: bool = True,
+    labelled: bool = True,
+    overlap: bool = False,
+) -> dict:
+    """A PointCloud2 message: fields x, y, z (float64 or float32) and label (uint16), 2 pad bytes;
+    without the label field when not `labelled`; y declared at x's offset when `overlap`."""
     fdt = "<f8" if float64 else "<f4"
     fsize = 8 if float64 else 4
     step = 3 * fsize + 4
@@ -133,7 +162,10 @@ def cloud_msg(ns: int, frame: str, xyz: np.ndarray, label: np.ndarray, *, float6
         {"name": a, "offset": i * fsize, "datatype": 8 if float64 else 7, "count": 1}
         for i, a in enumerate("xyz")
     ]
-    fields.append({"name": "label", "offset": 3 * fsize, "datatype": 4, "count": 1})
+    if labelled:
+        fields.append({"name": "label", "offset": 3 * fsize, "datatype": 4, "count": 1})
+    if overlap:
+        fields[1]["offset"] = 0
     return {
         "header": {"stamp": _stamp(ns), "frame_id": frame},
         "height": 1,
@@ -169,16 +201,32 @@ class _Event(NamedTuple):
     msg: dict
 
 
-def _tf_event(tf: Any, static_tf: StaticTransform) -> _Event:
+def _tf_event(tf: Any, static_tf: StaticTransform, at_ns: int = T0) -> _Event:
     transform = {
-        "header": {"stamp": _stamp(T0), "frame_id": static_tf.parent},
+        "header": {"stamp": _stamp(at_ns), "frame_id": static_tf.parent},
         "child_frame_id": static_tf.child,
         "transform": {
             "translation": dict(zip("xyz", static_tf.translation, strict=True)),
             "rotation": dict(zip("xyzw", static_tf.rotation_xyzw, strict=True)),
         },
     }
-    return _Event(T0, 0, "/tf_static", tf, {"transforms": [transform]})
+    return _Event(at_ns, 0, "/tf_static", tf, {"transforms": [transform]})
+
+
+def _array_msg(qd: np.ndarray) -> dict:
+    return {"layout": {"dim": [], "data_offset": 0}, "data": [float(x) for x in qd]}
+
+
+def _state_events(plan: LogPlan, js: Any, ns: int, t: float) -> list[_Event]:
+    """The joint state(s) at t: one message, or one per joint (split_states)."""
+    q, qd = plan.q(t), plan.qd(t)
+    vel = qd if plan.state_velocity else np.array([])
+    if not plan.split_states:
+        return [_Event(ns + 1_000_000, 2, "/joint_states", js, _joint_msg(ns, plan.joints, q, vel))]
+    return [
+        _Event(ns + 1_000_000 + k, 2, "/joint_states", js, _joint_msg(ns, [j], q[k : k + 1], vel[k : k + 1]))
+        for k, j in enumerate(plan.joints)
+    ]
 
 
 def write_log(path: Path, plan: LogPlan, *, compression: str = "none") -> Path:
@@ -188,20 +236,36 @@ def write_log(path: Path, plan: LogPlan, *, compression: str = "none") -> Path:
     pc = writer.register_msgdef("sensor_msgs/msg/PointCloud2", POINT_CLOUD2_DEF)
     events: list[_Event] = []
     if plan.static_tf is not None:
-        events.append(_tf_event(writer.register_msgdef("tf2_msgs/msg/TFMessage", TF_DEF), plan.static_tf))
+        tf = writer.register_msgdef("tf2_msgs/msg/TFMessage", TF_DEF)
+        events.append(_tf_event(tf, plan.static_tf))
+        if plan.static_tf_change is not None:
+            events.append(_tf_event(tf, plan.static_tf_change, stamp_ns(0.5)))
+    arr = writer.register_msgdef("std_msgs/msg/Float64MultiArray", ARRAY_DEF) if plan.command_array else None
     for t in plan.state_times():
         ns = stamp_ns(t)
-        q, qd = plan.q(t), plan.qd(t)
         if plan.command and not plan.skip_command(t):
-            events.append(_Event(ns + 500_000, 1, "/joint_command", js, _joint_msg(ns, plan.joints, [], qd)))
+            cqd = (plan.command_qd or plan.qd)(t)
+            if arr is not None:
+                events.append(_Event(ns + 500_000, 1, "/joint_command", arr, _array_msg(cqd)))
+            else:
+                events.append(
+                    _Event(ns + 500_000, 1, "/joint_command", js, _joint_msg(ns, plan.joints, [], cqd))
+                )
         if not plan.skip_state(t):
-            msg = _joint_msg(ns, plan.joints, q, qd if plan.state_velocity else [])
-            events.append(_Event(ns + 1_000_000, 2, "/joint_states", js, msg))
+            events += _state_events(plan, js, ns, t)
     clouds = [(t, *plan.cloud(t)) for t in plan.cloud_times()] + list(plan.extra_clouds)
     for t, xyz, label in clouds:
         ns = stamp_ns(t)
         points = np.asarray(xyz, float).reshape(-1, 3)
-        msg = cloud_msg(ns, plan.frame, points, np.asarray(label), float64=plan.float64_cloud)
+        msg = cloud_msg(
+            ns,
+            plan.frame,
+            points,
+            np.asarray(label),
+            float64=plan.float64_cloud,
+            labelled=plan.labelled,
+            overlap=plan.overlap_fields,
+        )
         events.append(_Event(ns + 2_000_000, 3, "/human/points", pc, msg))
     if plan.cloud_channel and not clouds:
         # mcap-ros2-support opens a channel only with a first message; its MCAP writer can

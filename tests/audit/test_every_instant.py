@@ -104,6 +104,7 @@ def verify(log: Path, cell: Path, tmp: Path) -> tuple[int, dict, object]:
 # ---------------------------------------------------------------------- the handover log
 
 
+@pytest.mark.req("SSM-REQ-037")
 def test_commands_spiked_between_clouds_are_caught(tmp_path):
     clouds = topic_stamps(HANDOVER, "/human/points")
     commands = topic_stamps(HANDOVER, "/joint_command")
@@ -231,6 +232,7 @@ def test_a_copy_of_a_compliant_command_never_changes_the_verdict(cal, targets, p
     assert (base.counts()["violations"] > 0) == (copy.counts()["violations"] > 0)
 
 
+@pytest.mark.req("SSM-REQ-037")
 @PROPS
 @given(
     targets=st.lists(st.floats(0.05, 0.95), min_size=N_COMMANDS, max_size=N_COMMANDS),

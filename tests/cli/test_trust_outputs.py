@@ -39,6 +39,7 @@ def verify(logs, *extra):
     return run("verify", str(logs["bad"]), "--config", str(logs["cell"]), *extra)
 
 
+@pytest.mark.req("SSM-REQ-086")
 def test_json_naming_the_input_log_is_refused_and_the_log_is_untouched(logs):
     before = logs["bad"].read_bytes()
     code, out, err = verify(logs, "--json", str(logs["bad"]))
@@ -57,6 +58,7 @@ def test_json_naming_the_config_through_a_hard_link_is_refused(logs, tmp_path):
     assert code == 2 and "would overwrite the input" in err
 
 
+@pytest.mark.req("SSM-REQ-086")
 def test_two_outputs_on_one_file_are_refused_before_the_audit(logs, tmp_path):
     target = tmp_path / "x.csv"
     code, out, err = verify(logs, "--json", str(target), "--cycles", str(target))
@@ -64,6 +66,7 @@ def test_two_outputs_on_one_file_are_refused_before_the_audit(logs, tmp_path):
     assert not target.exists() and "cycles" not in out  # no audit summary: nothing ran
 
 
+@pytest.mark.req("SSM-REQ-086")
 def test_a_directory_where_a_file_is_meant_and_a_missing_folder(logs, tmp_path):
     code, _, err = verify(logs, "--json", str(tmp_path))
     assert code == 2 and "--json needs a file, this is a directory" in err
@@ -74,6 +77,7 @@ def test_a_directory_where_a_file_is_meant_and_a_missing_folder(logs, tmp_path):
     assert code == 2 and "--report needs a directory, this is a file" in err
 
 
+@pytest.mark.req("SSM-REQ-104")
 def test_json_to_stdout_carries_only_the_document(logs):
     code, out, err = verify(logs, "--json", "-")
     assert code == 1
@@ -81,6 +85,7 @@ def test_json_to_stdout_carries_only_the_document(logs):
     assert verdict["exit_status"] == 1 and "cycles" in err  # the summary went to stderr
 
 
+@pytest.mark.req("SSM-REQ-104")
 def test_cycles_to_stdout_is_csv_and_both_on_stdout_is_a_usage_error(logs):
     code, out, _ = verify(logs, "--cycles", "-")
     assert code == 1 and out.splitlines()[0].startswith("log,t,stamp_ns,status")
@@ -94,6 +99,7 @@ def test_a_full_disk_exits_2_naming_the_path_and_errno(logs):
     assert err.strip().splitlines()[-1] == "ssmcheck: error: output error: /dev/full: No space left on device"
 
 
+@pytest.mark.req("SSM-REQ-086")
 def test_a_failed_write_leaves_the_old_file_and_no_temporary(logs, tmp_path, monkeypatch):
     target = tmp_path / "v.json"
     target.write_text("old verdict")
@@ -119,6 +125,7 @@ def test_a_successful_write_is_complete_and_atomic(logs, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.parquet", "v.json"]
 
 
+@pytest.mark.req("SSM-REQ-125")
 @pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyError("q")])
 def test_a_fault_in_the_engine_is_exit_4_with_a_crash_file(logs, monkeypatch, tmp_path, exc):
     import ssmcheck.audit.evaluate as audit
@@ -138,6 +145,7 @@ def test_a_fault_in_the_engine_is_exit_4_with_a_crash_file(logs, monkeypatch, tm
     assert "Traceback" in text and type(exc).__name__ in text and "numpy " in text
 
 
+@pytest.mark.req("SSM-REQ-087")
 def test_config_from_dev_zero_is_exit_2_quickly(logs):
     proc = subprocess.run(
         [sys.executable, "-m", "ssmcheck", "verify", str(logs["bad"]), "--config", "/dev/zero"],

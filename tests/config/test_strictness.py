@@ -25,6 +25,7 @@ def cfg(**tables):
     return parse_config(data, Path("/cells/cell.toml"))
 
 
+@pytest.mark.req("SSM-REQ-085")
 @pytest.mark.parametrize("key", ["03", "\u0663", "3_0", "+3", "-3", " 3", "3 ", "0x3", "3.0", "", "00"])
 def test_non_canonical_label_keys_are_configuration_errors(key):
     with pytest.raises(ConfigError, match="not a plain decimal integer") as err:
@@ -83,6 +84,7 @@ def test_config_from_a_fifo_is_refused_without_blocking(tmp_path):
         load_config(fifo)
 
 
+@pytest.mark.req("SSM-REQ-087")
 def test_config_larger_than_64_mib_is_refused(tmp_path):
     big = tmp_path / "cell.toml"
     with open(big, "wb") as fh:
@@ -91,6 +93,7 @@ def test_config_larger_than_64_mib_is_refused(tmp_path):
         load_config(big)
 
 
+@pytest.mark.req("SSM-REQ-087")
 def test_urdf_from_a_device_is_a_configuration_error(tmp_path):
     from ssmcheck.errors import ModelError
     from ssmcheck.robot import RobotModel

@@ -72,6 +72,7 @@ def one_pair(rng: np.random.Generator):
     return state, qd, HumanPoints(p, C, mh, idx), T, rule, radius, age
 
 
+@pytest.mark.req("SSM-REQ-018")
 @settings(max_examples=12, deadline=None, derandomize=True)
 @given(seed=SEEDS)
 def test_budget_pairs_match_the_reference(seed):
@@ -112,6 +113,7 @@ def test_budget_path_with_no_budget_is_the_paper_engine(seed):
             assert (x == y) if math.isinf(x) else abs(x - y) <= REL * max(abs(x), abs(y)) + 1e-13, name
 
 
+@pytest.mark.req("SSM-REQ-018")
 @settings(max_examples=8, deadline=None, derandomize=True)
 @given(seed=SEEDS)
 def test_paper_defaults_are_bit_for_bit(seed):
@@ -124,6 +126,7 @@ def test_paper_defaults_are_bit_for_bit(seed):
         assert replace(new, binding=None) == old
 
 
+@pytest.mark.req("SSM-REQ-018")
 @settings(max_examples=8, deadline=None, derandomize=True)
 @given(seed=SEEDS)
 def test_growing_a_budget_term_never_increases_delta(seed):
@@ -159,6 +162,7 @@ def test_growing_a_budget_term_never_increases_delta(seed):
             assert ev.delta_ssm <= base.delta_ssm * (1 + 1e-12) + 1e-15
 
 
+@pytest.mark.req("SSM-REQ-021")
 @settings(max_examples=10, deadline=None, derandomize=True)
 @given(seed=SEEDS, r=st.floats(0.001, 0.2))
 def test_radius_is_moving_the_point_closer_along_n(seed, r):

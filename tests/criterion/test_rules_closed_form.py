@@ -83,6 +83,7 @@ CASES = [
 ]
 
 
+@pytest.mark.req("SSM-REQ-016", "SSM-REQ-017", "SSM-REQ-018")
 @pytest.mark.parametrize("rule,stopping,d0", CASES)
 def test_one_joint_closed_form(rule, stopping, d0):
     params = parse_rule(table(rule, stopping), T_S)
@@ -109,6 +110,7 @@ def test_one_joint_closed_form(rule, stopping, d0):
     assert b.mr_inv == pytest.approx(1 / MASS) and b.region_constant == C_ARM
 
 
+@pytest.mark.req("SSM-REQ-016", "SSM-REQ-017")
 @pytest.mark.parametrize("rule,stopping,d0", CASES)
 def test_two_joint_closed_form(rule, stopping, d0):
     """A point beside the middle of the beam, approached along y: binding at s = 1/2."""
@@ -122,6 +124,7 @@ def test_two_joint_closed_form(rule, stopping, d0):
     assert ev.binding.d_eff == pytest.approx(want["d_eff"], rel=1e-10)
 
 
+@pytest.mark.req("SSM-REQ-018")
 def test_just_beyond_half_a_metre_uses_the_far_human_speed():
     params = parse_rule(table("iso15066-combined", "constant-speed"), T_S)
     near = evaluate_cycle(
@@ -134,6 +137,7 @@ def test_just_beyond_half_a_metre_uses_the_far_human_speed():
     assert far.utilisation < near.utilisation
 
 
+@pytest.mark.req("SSM-REQ-016", "SSM-REQ-020")
 def test_iso_ssm_inside_the_budget_is_inf_with_the_terms_of_the_nearest_pair():
     params = parse_rule(table("iso15066-ssm", "constant-speed"), T_S)
     ev = evaluate_cycle(
@@ -146,6 +150,7 @@ def test_iso_ssm_inside_the_budget_is_inf_with_the_terms_of_the_nearest_pair():
     assert ev.binding.d_eff < 0 and ev.binding.pfl_term == 0.0
 
 
+@pytest.mark.req("SSM-REQ-017")
 def test_combined_inside_the_budget_keeps_the_pfl_term():
     params = parse_rule(table("iso15066-combined", "linear"), T_S)
     ev = evaluate_cycle(
@@ -179,6 +184,7 @@ def test_delta_ssm_and_pfl_use_the_terms_alone():
     assert ev.utilisation_pfl == pytest.approx(0.7 / want["pfl"], rel=1e-10)
 
 
+@pytest.mark.req("SSM-REQ-019")
 @pytest.mark.parametrize(
     "bad,fragment",
     [
@@ -209,6 +215,7 @@ def test_defaults_are_stated():
     assert iso.resolved()["rule"] == "iso15066-ssm@1" and iso.resolved()["human_speed"] == "iso13855"
 
 
+@pytest.mark.req("SSM-REQ-020")
 def test_paper_path_returns_its_terms():
     """lucci2020 defaults (the compiled/paper engine): the binding pair's terms by hand."""
     d0 = 0.3

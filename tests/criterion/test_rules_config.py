@@ -20,6 +20,7 @@ def config(safety: dict[str, Any], robot: dict[str, Any] | None = None):
     return parse_config(data, None)
 
 
+@pytest.mark.req("SSM-REQ-019")
 def test_default_is_the_paper_rule():
     rule = config({}).safety.rule
     assert rule is not None and rule.rule == "lucci2020" and rule.is_paper_default()
@@ -44,11 +45,13 @@ def test_iso_rule_with_every_term():
     assert rule.budget(0.03, 0.01, True) == pytest.approx(0.03 + 0.035 + 1.8 * (0.01 + 0.1 + 0.25))
 
 
+@pytest.mark.req("SSM-REQ-019")
 def test_missing_reaction_time_names_the_key():
     with pytest.raises(ConfigError, match=r"safety\.reaction_time.*requires T_r"):
         config({"rule": "iso15066-ssm"})
 
 
+@pytest.mark.req("SSM-REQ-021")
 def test_capsule_segments_carry_their_radius():
     robot = {
         "builtin": "panda",
@@ -59,6 +62,7 @@ def test_capsule_segments_carry_their_radius():
     assert cfg.robot.segment_radii == (0.0, 0.06)
 
 
+@pytest.mark.req("SSM-REQ-021")
 @pytest.mark.parametrize("bad", [["a", "b", -0.1], ["a", "b", "x"], ["a", "b", True], ["a", "b", 0.1, 2]])
 def test_bad_capsule_is_a_configuration_error(bad):
     with pytest.raises(ConfigError, match="robot.segments"):

@@ -31,6 +31,7 @@ def _strip(doc: dict) -> dict:
     return {k: v for k, v in doc.items() if k != "run"}
 
 
+@pytest.mark.req("SSM-REQ-141")
 def test_a_corrupt_cache_entry_is_detected_and_recomputed(small_fleet: Path, tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     first = _run(small_fleet, tmp_path / "a", cache)
@@ -55,6 +56,7 @@ def test_a_corrupt_cache_entry_is_detected_and_recomputed(small_fleet: Path, tmp
     assert third.document["run"]["cache_hits"] == 4
 
 
+@pytest.mark.req("SSM-REQ-141")
 def test_a_changed_config_misses_the_cache(small_fleet: Path, tmp_path: Path) -> None:
     fleet = tmp_path / "fleet"
     shutil.copytree(small_fleet, fleet)
@@ -154,6 +156,7 @@ def test_fleet_help_has_examples_and_documents_every_option() -> None:
     assert "ssmcheck fleet" in readme
 
 
+@pytest.mark.req("SSM-REQ-125")
 def test_a_bug_is_exit_4_with_its_traceback_and_the_fleet_goes_on(small_fleet, tmp_path, monkeypatch) -> None:
     from ssmcheck.fleet import audit_api
 

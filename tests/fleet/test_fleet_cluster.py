@@ -53,6 +53,7 @@ def _sequential(log: Path, config: Path) -> tuple[str, pd.DataFrame]:
     return dumps(build_verdict([result], command=None)), cycles_table([result])
 
 
+@pytest.mark.req("SSM-REQ-140")
 def test_every_recording_matches_sequential_verify(first_run) -> None:
     out, _, result = first_run
     doc = result.document
@@ -105,6 +106,7 @@ def test_a_recording_without_a_cell_is_an_error_naming_it(first_run) -> None:
     assert [Path(f["path"]).name for f in bag["hashes"]["files"]] == ["shift_bag_0.mcap"]
 
 
+@pytest.mark.req("SSM-REQ-140")
 def test_fleet_json_is_valid_against_its_schema(first_run) -> None:
     out, _, _ = first_run
     doc = json.loads((out / "fleet.json").read_text(encoding="utf-8"))
@@ -133,6 +135,7 @@ def test_the_parquet_dataset_reads_back_with_pandas_and_dask(first_run) -> None:
             assert worst[r["id"]] >= r["worst_utilisation"] - 1e-12
 
 
+@pytest.mark.req("SSM-REQ-141")
 def test_an_unchanged_rerun_does_no_audit_work(first_run, fleet_dir, thread_client, tmp_path, monkeypatch):
     out, cache, result = first_run
     calls: list[str] = []
@@ -161,6 +164,7 @@ def test_an_unchanged_rerun_does_no_audit_work(first_run, fleet_dir, thread_clie
     assert calls.count("audit_recording") == FLEET_SIZE - 1
 
 
+@pytest.mark.req("SSM-REQ-140")
 def test_the_index_lists_every_recording_worst_first(first_run) -> None:
     out, _, result = first_run
     html = (out / "index.html").read_text(encoding="utf-8")

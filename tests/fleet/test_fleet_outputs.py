@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime as _dt
 
+import pytest
 from matplotlib import dates as mdates
 
 from ssmcheck.fleet.index import render_index
@@ -17,6 +18,7 @@ def _rec(rid: str, status: int, u, t0=None, cell="c") -> dict:
             "verdict": "X", "counts": counts, "error": None}  # fmt: skip
 
 
+@pytest.mark.req("SSM-REQ-140")
 def test_worst_first_is_status_precedence_then_utilisation() -> None:
     recs = [_rec("a", 0, 0.9), _rec("b", 3, 0.2), _rec("c", 1, 1.5), _rec("d", 1, "inf"), _rec("e", 2, None),
             _rec("f", 4, None), _rec("g", 0, 0.95)]  # fmt: skip

@@ -50,6 +50,7 @@ def test_genuine_chunks_read(compression):
     assert rec.topic == "/t"
 
 
+@pytest.mark.req("SSM-REQ-087")
 def test_a_small_chunk_inflating_to_1_gib_stops_at_its_declared_size():
     bomb = _zeros_zstd(1 << 30)
     assert len(bomb) < 100_000  # about 40 kB
@@ -71,6 +72,7 @@ def test_a_shortfall_is_damage():
         chunk_records(_chunk(zstandard.compress(raw), "zstd", len(raw) + 10))
 
 
+@pytest.mark.req("SSM-REQ-087")
 def test_a_declared_size_above_the_limit_is_damage_and_the_limit_can_be_raised(monkeypatch):
     monkeypatch.delenv(MAX_CHUNK_ENV, raising=False)
     assert max_chunk_bytes() == 1 << 30

@@ -112,6 +112,7 @@ def cycles(path, cfg=None):
     return list(rec.cycles())
 
 
+@pytest.mark.req("SSM-REQ-063")
 @pytest.mark.parametrize("kind", ["array", "humble", "foxy"])
 def test_command_types_match_joint_state_command(tmp_path, kind):
     ref = cycles(write(tmp_path / "js.mcap", "joint_state"))
@@ -128,6 +129,7 @@ def test_command_types_match_joint_state_command(tmp_path, kind):
     assert checked > 5
 
 
+@pytest.mark.req("SSM-REQ-063")
 def test_array_without_command_joints_is_one_clear_error(tmp_path):
     path = write(tmp_path / "a.mcap", "array")
     with pytest.raises(InputError, match=r"command_joints"):

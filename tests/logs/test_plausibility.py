@@ -59,6 +59,7 @@ def test_filtered_slightly_lagging_velocity_at_1khz_passes():
     assert c.finish() == []
 
 
+@pytest.mark.req("SSM-REQ-081")
 def test_zero_velocity_on_a_moving_robot_is_an_input_error_naming_joint_and_time():
     stamps, q, qd = driver_log(zero_velocity=True)
     with pytest.raises(InputError) as err:
@@ -70,6 +71,7 @@ def test_zero_velocity_on_a_moving_robot_is_an_input_error_naming_joint_and_time
     assert "velocity_from_positions = true" in line
 
 
+@pytest.mark.req("SSM-REQ-081")
 def test_the_tolerance_is_exactly_the_contracts():
     """qd 19.9 % above the ramp's slope passes (relative tolerance 0.2), 21 % fails.
 
@@ -109,6 +111,7 @@ def test_continuous_joints_integrate_across_the_wrap():
         )
 
 
+@pytest.mark.req("SSM-REQ-082")
 def test_small_limit_excesses_are_listed_gross_ones_are_errors_with_a_degrees_hint():
     c = checker()
     c.add(T0, np.array([2.03, 0.0]), None)
@@ -138,6 +141,7 @@ def test_prismatic_limits_use_half_a_metre():
         MotionChecker(("slide",), lim, (False,), {}, {}, "/js").add(T0, np.array([1.1]), None)
 
 
+@pytest.mark.req("SSM-REQ-083")
 def test_held_joint_contradicted_by_the_log_is_an_input_error():
     lim = JointLimits(NAMES, LIMITS.lower, LIMITS.upper, (False, False), frozenset({"finger"}))
     c = MotionChecker(
@@ -171,6 +175,7 @@ def test_central_difference_wraps_continuous_joints():
     assert qd[0] == pytest.approx((2 * math.pi - 6.2) / 0.01)
 
 
+@pytest.mark.req("SSM-REQ-081")
 def test_gate_with_velocity_from_positions_skips_the_check_and_says_so():
     stamps, q, qd = driver_log(zero_velocity=True, duration=0.2)
     gate = StateGate(NAMES, LIMITS, (False, False), {}, {}, "/js", velocity_from_positions=True)
@@ -229,6 +234,7 @@ def _degrees_log(path, rate_hz=1000, duration=0.5, degrees=True):
     return path
 
 
+@pytest.mark.req("SSM-REQ-082")
 def test_a_degrees_log_is_an_input_error_with_the_degrees_hint(tmp_path, panda_model):
     """Through the real reader with the model's limits (the audit's hook passes them)."""
     from ssmcheck.logs import open_recording

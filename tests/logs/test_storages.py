@@ -71,6 +71,7 @@ def same_cycles(a, b) -> None:
         assert x.n_dropped == y.n_dropped
 
 
+@pytest.mark.req("SSM-REQ-062")
 @pytest.mark.parametrize("kind", sorted(STORAGES))
 def test_cycles_identical_to_mcap(logs, kind):
     ref_rec, ref = read(logs["mcap"])
@@ -132,6 +133,7 @@ def truncate(src: Path, dst: Path, frac: float) -> Path:
     return dst
 
 
+@pytest.mark.req("SSM-REQ-062")
 @pytest.mark.parametrize("frac", [0.3, 0.8])
 def test_truncated_db3_is_damage(logs, tmp_path, frac):
     db = truncate(logs["db3"], tmp_path / "cut.db3", frac)
@@ -145,6 +147,7 @@ def test_truncated_db3_is_damage(logs, tmp_path, frac):
     assert "damaged" in v["recordings"][0]["error"]
 
 
+@pytest.mark.req("SSM-REQ-062")
 @pytest.mark.parametrize("frac", [0.4, 0.8])
 def test_truncated_bag_salvaged_up_to_the_cut(logs, tmp_path, frac):
     bag = truncate(logs["ros1"], tmp_path / "cut.bag", frac)

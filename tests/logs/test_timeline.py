@@ -57,6 +57,7 @@ def test_event_names_keep_the_contract_order():
     assert event_name(1) == "cloud" and event_name(4) == "state" and event_name(3) == "cloud+command"
 
 
+@pytest.mark.req("SSM-REQ-037")
 def test_stamps_shared_by_several_streams_make_one_cycle():
     asm = assembler()
     for k in range(11):
@@ -76,6 +77,7 @@ def test_stamps_shared_by_several_streams_make_one_cycle():
     )
 
 
+@pytest.mark.req("SSM-REQ-037")
 def test_states_at_another_rate_than_commands_are_interpolated_at_every_command():
     asm = assembler()
     for k in range(21):  # states at 100 Hz, 0..200 ms
@@ -143,6 +145,7 @@ def test_the_last_commands_after_the_last_cloud_are_held_then_too_old():
     assert [(g.start_ns, g.end_ns) for g in gaps] == [(800 * MS, 1000 * MS)]
 
 
+@pytest.mark.req("SSM-REQ-037")
 def test_a_dropout_is_unverifiable_from_the_last_cloud_plus_the_period():
     asm = assembler()
     for k in range(201):
@@ -235,6 +238,7 @@ def read_split(path):
     return rec, [c for c in cycles if c.stamp_ns <= T0 + 990 * MS]
 
 
+@pytest.mark.req("SSM-REQ-039")
 def test_partial_joint_states_merge_each_joint_from_its_own_messages(tmp_path):
     rec, cycles = read_split(write_split_states(tmp_path / "split.mcap", finger_rate=100.0))
     assert len(cycles) > 100 and all(c.reason is None for c in cycles), {c.reason for c in cycles}
@@ -247,6 +251,7 @@ def test_partial_joint_states_merge_each_joint_from_its_own_messages(tmp_path):
     assert rec.info.before_first_cloud_ns == 7 * MS  # first message at T0, first cloud at T0 + 7 ms
 
 
+@pytest.mark.req("SSM-REQ-039")
 def test_each_joint_has_its_own_max_state_age(tmp_path):
     # the finger at 25 Hz: 40 ms between its states, more than twice max_state_age (20 ms)
     _, cycles = read_split(write_split_states(tmp_path / "slow.mcap", finger_rate=25.0))
@@ -267,6 +272,7 @@ def test_a_joint_that_stops_publishing_makes_the_rest_unverifiable(tmp_path):
     assert late and all(c.reason and "panda_finger_joint1" in c.reason for c in late)
 
 
+@pytest.mark.req("SSM-REQ-039")
 def test_a_joint_named_twice_in_one_message_is_an_input_error(tmp_path):
     rec = open_recording(
         [write_split_states(tmp_path / "twice.mcap", twice=True)], cell(), ARM + [FINGER], [False] * 8

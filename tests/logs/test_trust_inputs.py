@@ -24,6 +24,7 @@ def _at(offsets):
     return mutate
 
 
+@pytest.mark.req("SSM-REQ-085")
 @pytest.mark.parametrize(
     "offsets,match",
     [
@@ -60,6 +61,7 @@ def test_a_field_past_point_step_is_an_input_error(tmp_path):
         list(rec.cycles())
 
 
+@pytest.mark.req("SSM-REQ-084")
 @pytest.mark.parametrize("far", [1e160, 1.7e308, -1.7e308, MAX_RANGE_M * 1.0001, 3e38])
 def test_points_beyond_1_km_are_dropped_and_counted(tmp_path, far):
     from .logwriter import cloud_msg
@@ -95,6 +97,7 @@ def _tf_log(tmp_path, second_translation):
     return path
 
 
+@pytest.mark.req("SSM-REQ-085")
 def test_a_tf_static_that_changes_is_an_input_error_naming_both_poses(tmp_path):
     path = _tf_log(tmp_path, (1.2, -0.3, 1.6))
     rec = open_recording([path], cell(), PANDA, [False] * 7)
@@ -112,6 +115,7 @@ def test_a_tf_static_repeated_unchanged_is_fine(tmp_path):
     assert len(list(rec.cycles())) == 6
 
 
+@pytest.mark.req("SSM-REQ-084")
 @settings(max_examples=200, deadline=None)
 @given(
     hnp.arrays(

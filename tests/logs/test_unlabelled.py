@@ -54,11 +54,13 @@ def cycles(path, cfg):
     return list(rec.cycles())
 
 
+@pytest.mark.req("SSM-REQ-064")
 def test_without_key_exit_2_naming_it(logs):
     with pytest.raises(InputError, match=r"no 'label' field .*\[cloud\] unlabelled"):
         cycles(logs[1], cell())
 
 
+@pytest.mark.req("SSM-REQ-064")
 @pytest.mark.parametrize("value", ["strictest", "upper_arm", "hand"])
 def test_every_point_is_the_region(logs, value):
     cfg = cell(extra={"cloud": {"unlabelled": value}})

@@ -155,6 +155,7 @@ def _shoot_part(tmp_path: Path, html: str, name: str) -> np.ndarray:
     return img
 
 
+@pytest.mark.req("SSM-REQ-133")
 def test_title_block_card_and_strip_render(sample_report, tmp_path):
     html = sample_report.read_text(encoding="utf-8")
     title = _shoot_part(tmp_path, html, "report-title-block")

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pandas as pd
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -29,6 +30,7 @@ def _result(tmp_path, stamps_s, status, reasons, gaps=(), first_s=0.0):
     return RecordingResult("x", info, make_config(tmp_path), "0" * 64, {}, df, [], unv)
 
 
+@pytest.mark.req("SSM-REQ-038")
 def test_hand_computed_case(tmp_path):
     # recording starts at 10 s, first cloud at 12 s; cycles every 1 s to 20 s.
     # cycle at 14 s unverifiable (stale state) -> [14, 15); a camera dropout 16.5-18 s;
@@ -73,6 +75,7 @@ def test_no_cycle(tmp_path):
     assert (cov.audited_s, cov.verified_s, cov.unverifiable_s, cov.before_first_cloud_s) == (0, 0, 0, 3.0)
 
 
+@pytest.mark.req("SSM-REQ-038")
 @settings(max_examples=60, deadline=None)
 @given(
     st.lists(st.tuples(st.integers(1, 50), st.sampled_from(["ok", "violation", "unverifiable"])), min_size=1),

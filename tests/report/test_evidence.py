@@ -54,6 +54,7 @@ def _verdict(path: Path) -> dict:
     return json.loads(path.read_text(encoding="utf-8"))
 
 
+@pytest.mark.req("SSM-REQ-134")
 def test_evidence_mcap_reverifies_to_the_same_violation(report_dir, tmp_path):
     original = _verdict(report_dir.parent / "v.json")["recordings"][0]
     assert original["violations"], "the sample log must violate"
@@ -74,6 +75,7 @@ def test_evidence_mcap_reverifies_to_the_same_violation(report_dir, tmp_path):
         assert w["peak_utilisation"] == v["peak_utilisation"]
 
 
+@pytest.mark.req("SSM-REQ-134")
 def test_evidence_mcap_holds_the_window_and_tf_static(report_dir):
     v = _verdict(report_dir.parent / "v.json")["recordings"][0]["violations"][0]
     with open(LOG, "rb") as f:
@@ -97,6 +99,7 @@ def test_evidence_mcap_holds_the_window_and_tf_static(report_dir):
     assert sorted(m.data for _, c, m in copied if c.topic == "/tf_static") == static_src
 
 
+@pytest.mark.req("SSM-REQ-134")
 def test_cards_state_the_peak(report_dir):
     html = (report_dir / "index.html").read_text(encoding="utf-8")
     rec = _verdict(report_dir.parent / "v.json")["recordings"][0]
@@ -125,6 +128,7 @@ def test_card_numbers_agree_with_the_cycles_table(report_dir):
     assert width == 100_000_000  # 10 Hz clouds
 
 
+@pytest.mark.req("SSM-REQ-133")
 @pytest.mark.skipif(not HAS_CHROMIUM, reason="chromium is not installed (apt-get install chromium)")
 def test_pdf_renders_a4_with_page_numbers(report_dir):
     pdf = report_dir / "report.pdf"
@@ -157,6 +161,7 @@ def test_pdf_without_browser_writes_html_and_says_how(tmp_path, monkeypatch):
     assert len(lines) == 1, res.output
 
 
+@pytest.mark.req("SSM-REQ-133")
 def test_document_options_need_a_report():
     res = CliRunner().invoke(main, ["verify", str(LOG), "--config", str(CELL), "--pdf"])
     assert res.exit_code == 2 and "--report" in res.output

@@ -77,6 +77,7 @@ def robot_cfg(top, paths=None):
     return cell(table)
 
 
+@pytest.mark.req("SSM-REQ-022")
 def test_xacro_with_package_paths_builds_the_model(tmp_path):
     pkg_dir = write_package(tmp_path)
     top = write_cell_xacro(tmp_path)
@@ -116,6 +117,7 @@ def test_xacro_package_relative_to_config_file(tmp_path):
     assert top.is_file()
 
 
+@pytest.mark.req("SSM-REQ-022")
 def test_ros_package_path_resolves_find(tmp_path, monkeypatch):
     pkg_dir = write_package(tmp_path, pkg="arm_pkg_checkout")  # folder named like the package
     top = write_cell_xacro(tmp_path, pkg="arm_pkg_checkout")
@@ -124,6 +126,7 @@ def test_ros_package_path_resolves_find(tmp_path, monkeypatch):
     assert RobotModel.from_config(robot_cfg(top)).joint_names == ("j1", "j2")
 
 
+@pytest.mark.req("SSM-REQ-022")
 def test_unresolved_find_is_one_clear_model_error(tmp_path, monkeypatch):
     monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
     top = write_cell_xacro(tmp_path)

@@ -14,6 +14,7 @@ from .ros_industrial import IRB2400_JOINTS, irb2400_urdf, z1_name_clash_urdf
 ARMATURE = [0.3, 0.3, 0.3, 0.1, 0.1, 0.1]  # what the old B(q) message suggested
 
 
+@pytest.mark.req("SSM-REQ-080")
 def test_urdf_without_inertials_plus_armature_is_a_configuration_error(write_urdf):
     with pytest.raises(ConfigError, match='joint_1 .links "link_1". carries no mass') as err:
         RobotModel.from_urdf(write_urdf(irb2400_urdf()), armature=ARMATURE)
@@ -28,6 +29,7 @@ def test_the_last_body_lists_the_links_welded_to_it(write_urdf):
         RobotModel.from_urdf(write_urdf(irb2400_urdf()), armature=ARMATURE, assume_massless=links)
 
 
+@pytest.mark.req("SSM-REQ-080")
 def test_assume_massless_excuses_the_bodies_and_is_stated(write_urdf):
     links = ["link_1", "link_2", "link_3", "link_4", "link_5", "link_6", "tool0"]
     m = RobotModel.from_urdf(write_urdf(irb2400_urdf()), armature=ARMATURE, assume_massless=links)
