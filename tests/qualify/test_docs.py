@@ -5,13 +5,23 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 import ssmcheck
 from ssmcheck.qualify.requirements import load_requirements
 
 ROOT = Path(__file__).resolve().parents[2]
 MANUAL = (ROOT / "docs" / "safety-manual.md").read_text(encoding="utf-8")
 KNOWN = (ROOT / "KNOWN_PROBLEMS.md").read_text(encoding="utf-8")
-OPEN, FIXED = KNOWN.split("## Fixed")
+OPEN, FIXED_NEXT, FIXED = KNOWN.split("\n## Fixed")
+assert FIXED_NEXT.startswith(" in 0.2.0") and FIXED.startswith(" before 0.1.0")
+
+
+def kp_rows(section: str) -> list[list[str]]:
+    """The cells of every KP-NNN row of a section."""
+    return [
+        [c.strip() for c in ln.strip("|").split("|")] for ln in section.splitlines() if ln.startswith("| KP-")
+    ]
 
 
 def cited(text: str) -> set[str]:
@@ -47,15 +57,26 @@ def test_open_problems_are_exactly_the_planned_requirements():
     assert cited(OPEN) == planned, (sorted(planned - cited(OPEN)), sorted(cited(OPEN) - planned))
 
 
-def test_every_open_entry_states_its_effect_workaround_and_fix():
-    rows = [ln for ln in OPEN.splitlines() if ln.startswith("| KP-")]
-    assert len(rows) >= 10
-    ids = [r.split("|")[1].strip() for r in rows]
-    assert len(ids) == len(set(ids))
-    for row in rows:
-        cells = [c.strip() for c in row.strip("|").split("|")]
-        assert len(cells) == 5 and all(cells), row
-        assert any(w in cells[2] for w in ("permissive", "strict", "none", "either way")), row
+def test_fixed_problems_cite_only_implemented_requirements():
+    implemented = {r.id for r in load_requirements().requirements if r.applicable}
+    assert cited(FIXED_NEXT) and cited(FIXED_NEXT) <= implemented, sorted(cited(FIXED_NEXT) - implemented)
+
+
+@pytest.mark.parametrize("section", ["open", "fixed in 0.2.0"])
+def test_every_entry_states_its_effect_workaround_and_fix(section):
+    rows = kp_rows(OPEN if section == "open" else FIXED_NEXT)
+    assert len(rows) >= 3
+    for cells in rows:
+        assert len(cells) == 5 and all(cells), cells
+        assert any(w in cells[2] for w in ("permissive", "strict", "none", "either way")), cells
+    if section == "fixed in 0.2.0":
+        assert all(c[4].startswith("0.2.0") for c in rows)
+
+
+def test_kp_ids_are_unique_and_none_was_dropped():
+    """An entry moves between sections, it never disappears: KP-001..KP-N all present, once."""
+    ids = [c[0] for c in kp_rows(OPEN) + kp_rows(FIXED_NEXT)]
+    assert sorted(ids) == [f"KP-{i:03d}" for i in range(1, len(ids) + 1)]
 
 
 def test_fixed_entries_cover_the_changelogs_verdict_affecting_list():
