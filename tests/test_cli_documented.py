@@ -11,7 +11,18 @@ from click.testing import CliRunner
 from ssmcheck.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-EXPECTED = {"verify", "report", "view", "inspect", "simulate", "compare", "limits", "fleet", "qualify", "rules"}
+EXPECTED = {
+    "verify",
+    "report",
+    "view",
+    "inspect",
+    "simulate",
+    "compare",
+    "limits",
+    "fleet",
+    "qualify",
+    "rules",
+}
 
 
 def test_every_contract_command_exists():
