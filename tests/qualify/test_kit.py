@@ -50,7 +50,8 @@ def test_quick_subset_through_the_cli(tmp_path):
             assert results[r.id] == "not applicable in this version"
         elif r.id in shown:
             assert results[r.id] == "passed", r.id
-    assert results["SSM-REQ-016"] == "not applicable in this version"  # iso15066-ssm: planned
+    assert results["SSM-REQ-065"] == "not applicable in this version"  # eye-in-hand: planned
+    assert results["SSM-REQ-016"] == "not run"  # iso15066-ssm: implemented, its cases left out
     assert "not run" in results.values()
     env = doc["environment"]
     assert set(env["dependencies"]) >= {"numpy", "pin", "mcap", "numba"}
@@ -113,10 +114,10 @@ def test_the_shipped_cases_cover_every_implemented_requirement():
     assert coverage_problems(load_requirements(), all_cases()) == []
     names = [c.name for c in all_cases()]
     assert len(names) == len(set(names))
-    bad = [Case("x", ("SSM-REQ-999", "SSM-REQ-016"), "", lambda ctx: [])]
+    bad = [Case("x", ("SSM-REQ-999", "SSM-REQ-065"), "", lambda ctx: [])]
     problems = coverage_problems(load_requirements(), bad)
     assert any("unknown requirement SSM-REQ-999" in p for p in problems)
-    assert any("SSM-REQ-016, which is planned" in p for p in problems)
+    assert any("SSM-REQ-065, which is planned" in p for p in problems)
     assert any("SSM-REQ-001 is implemented but no validation case" in p for p in problems)
 
 
