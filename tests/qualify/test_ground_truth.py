@@ -64,6 +64,76 @@ def test_generated_log_reads_back_with_mcaps_reader(tmp_path):
     assert [s for s, _ in spans] == sorted(ix.chunk_start_offset for ix in summary.chunk_indexes)
 
 
+def _decoded(log):
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(log, "rb") as f:
+        return [
+            (c.topic, m.log_time, d)
+            for _, c, m, d in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
+        ]
+
+
+def test_the_0_2_generator_options_write_what_they_say(tmp_path):
+    """The log options the 0.2.0 cases rely on, read back with mcap's own decoder."""
+    import dataclasses
+
+    from ssmcheck.qualify.cases_rules import SPIKE_T, _spiked
+    from ssmcheck.qualify.rosgen import StaticTransform, stamp_ns
+
+    plan = base_plan(command_qd=_spiked, split_states=True)
+    msgs = _decoded(write_log(tmp_path / "a.mcap", plan))
+    commands = {
+        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m.velocity[0]
+        for t, _, m in msgs
+        if t == "/joint_command"
+    }
+    assert {k for k, v in commands.items() if v != 1.0} == {stamp_ns(SPIKE_T)} and commands[
+        stamp_ns(SPIKE_T)
+    ] == 6.0
+    states = [m for t, _, m in msgs if t == "/joint_states"]
+    assert all(m.velocity[0] == 1.0 and len(m.name) == 1 for m in states)  # the state is not spiked
+    two = dataclasses.replace(
+        plan,
+        joints=["j1", "j2"],
+        q=lambda t: np.array([t, -t]),
+        qd=lambda t: np.array([1.0, -1.0]),
+        command_qd=None,
+    )
+    names = [
+        list(m.name) for t, _, m in _decoded(write_log(tmp_path / "b.mcap", two)) if t == "/joint_states"
+    ]
+    assert names[:4] == [["j1"], ["j2"], ["j1"], ["j2"]] and len(names) == 2 * 51
+    arr = [
+        (lt, m.data)
+        for t, lt, m in _decoded(write_log(tmp_path / "c.mcap", base_plan(command_array=True)))
+        if t == "/joint_command"
+    ]
+    assert arr[0] == (T0 + 500_000, [1.0]) and len(arr) == 51
+    clouds = [
+        m
+        for t, _, m in _decoded(
+            write_log(tmp_path / "d.mcap", base_plan(labelled=False, overlap_fields=True))
+        )
+        if t == "/human/points"
+    ]
+    assert [f.name for f in clouds[0].fields] == ["x", "y", "z"] and [f.offset for f in clouds[0].fields] == [
+        0,
+        0,
+        16,
+    ]
+    tf = StaticTransform("base", "camera", (1.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
+    moved = tf._replace(translation=(1.2, 0.0, 1.0))
+    poses = [
+        (lt, m.transforms[0].transform.translation.x)
+        for t, lt, m in _decoded(
+            write_log(tmp_path / "e.mcap", base_plan(static_tf=tf, static_tf_change=moved))
+        )
+        if t == "/tf_static"
+    ]
+    assert poses == [(T0, 1.0), (stamp_ns(0.5), 1.2)]
+
+
 def test_damage_helpers(tmp_path):
     log = write_log(tmp_path / "run.mcap", base_plan())
     data = log.read_bytes()
