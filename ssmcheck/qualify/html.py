@@ -50,6 +50,7 @@ def _requirement_rows(doc: dict[str, Any]) -> str:
         cls = _CLASS[r["result"]]
         tests = "<br>".join(escape(t) for t in r["tests"]) or "&mdash;"
         fails = "".join(f"<br><code>{escape(f[:600])}</code>" for f in r["failures"][:5])
+        fails += f"<br><small>{escape(r['why'])}</small>" if r.get("why") else ""
         out.append(
             f"<tr><td>{escape(r['id'])}</td><td>{escape(r['text'])}<br><small>{escape(r['source'])}</small></td>"
             f'<td>{tests}</td><td class="{cls}">{escape(r["result"])}{fails}</td></tr>'

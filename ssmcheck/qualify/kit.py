@@ -92,7 +92,7 @@ def _requirement_entry(req: Any, results: Sequence[CaseResult], selected: set[st
     else:
         result = NOT_RUN if selected is not None else NOT_VALIDATED
     failures = [f"{r.name}: {f}" for r in mine for f in r.failures]
-    return {
+    entry = {
         "id": req.id,
         "group": req.group,
         "text": req.text,
@@ -102,6 +102,7 @@ def _requirement_entry(req: Any, results: Sequence[CaseResult], selected: set[st
         "result": result,
         "failures": failures,
     }
+    return {**entry, "why": req.why} if req.why else entry
 
 
 def _self_check(doc: dict[str, Any], reqs: RequirementSet, cases: Sequence[Case]) -> dict[str, list[str]]:
