@@ -15,6 +15,7 @@ spiked between two clouds must be a violation at the command's own instant.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -31,33 +32,54 @@ RULE_SAFETY = f"reaction_time = {T_R!r}\nhuman_speed = {V_H!r}\n"
 
 
 def _rule_case(
-    ctx: CaseContext, rule: str, h: float, radius: float = 0.0, omega: float = 1.0
+    ctx: CaseContext,
+    rule: str,
+    h: float,
+    *,
+    radius: float = 0.0,
+    omega: float = 1.0,
+    safety: str = RULE_SAFETY,
+    code: int = 1,
 ) -> tuple[list[str], list[dict[str, str]]]:
-    """The one-joint log under `rule` (capsule radius on the segment); exit 1 and the rows."""
+    """The one-joint log under `rule` (capsule radius on the segment): exit `code`, the verdict
+    names the rule's version, every one of the 26 cycles (0 .. 0.5 s at 50 Hz) is evaluated;
+    returns the failures and the cycles."""
     files = write_one_joint(ctx, OneJoint(omega=omega, h=h))
-    text = files.config.read_text().replace("[safety]\n", f'[safety]\nrule = "{rule}"\n{RULE_SAFETY}')
+    text = files.config.read_text().replace("[safety]\n", f'[safety]\nrule = "{rule}"\n{safety}')
     if radius:
         text = text.replace('["link1", "tip"]', f'["link1", "tip", {radius!r}]')
     run = ctx.verify([files.log], ctx.write("cell.toml", text))
-    fails = expect_exit(run, 1)
-    tag = run.verdict["recordings"][0].get("rule", {}) if run.verdict else {}
-    if f"{rule}@1" not in str(tag) and f"{rule}@1" not in str(run.verdict):
+    fails = expect_exit(run, code)
+    if f"{rule}@1" not in json.dumps(run.verdict):
         fails.append(f"the verdict does not name the rule {rule}@1")
-    return fails, [r for r in run.rows if r["status"] == "violation"]
+    rows = [r for r in run.rows if r["status"] in ("ok", "violation")]
+    if len(rows) != 26:
+        fails.append(f"{len(rows)} evaluated cycles, expected 26")
+    return fails, rows
 
 
 def check_iso_ssm(ctx: CaseContext) -> list[str]:
     """h = 0.3 m, T_r = 0.1 s, v_h = 0.5 m/s: S_p by hand, d_eff = 0.3 - 0.175 = 0.125 m,
-    allowed = d_eff / T = 0.357 m/s < L omega = 0.5 m/s: a violation (lucci2020 gives 0.25)."""
+    allowed = d_eff / T = 0.357 m/s < L omega = 0.5 m/s: a violation (lucci2020 gives 0.25).
+    With linear stopping (k = 1/2) allowed = 0.125 / 0.225 = 0.556 m/s: utilisation 0.9, exit 0.
+    With human_speed "iso13855" and h = 0.6 m (every d > 0.5 m: v_h = 1.6 m/s) d_eff = 0.04 m."""
     t = T_R + T_S
     fails, rows = _rule_case(ctx, "iso15066-ssm", 0.3)
-    if not rows:
-        return fails + ["no violating cycle"]
-    for r in rows[:5]:
-        fails += close("d_eff", float(r["d_eff"]), 0.3 - V_H * t, rel=1e-6)
-        fails += close("binding_distance", float(r["binding_distance"]), 0.3, rel=1e-6)
-        fails += close("S_h", float(r["S_h"]), V_H * t, rel=1e-6)
-        fails += close("utilisation", float(r["utilisation"]), L1 * t / (0.3 - V_H * t), rel=1e-6)
+    for r in rows:
+        fails += close("d_eff", float(r["d_eff"]), 0.3 - V_H * t, rel=1e-9)
+        fails += close("binding_distance", float(r["binding_distance"]), 0.3, rel=1e-9)
+        fails += close("S_h", float(r["S_h"]), V_H * t, rel=1e-9)
+        fails += close("utilisation", float(r["utilisation"]), L1 * t / (0.3 - V_H * t), rel=1e-9)
+    for tag, safety, h, want, code in (
+        ("linear", RULE_SAFETY + 'stopping = "linear"\n', 0.3, L1 * (T_R + T_S / 2) / (0.3 - V_H * t), 0),
+        ("iso13855", f"reaction_time = {T_R!r}\n", 0.6, L1 * t / (0.6 - 1.6 * t), 1),
+    ):
+        sub = CaseContext(ctx.path(tag), ctx.runner)
+        sub.workdir.mkdir()
+        more, rows = _rule_case(sub, "iso15066-ssm", h, safety=safety, code=code)
+        fails += [f"{tag}: {f}" for f in more]
+        for r in rows[:5]:
+            fails += close(f"{tag} utilisation", float(r["utilisation"]), want, rel=1e-9)
     return fails
 
 
@@ -69,10 +91,8 @@ def check_iso_combined(ctx: CaseContext) -> list[str]:
     fails, rows = _rule_case(ctx, "iso15066-combined", 0.2, omega=2.0)
     if want <= 1.0:
         return fails + [f"the case is mis-built: hand utilisation {want} is not a violation"]
-    if not rows:
-        return fails + ["no violating cycle"]
-    for r in rows[:5]:
-        fails += close("utilisation", float(r["utilisation"]), want, rel=1e-6)
+    for r in rows:
+        fails += close("utilisation", float(r["utilisation"]), want, rel=1e-9)
     return fails
 
 
@@ -81,9 +101,9 @@ def check_capsule_radius(ctx: CaseContext) -> list[str]:
     capsule leaves d_eff < 0, where any approach is an infinite utilisation."""
     t = T_R + T_S
     fails, rows = _rule_case(ctx, "iso15066-ssm", 0.3, radius=0.06)
-    for r in rows[:5]:
+    for r in rows:
         fails += close("radius", float(r["radius"]), 0.06, rel=1e-9)
-        fails += close("utilisation", float(r["utilisation"]), L1 * t / (0.3 - 0.06 - V_H * t), rel=1e-6)
+        fails += close("utilisation", float(r["utilisation"]), L1 * t / (0.3 - 0.06 - V_H * t), rel=1e-9)
     sub = CaseContext(ctx.path("inside"), ctx.runner)
     sub.workdir.mkdir()
     more, inside = _rule_case(sub, "iso15066-ssm", 0.2, radius=0.06)
