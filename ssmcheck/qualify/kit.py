@@ -33,13 +33,16 @@ SELF_CHECKS = {
 
 def all_cases() -> list[Case]:
     """Every validation case shipped with this installation, in run order."""
-    from . import cases_cli, cases_exact, cases_inputs, cases_outputs
+    from . import cases_cli, cases_exact, cases_inputs, cases_io, cases_outputs, cases_rules, cases_trust
 
     return [
         *cases_exact.CASES,
+        *cases_rules.CASES,
         *cases_inputs.TIMELINE,
         *cases_inputs.READERS,
         *cases_outputs.INPUT_CASES,
+        *cases_trust.CASES,
+        *cases_io.CASES,
         *cases_cli.CLI_CASES,
     ]
 
@@ -89,7 +92,7 @@ def _requirement_entry(req: Any, results: Sequence[CaseResult], selected: set[st
     else:
         result = NOT_RUN if selected is not None else NOT_VALIDATED
     failures = [f"{r.name}: {f}" for r in mine for f in r.failures]
-    return {
+    entry = {
         "id": req.id,
         "group": req.group,
         "text": req.text,
@@ -99,6 +102,7 @@ def _requirement_entry(req: Any, results: Sequence[CaseResult], selected: set[st
         "result": result,
         "failures": failures,
     }
+    return {**entry, "why": req.why} if req.why else entry
 
 
 def _self_check(doc: dict[str, Any], reqs: RequirementSet, cases: Sequence[Case]) -> dict[str, list[str]]:
