@@ -16,7 +16,7 @@ import sys
 
 import numpy as np
 
-from .cases_inputs import _q, base_plan, human_point, write_cell
+from .cases_inputs import H, _q, base_plan, human_point, write_cell
 from .cases_outputs import _camera_plan, check_hand_numbers
 from .robots import PlanarArm, cell_toml
 from .rosgen import StaticTransform, write_log
@@ -189,7 +189,25 @@ def check_internal_error(ctx: CaseContext) -> list[str]:
     return fails
 
 
+def check_eye_in_hand(ctx: CaseContext) -> list[str]:
+    """A camera on the arm: the cloud in link1's own frame, where the human point 0.3 m ahead of
+    the tip's tangent is the constant (0.5, 0.3, 0) (link1 turns about z at the base). Placed by
+    the forward kinematics at each cloud's stamp it is the base-frame point of the hand case:
+    the hand utilisation at every cloud stamp; a stale joint state there makes it unverifiable."""
+    plan = base_plan(frame="link1", cloud=lambda t: (np.array([[0.5, H, 0.0]]), np.array([3])))
+    fails = check_hand_numbers(ctx.verify([write_log(ctx.path("run.mcap"), plan)], write_cell(ctx)), plan)
+    stale = dataclasses.replace(plan, state_rate=2)  # states 0.5 s apart: none within max_state_age
+    run = ctx.verify([write_log(ctx.path("stale.mcap"), stale)], write_cell(ctx), tag="stale")
+    return fails + expect_exit(run, 3)
+
+
 CASES = [
+    Case(
+        "eye_in_hand",
+        ("SSM-REQ-065",),
+        "a cloud in a moving link's frame, placed by forward kinematics at its stamp: hand numbers",
+        check_eye_in_hand,
+    ),
     Case(
         "massless_body",
         ("SSM-REQ-080", "SSM-REQ-122"),

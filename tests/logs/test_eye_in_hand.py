@@ -161,6 +161,7 @@ def cloud_time(c) -> float:
     return round((c.cloud_stamp_ns - T0) / 1e6) / 1e3
 
 
+@pytest.mark.req("SSM-REQ-065")
 @pytest.mark.parametrize("how", ["tf_static", "cloud_transform", "hand_frame"])
 def test_points_follow_the_hand_at_the_cloud_stamp(tmp_path, model, how):
     extra = CLOUD_TRANSFORM if how == "cloud_transform" else None
@@ -191,6 +192,7 @@ def test_points_move_with_the_arm(tmp_path, model):
     assert np.ptp(centres, axis=0).max() > 0.1  # [m]
 
 
+@pytest.mark.req("SSM-REQ-065")
 def test_stale_joint_state_at_the_cloud_stamp_is_unverifiable(tmp_path, model):
     got, _ = timeline_cycles(write(tmp_path / "s.mcap", stale=True), eih_cell(), model)
     stale_cloud = T0 + round((1.0 + CLOUD_SHIFT) * 1e9)
@@ -262,6 +264,7 @@ def segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.linalg.norm(p - (a + s[:, None] * ab), axis=1)
 
 
+@pytest.mark.req("SSM-REQ-065")
 def test_verdict_against_independent_kinematics(tmp_path, model):
     """The eye-in-hand log gives the cycles table of the same scene logged in the base frame.
 

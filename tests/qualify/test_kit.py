@@ -50,7 +50,7 @@ def test_quick_subset_through_the_cli(tmp_path):
             assert results[r.id] == "not applicable in this version"
         elif r.id in shown:
             assert results[r.id] == "passed", r.id
-    assert results["SSM-REQ-065"] == "not applicable in this version"  # eye-in-hand: planned
+    assert results["SSM-REQ-135"] == "not applicable in this version"  # Rerun opening time: planned
     assert results["SSM-REQ-016"] == "not run"  # iso15066-ssm: implemented, its cases left out
     assert "not run" in results.values()
     env = doc["environment"]
@@ -58,8 +58,8 @@ def test_quick_subset_through_the_cli(tmp_path):
     html = (tmp_path / "q" / "index.html").read_text()
     assert env["tool"]["sha256"] in html and "not applicable in this version" in html
     assert "PASSED (partial run)" in html and "<script" not in html.lower()
-    why = next(e for e in doc["requirements"] if e["id"] == "SSM-REQ-065")["why"]
-    assert why == reqs.by_id("SSM-REQ-065").why and why.split(":")[0] in html
+    why = next(e for e in doc["requirements"] if e["id"] == "SSM-REQ-135")["why"]
+    assert why == reqs.by_id("SSM-REQ-135").why and why.split(":")[0] in html
     assert all("why" not in e for e in doc["requirements"] if e["status"] == "implemented")
 
 
@@ -117,10 +117,10 @@ def test_the_shipped_cases_cover_every_implemented_requirement():
     assert coverage_problems(load_requirements(), all_cases()) == []
     names = [c.name for c in all_cases()]
     assert len(names) == len(set(names))
-    bad = [Case("x", ("SSM-REQ-999", "SSM-REQ-065"), "", lambda ctx: [])]
+    bad = [Case("x", ("SSM-REQ-999", "SSM-REQ-135"), "", lambda ctx: [])]
     problems = coverage_problems(load_requirements(), bad)
     assert any("unknown requirement SSM-REQ-999" in p for p in problems)
-    assert any("SSM-REQ-065, which is planned" in p for p in problems)
+    assert any("SSM-REQ-135, which is planned" in p for p in problems)
     assert any("SSM-REQ-001 is implemented but no validation case" in p for p in problems)
 
 
