@@ -85,7 +85,18 @@ def test_fixed_entries_cover_the_changelogs_verdict_affecting_list():
     for section in re.split(r"^### ", changelog, flags=re.M)[1:]:
         if section.startswith("Verdict-affecting"):
             bullets += len(re.findall(r"^- ", section, flags=re.M))
-    rows = [ln for ln in FIXED.splitlines() if ln.startswith("| ") and not ln.startswith("| problem")]
+    fixed = FIXED + FIXED_NEXT  # the entries of every released version
+    rows = [
+        ln
+        for ln in fixed.splitlines()
+        if ln.startswith("| KP-")
+        or (
+            ln.startswith("| ")
+            and "|---" not in ln
+            and not ln.startswith("| problem")
+            and not ln.startswith("| id")
+        )
+    ]
     assert len(rows) >= bullets > 0
 
 

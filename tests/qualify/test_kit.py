@@ -59,7 +59,7 @@ def test_quick_subset_through_the_cli(tmp_path):
     assert env["tool"]["sha256"] in html and "not applicable in this version" in html
     assert "PASSED (partial run)" in html and "<script" not in html.lower()
     why = next(e for e in doc["requirements"] if e["id"] == "SSM-REQ-135")["why"]
-    assert why == reqs.by_id("SSM-REQ-135").why and why.split(":")[0] in html
+    assert why == reqs.by_id("SSM-REQ-135").why and why.split("'")[0] in html  # before any escaped quote
     assert all("why" not in e for e in doc["requirements"] if e["status"] == "implemented")
 
 
