@@ -202,7 +202,7 @@ def test_delta_ssm_and_pfl_use_the_terms_alone():
 def test_rule_configuration_errors(bad, fragment):
     with pytest.raises(ConfigError, match=fragment) as info:
         parse_rule(bad, T_S, file="cell.toml")
-    assert str(info.value).startswith("cell.toml: safety.")
+    assert str(info.value).startswith("configuration error: cell.toml: safety.")  # category, file, key
 
 
 def test_defaults_are_stated():
