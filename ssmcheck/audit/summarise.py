@@ -67,7 +67,8 @@ def failed_result(
     info = RecordingInfo(name=recording_name(paths))
     for p in paths:
         p = Path(p)
-        files = sorted(p.glob("*.mcap")) if p.is_dir() else [p]
+        # every file of a bag directory (metadata.yaml and its .mcap / .db3 / compressed files)
+        files = sorted(f for f in p.iterdir() if f.is_file()) if p.is_dir() else [p]
         for f in files:
             try:
                 info.files.append(FileInfo(f, f.stat().st_size, sha256_file(f)))

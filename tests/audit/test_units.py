@@ -81,3 +81,20 @@ def test_assumptions_state_velocity_from_positions_and_each_limit_excess():
         "central difference" in a
         for a in assumptions(no_vfp, SimpleNamespace(assumptions=[]), RecordingInfo(name="x"))
     )  # type: ignore[arg-type]
+
+
+def test_a_failed_bag_directory_lists_every_file_with_its_hash(tmp_path):
+    """An unreadable rosbag2 sqlite3 bag still records its files as evidence (not only *.mcap)."""
+    import hashlib
+
+    from ssmcheck.audit import failed_result
+
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n")
+    (bag / "bag_0.db3").write_bytes(b"not sqlite")
+    result = failed_result([bag], None, None, "input damaged")  # type: ignore[arg-type]
+    got = {f.path.name: f.sha256 for f in result.info.files}
+    assert got == {
+        n: hashlib.sha256((bag / n).read_bytes()).hexdigest() for n in ("bag_0.db3", "metadata.yaml")
+    }
