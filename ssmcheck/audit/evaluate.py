@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..criterion import HumanPoints, RuleParams, evaluate_cycle
+from ..criterion.nearest import nearest_point
 from ..criterion.terms import NonRigidSegmentError
 from ..criterion.types import CycleEvaluation, RobotState
 from .timeline import CycleInput
@@ -103,21 +104,39 @@ def tool_metric(
     """d_tool [m] and n . v_tool [m/s] to the human point nearest the tool (CONTRACT §4, r)."""
     if tool_position is None or tool_velocity is None or len(points) == 0:
         return None
-    diff = np.asarray(points, dtype=float) - tool_position
-    dist = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-    i = int(np.argmin(dist))
-    d_tool = float(dist[i])
+    i, d_tool = nearest_point(points, tool_position)
     if not d_tool > 0:
         return ToolMetric(d_tool, math.nan)
-    return ToolMetric(d_tool, float((diff[i] / d_tool) @ tool_velocity))
+    diff = np.asarray(points[i], dtype=float) - tool_position
+    return ToolMetric(d_tool, float((diff / d_tool) @ tool_velocity))
+
+
+class _HeldCloud:
+    """The HumanPoints of the last cloud evaluated in this process. The cycles that hold one
+    cloud share its arrays (one object, also after pickling a batch), so the region gathers
+    and what the criterion caches per cloud (finiteness, the far-point bound, the m_H^-1
+    groups) are computed once per cloud instead of once per cycle."""
+
+    key: tuple[np.ndarray, np.ndarray, EngineConstants] | None = None
+    humans: HumanPoints | None = None
+
+    @classmethod
+    def of(cls, task: CycleTask) -> HumanPoints:
+        key = cls.key
+        if key is not None and cls.humans is not None:
+            if key[0] is task.points and key[1] is task.region and key[2] is task.constants:
+                return cls.humans
+        k = task.constants
+        humans = HumanPoints(
+            points=task.points, C=k.C_table[task.region], mh_inv=k.mh_table[task.region], region=task.region
+        )
+        cls.key, cls.humans = (task.points, task.region, task.constants), humans
+        return humans
 
 
 def evaluate_task(task: CycleTask) -> EngineOutcome:
     """The criterion on the checked (and measured) velocity of one cycle."""
-    k = task.constants
-    humans = HumanPoints(
-        points=task.points, C=k.C_table[task.region], mh_inv=k.mh_table[task.region], region=task.region
-    )
+    humans = _HeldCloud.of(task)
     tool = tool_metric(task.points, task.tool_position, task.tool_velocity)
     try:
         ev = _evaluate(task, task.checked, humans)

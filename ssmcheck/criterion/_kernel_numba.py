@@ -26,15 +26,16 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from ._kernel_nearest import nearest_candidates
 from ._kernel_pair import _OPT, _pair_max
 from ._kernel_pfl import _pfl_max
 from ._kernel_segments import binding_speeds, segment_arrays
 from ._kernel_solve import CULL_SLACK, _geometry, _solve_pairs
+from .types import MAX_DISTINCT_MH
 
-__all__ = ["cycle", "segment_arrays", "binding_speeds", "warm_up"]
+__all__ = ["cycle", "segment_arrays", "binding_speeds", "nearest_candidates", "warm_up"]
 
 SCOUT_STRIDE = 16
-MAX_DISTINCT_MH = 64
 _BUF = 24
 
 
@@ -380,3 +381,4 @@ def warm_up() -> None:
         r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, 0.25, 0.05, True, np.zeros(1), np.zeros(P, dtype=np.int64)
     )
     binding_speeds(r_a, L, w_a, dw, Maa, Ms, Mdd, 0, 0.05, 0.5, 0.0, 1.0, 0.0, 0.25, 0.5, False)
+    nearest_candidates(pts, 0.0, 0.0, 0.0)

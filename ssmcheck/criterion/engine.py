@@ -62,12 +62,10 @@ def evaluate_paper(
     S, P = seg.L.shape[0], humans.n_points
     if P == 0 or S == 0:
         return _nothing(math.inf)
-    pts = np.asarray(humans.points, dtype=float)
-    C = np.asarray(humans.C, dtype=float)
-    mh = np.asarray(humans.mh_inv, dtype=float)
+    pts, C, mh = humans.arrays  # contiguous float64, cached per cloud
     if compiled is not None and pts.shape == (P, 3) and C.shape == mh.shape == (P,):
         M_s = fast[1] if fast is not None else np.ascontiguousarray(seg.M_s)
-        result = _evaluate_compiled(compiled, seg, M_s, pts, C, mh, float(stopping_time), float(d_min), cull)
+        result = _evaluate_compiled(compiled, seg, M_s, humans, float(stopping_time), float(d_min), cull)
         if result is not None:
             return result
     pairs = PairGeometry.build(seg, pts)
@@ -94,10 +92,6 @@ def evaluate_paper(
         u_pfl,
         fallbacks + nfb,
     )
-
-
-_EMPTY_VALUES = np.zeros(0)
-_EMPTY_INDEX = np.zeros(0, dtype=np.int64)
 
 
 def _compiled_segment_terms(
@@ -131,16 +125,16 @@ def _evaluate_compiled(
     kernel: ModuleType,
     seg: SegmentTerms,
     M_s: NDArray[np.float64],
-    pts: NDArray[np.float64],
-    C: NDArray[np.float64],
-    mh: NDArray[np.float64],
+    humans: HumanPoints,
     T: float,
     d_min: float,
     cull: bool,
 ) -> CycleEvaluation | None:
     """The cycle through the compiled kernel (_kernel_numba.cycle); None: use the numpy path
-    (a point exactly on a segment)."""
+    (a point exactly on a segment). The points' arrays and m_H^-1 groups come cached with
+    humans (once per cloud, not once per cycle)."""
     c = np.ascontiguousarray
+    pts, C, mh = humans.arrays
     args = (
         c(seg.r_a),
         c(seg.L),
@@ -149,17 +143,14 @@ def _evaluate_compiled(
         c(seg.M_aa),
         M_s,
         c(seg.M_dd),
-        c(pts),
-        c(C),
-        c(mh),
+        pts,
+        C,
+        mh,
         T,
         d_min,
         bool(cull),
     )
-    out = kernel.cycle(*args, _EMPTY_VALUES, _EMPTY_INDEX)
-    if out[0] == 2:  # many distinct m_H^-1: group them here
-        values, index = np.unique(mh, return_inverse=True)
-        out = kernel.cycle(*args, c(values), c(index.reshape(-1).astype(np.int64)))
+    out = kernel.cycle(*args, *humans.mh_groups)
     status, min_d, u_c, ck, cp, cs, u_s, u_p, close_u, lk, lp, ls, n_fb, _n_exact = out
     if status != 0:
         return None

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,11 +68,11 @@ def evaluate_cycle(
         if not np.all(np.isfinite(w)):
             raise NonFiniteError("non-finite segment velocity J qd (Jacobian or velocity too large)")
     radius = _radius(state)
-    near, d_far = _far_points(state, humans)
-    sub = humans if near.all() else _subset(humans, near)
+    far = _far_points(state, humans)
+    sub = humans if far is None else _subset(humans, far.near)
     ev = _evaluate(state, qd_s, sub, stopping_time, d_min, cull, rule, radius, cloud_age)
-    if not near.all():
-        ev = _with_far_points(ev, state, qd_s, humans, near, d_far, rule, radius, cloud_age)
+    if far is not None:
+        ev = _with_far_points(ev, state, qd_s, humans, far.near, far.bound, rule, radius, cloud_age)
     if exponent:
         ev = _rescaled(ev, exponent)
     _check_finite(ev)
@@ -127,12 +128,11 @@ def _require_finite(state: RobotState, qd: Array, humans: HumanPoints) -> None:
         ("J_b", state.J_b),
         ("B_inv", state.B_inv),
         ("qd", qd),
-        ("points", humans.points),
-        ("C", humans.C),
-        ("mh_inv", humans.mh_inv),
     ):
         if not np.all(np.isfinite(np.asarray(value, dtype=float))):
             raise NonFiniteError(f"non-finite input {name}")
+    if humans.nonfinite_field is not None:  # checked once per cloud (cached)
+        raise NonFiniteError(f"non-finite input {humans.nonfinite_field}")
     if state.radius is not None:
         r = np.asarray(state.radius, dtype=float)
         if not (np.all(np.isfinite(r)) and np.all(r >= 0)):
@@ -152,16 +152,25 @@ def _radius(state: RobotState) -> Array:
     return np.zeros(S) if state.radius is None else np.asarray(state.radius, dtype=float).reshape(S)
 
 
-def _far_points(state: RobotState, humans: HumanPoints) -> tuple[NDArray[np.bool_], Array]:
-    """near mask (P,) and, per point, a lower bound of its distance to every segment [m]."""
-    pts = np.asarray(humans.points, dtype=float)
-    if pts.size == 0:
-        return np.ones(pts.shape[0], dtype=bool), np.zeros(pts.shape[0])
+class FarPoints(NamedTuple):
+    """Which points are near (P,) and, per point, a lower bound of its distance to every
+    segment [m]."""
+
+    near: NDArray[np.bool_]
+    bound: Array
+
+
+def _far_points(state: RobotState, humans: HumanPoints) -> FarPoints | None:
+    """The points farther than FAR_DISTANCE from every segment end, or None when there are
+    none (the usual case, decided per cycle from one number cached per cloud)."""
     ends = np.concatenate([np.asarray(state.r_a, dtype=float), np.asarray(state.r_b, dtype=float)])
     reach = float(np.max(np.abs(ends))) if ends.size else 0.0
-    # |p - r|_2 >= |p|_inf - |r|_inf, computed without squaring
-    bound = np.max(np.abs(pts), axis=1) - reach
-    return ~(bound > FAR_DISTANCE), bound
+    # |p - r|_2 >= |p|_inf - |r|_inf, computed without squaring; rounding is monotone, so the
+    # largest coordinate minus reach is the largest per-point bound
+    if not humans.largest_coordinate - reach > FAR_DISTANCE:
+        return None
+    bound = np.max(np.abs(np.asarray(humans.points, dtype=float)), axis=1) - reach
+    return FarPoints(~(bound > FAR_DISTANCE), bound)
 
 
 def _subset(humans: HumanPoints, keep: NDArray[np.bool_]) -> HumanPoints:

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+#: Distinct m_H^-1 values the compiled kernel groups by itself (more: the engine sorts them).
+MAX_DISTINCT_MH = 64
 
 
 class NonFiniteError(FloatingPointError):
@@ -89,6 +94,45 @@ class HumanPoints:
     def n_points(self) -> int:
         """P, the number of points."""
         return int(self.points.shape[0])
+
+    # What depends on the points alone is computed once per HumanPoints, not once per cycle:
+    # the cycles that hold one cloud share one HumanPoints (audit.evaluate keeps it).
+
+    @cached_property
+    def nonfinite_field(self) -> str | None:
+        """The first of points, C, mh_inv holding a non-finite value, or None."""
+        for name in ("points", "C", "mh_inv"):
+            if not np.all(np.isfinite(np.asarray(getattr(self, name), dtype=float))):
+                return name
+        return None
+
+    @cached_property
+    def largest_coordinate(self) -> float:
+        """max |coordinate| over every point [m] (-inf without points): the far-point test's
+        bound |p - r|_2 >= |p|_inf - |r|_inf needs only this per cloud."""
+        pts = np.asarray(self.points, dtype=float)
+        return float(np.max(np.abs(pts))) if pts.size else -math.inf
+
+    @cached_property
+    def arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(points (P, 3), C (P,), mh_inv (P,)) as C-contiguous float64 arrays."""
+        c = np.ascontiguousarray
+        return c(self.points, dtype=float), c(self.C, dtype=float), c(self.mh_inv, dtype=float)
+
+    @cached_property
+    def mh_groups(self) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+        """The distinct m_H^-1 values and each point's index into them, in the order the
+        compiled kernel would find them itself: first seen for up to MAX_DISTINCT_MH values,
+        sorted beyond (as the engine regroups then)."""
+        mh = self.arrays[2]
+        values, first, inverse = np.unique(mh, return_index=True, return_inverse=True)
+        inverse = inverse.reshape(-1).astype(np.int64)
+        if values.size > MAX_DISTINCT_MH:
+            return np.ascontiguousarray(values), np.ascontiguousarray(inverse)
+        order = np.argsort(first, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size)
+        return np.ascontiguousarray(mh[first[order]]), np.ascontiguousarray(rank[inverse].astype(np.int64))
 
 
 @dataclass(frozen=True)

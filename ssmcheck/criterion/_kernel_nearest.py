@@ -1,0 +1,51 @@
+"""Compiled nearest human point to one robot point (numba): the tool metric's search, one pass
+over the cloud instead of numpy temporaries of its size every cycle; numpy settles the few
+candidates, so the answer is numpy's to the bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from ._kernel_poly import _OPT
+
+#: Relative width of the band of near-minimal distances handed back to numpy [-]: far wider
+#: than the few ulps by which two summation orders of three squares can differ.
+TIE_BAND = 1e-12
+
+
+@njit(**_OPT)
+def nearest_candidates(pts: NDArray[np.float64], x: float, y: float, z: float) -> NDArray[np.int64]:
+    """Indices (ascending) of the points whose distance to (x, y, z) is within TIE_BAND of the
+    smallest; empty without points or when a distance is not finite (numpy decides then).
+
+    The compiled sum may differ from numpy's einsum in the last bits, so the caller takes the
+    exact distances of these few candidates from numpy: index and distance are numpy's.
+    """
+    P = pts.shape[0]
+    d = np.empty(P)
+    best = math.inf
+    for p in range(P):
+        dx = pts[p, 0] - x
+        dy = pts[p, 1] - y
+        dz = pts[p, 2] - z
+        d[p] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if not math.isfinite(d[p]):
+            return np.zeros(0, dtype=np.int64)
+        if d[p] < best:
+            best = d[p]
+    limit = best * (1.0 + TIE_BAND) + 1e-300
+    n = 0
+    for p in range(P):
+        if d[p] <= limit:
+            n += 1
+    out = np.empty(n, dtype=np.int64)
+    n = 0
+    for p in range(P):
+        if d[p] <= limit:
+            out[n] = p
+            n += 1
+    return out

@@ -1,0 +1,36 @@
+"""The human point nearest to one robot point (the tool metric of CONTRACT §4), through the
+compiled kernel when it is active, else numpy; both give the same index and distance."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _kernel
+
+
+def nearest_point(points: NDArray[np.float64], position: NDArray[np.float64]) -> tuple[int, float]:
+    """(index, distance [m]) of the first point of points (P, 3) nearest to position (3,) [m].
+
+    Raises ValueError without points. Non-finite input takes the numpy path (its argmin
+    semantics).
+    """
+    pts = np.ascontiguousarray(points, dtype=float)
+    if pts.shape[0] == 0:
+        raise ValueError("nearest_point needs at least one point")
+    x = np.asarray(position, dtype=float)
+    compiled = _kernel.numba_kernel()
+    if compiled is not None and pts.ndim == 2 and pts.shape[1] == 3 and np.all(np.isfinite(x)):
+        candidates = compiled.nearest_candidates(pts, float(x[0]), float(x[1]), float(x[2]))
+        if candidates.size:
+            dist = _distances(pts[candidates], x)
+            i = int(np.argmin(dist))  # candidates ascend: the first minimum, as below
+            return int(candidates[i]), float(dist[i])
+    dist = _distances(pts, x)
+    i = int(np.argmin(dist))
+    return i, float(dist[i])
+
+
+def _distances(pts: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    diff = pts - x
+    return np.sqrt(np.einsum("ij,ij->i", diff, diff))
