@@ -1,0 +1,154 @@
+"""Issue 17's control-rate figures: verify throughput at every command and joint state.
+
+    .venv/bin/python benchmarks/bench_control_rate.py [--durations 20 60] [--jobs 1 2]
+        [--repeat 3] [--workdir /tmp/ssmcheck_bench] [--engine-only]
+
+The cell of the issue: 200 Hz joint states, 200 Hz commands, 10 Hz clouds of about 5,600
+points, the Panda's segments (`ssmcheck simulate --scenario handover --policy mixed --seed 1
+--cloud-rate 10 --duration D`, written once into --workdir).
+
+Part 1, end to end (each run a fresh `python -m ssmcheck verify LOG --config CELL -q --jobs J
+--cycles OUT.parquet` process: interpreter, imports, kernel cache load, decode, kinematics,
+engine and the cycles table): wall time, CPU time and peak RSS of the child from os.wait4, the
+cycles counted in the table. The marginal rate is (cycles_60 - cycles_20) / (wall_60 -
+wall_20): what one more second of log costs, start-up excluded. Runs alternate between the
+logs (A B A B) so a drift of the shared machine's load falls on both.
+
+Part 2, in this process (one core): the engine tasks of the 20 s log (collected as
+bench_paper.py does) timed one by one with `evaluate_task` (checked and measured velocity,
+tool metric): the cost of a cycle at a cloud's own instant (cloud_age 0: the first cycle that
+holds the cloud) against a between-cloud cycle (the same cloud held, a new command/state), for
+every cycle and for the hard scene (the operator within reach: min_distance < 0.5 m).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+HARD_DISTANCE = 0.5  # [m] operator within reach of the Panda
+
+
+def simulated(workdir: Path, duration: float) -> tuple[Path, Path]:
+    """The log of `duration` s of the issue's cell (written once), and its cell file."""
+    log = workdir / f"control_{duration:g}s.mcap"
+    cell = log.with_suffix(".toml")
+    if not (log.exists() and cell.exists()):
+        workdir.mkdir(parents=True, exist_ok=True)
+        cmd = [sys.executable, "-m", "ssmcheck", "simulate", "-o", str(log), "--scenario", "handover"]
+        cmd += ["--policy", "mixed", "--seed", "1", "--cloud-rate", "10", "--duration", f"{duration:g}"]
+        subprocess.run(cmd + ["--quiet", "--force"], check=True, cwd=ROOT)
+    return log, cell
+
+
+def verify_run(log: Path, cell: Path, jobs: int, table: Path) -> dict[str, float]:
+    """One verify process: wall [s], cpu [s] (user+sys of the child), peak RSS [MB], cycles."""
+    import pyarrow.parquet as pq
+
+    cmd = [sys.executable, "-m", "ssmcheck", "verify", str(log), "--config", str(cell), "-q"]
+    cmd += ["--jobs", str(jobs), "--cycles", str(table)]
+    start = time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - start
+    code = os.waitstatus_to_exitcode(status)
+    if code not in (0, 1):
+        raise SystemExit(f"verify {log} exited {code}")
+    cycles = pq.ParquetFile(table).metadata.num_rows
+    return {
+        "wall": wall,
+        "cpu": usage.ru_utime + usage.ru_stime,
+        "rss": usage.ru_maxrss / 1024,
+        "cycles": cycles,
+    }
+
+
+def end_to_end(workdir: Path, durations: list[float], jobs: list[int], repeat: int) -> None:
+    logs = {d: simulated(workdir, d) for d in durations}
+    runs: dict[tuple[float, int], list[dict[str, float]]] = {(d, j): [] for d in durations for j in jobs}
+    for _ in range(repeat):
+        for j in jobs:
+            for d in durations:
+                log, cell = logs[d]
+                runs[(d, j)].append(verify_run(log, cell, j, workdir / f"cycles_{d:g}_{j}.parquet"))
+    print(f"load average before the summary: {os.getloadavg()[0]:.2f}")
+    print("| log | jobs | cycles | wall median [min-max] | CPU median | peak RSS | cycles/s (wall) |")
+    print("|---|---|---|---|---|---|---|")
+    med: dict[tuple[float, int], float] = {}
+    for (d, j), rs in runs.items():
+        walls = [r["wall"] for r in rs]
+        med[(d, j)] = statistics.median(walls)
+        n = int(rs[0]["cycles"])
+        print(
+            f"| {d:g} s | {j} | {n} | {med[(d, j)]:.2f} s [{min(walls):.2f}-{max(walls):.2f}] | "
+            f"{statistics.median(r['cpu'] for r in rs):.2f} s | {max(r['rss'] for r in rs):.0f} MB | "
+            f"{n / med[(d, j)]:.0f} |"
+        )
+    if len(durations) >= 2:
+        lo, hi = min(durations), max(durations)
+        for j in jobs:
+            n_lo, n_hi = runs[(lo, j)][0]["cycles"], runs[(hi, j)][0]["cycles"]
+            rate = (n_hi - n_lo) / (med[(hi, j)] - med[(lo, j)])
+            print(f"marginal rate, jobs {j}: {rate:.0f} cycles/s ({lo:g} s -> {hi:g} s log)")
+    if len(jobs) >= 2:
+        hi = max(durations)
+        base = runs[(hi, jobs[0])]
+        for j in jobs[1:]:
+            ratios = [a["wall"] / b["wall"] for a, b in zip(base, runs[(hi, j)])]
+            print(
+                f"speed-up jobs {j} vs {jobs[0]} on the {hi:g} s log, pair by pair: {statistics.median(ratios):.2f}x"
+            )
+
+
+def engine_split(workdir: Path, duration: float) -> None:
+    sys.path.insert(0, str(HERE))
+    from bench_paper import collect_tasks
+
+    from ssmcheck.audit.evaluate import evaluate_task
+
+    log, cell = simulated(workdir, duration)
+    tasks = collect_tasks(log, cell)
+    for task in tasks[:20]:  # kernel cache loaded, caches warm
+        evaluate_task(task)
+    cost = np.empty(len(tasks))
+    near = np.zeros(len(tasks), dtype=bool)
+    for i, task in enumerate(tasks):
+        start = time.perf_counter()
+        out = evaluate_task(task)
+        cost[i] = 1e3 * (time.perf_counter() - start)
+        near[i] = out.checked is not None and out.checked.min_distance < HARD_DISTANCE
+    at_cloud = np.array([t.cloud_age == 0.0 for t in tasks])
+    print(f"engine per cycle (evaluate_task: checked + measured velocity, tool metric), {log.name}:")
+    print("| cycles | kind | n | median [ms] | mean [ms] |")
+    print("|---|---|---|---|---|")
+    for scene, mask in (("all", np.ones_like(near)), (f"hard (min_distance < {HARD_DISTANCE} m)", near)):
+        for kind, sel in (("at a cloud", at_cloud), ("between clouds", ~at_cloud)):
+            c = cost[mask & sel]
+            if c.size:
+                print(f"| {scene} | {kind} | {c.size} | {np.median(c):.3f} | {c.mean():.3f} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--durations", type=float, nargs="+", default=[20.0, 60.0])
+    ap.add_argument("--jobs", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--workdir", type=Path, default=Path("/tmp/ssmcheck_bench"))
+    ap.add_argument("--engine-only", action="store_true", help="part 2 only")
+    a = ap.parse_args()
+    if not a.engine_only:
+        end_to_end(a.workdir, a.durations, a.jobs, a.repeat)
+    engine_split(a.workdir, min(a.durations))
+
+
+if __name__ == "__main__":
+    main()
