@@ -25,6 +25,11 @@ if TYPE_CHECKING:
     from ..robot import RobotModel
 
 
+#: A single-pass log with fewer cycles than this is audited without an engine pool (about
+#: 6 s of engine work at ~3 ms per control-rate cycle, against a few seconds of worker start).
+LIGHT_LOG_CYCLES = 2000
+
+
 def audit_recording(
     paths: Sequence[Path] | Path,
     cfg: CellConfig,
@@ -64,9 +69,7 @@ def _one_pass(
 ) -> RecordingResult:
     """Every cycle in order here (the engine work in a pool when jobs > 1), fed to the sinks."""
     rec.hash_files()
-    jobs = (
-        options.jobs if (sinks or not is_short(rec)) else 1
-    )  # a short log: workers cost more than they save
+    jobs = options.jobs if (sinks or not is_light(rec, cfg)) else 1
     table = RowStore()
     error = None
     with engine_pool(jobs, given) as pool:
@@ -104,6 +107,16 @@ def engine_pool(jobs: int, given: Executor | None = None) -> Iterator[Executor |
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         yield pool
+
+
+def is_light(rec: Recording, cfg: CellConfig) -> bool:
+    """True when a single-pass log is too little work for an engine pool: fewer than
+    LIGHT_LOG_CYCLES cycles by its summary's message counts (at control rate a 20 s log is
+    thousands of cycles), or, without counts, shorter than SHORT_LOG_S. Starting workers
+    (interpreter, imports, kernel cache: a few seconds) then costs more than they save."""
+    t = cfg.topics
+    expected = rec.message_count([x for x in (t.human_cloud, t.joint_command, t.joint_states) if x])
+    return expected < LIGHT_LOG_CYCLES if expected is not None else is_short(rec)
 
 
 def _expected_cycles(info: RecordingInfo, cfg: CellConfig) -> int | None:

@@ -40,7 +40,8 @@ MIN_WINDOW_MARGINS = 4
 #: The last window, audited in this process (model and imports ready, no process start), is
 #: this much longer than the workers' (relative) so that all end together.
 MAIN_WINDOW_BONUS = 0.08
-#: A single-pass log shorter than this [s] of log time is audited without an engine pool.
+#: A single-pass log shorter than this [s] of log time, when its summary has no message counts,
+#: is audited without an engine pool (pipeline.is_light).
 SHORT_LOG_S = 60.0
 
 

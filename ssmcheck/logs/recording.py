@@ -63,6 +63,19 @@ class Recording:
         stats = f.summary.statistics if f.summary is not None else None
         return bool(f.indexed and not f.damage and stats is not None and stats.message_count)
 
+    def message_count(self, topics: Sequence[str]) -> int | None:
+        """Messages on these topics by every file's summary statistics, before reading; None
+        when a file has no statistics (a bag directory, an unindexed or damaged MCAP)."""
+        total = 0
+        for f in self.files:
+            summary = getattr(f, "summary", None)
+            stats = summary.statistics if summary is not None else None
+            if summary is None or stats is None:
+                return None
+            ids = [c.id for c in summary.channels.values() if c.topic in topics]
+            total += sum(int(stats.channel_message_counts.get(i, 0)) for i in ids)
+        return total
+
     def log_time_span(self) -> tuple[int, int]:
         """(first, last) log time [ns] of the messages, from the summary's statistics."""
         summary = self.files[0].summary

@@ -124,3 +124,21 @@ def test_calibrated_long_log_takes_the_window_path(tmp_path):
     windowed = audit_windows([log], rec, cfg, model, opts, None)
     assert windowed is not None
     assert _outputs(tmp_path, "w", windowed) == _outputs(tmp_path, "one", audit_recording(log, cfg, model))
+
+
+def test_light_log_by_its_cycles_not_its_duration(tmp_path, monkeypatch):
+    from ssmcheck.audit import pipeline
+    from ssmcheck.audit.timeline import open_timeline
+
+    cell = write_cell(tmp_path)
+    cfg = load_config(cell)
+    model = RobotModel.from_config(cfg)
+    log = tmp_path / "short.mcap"
+    write_calibrated_log(log, [0.3, 0.9] * 50, reference_utilisation(cfg, model))
+    rec = open_timeline([log], cfg, model)  # as audit_recording opens it
+    t = cfg.topics
+    expected = rec.message_count([x for x in (t.human_cloud, t.joint_command, t.joint_states) if x])
+    assert expected is not None and expected >= 100  # every message counted by the summary
+    assert pipeline.is_light(rec, cfg)
+    monkeypatch.setattr(pipeline, "LIGHT_LOG_CYCLES", expected)  # as many cycles: worth a pool
+    assert not pipeline.is_light(rec, cfg)
