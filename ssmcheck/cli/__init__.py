@@ -79,6 +79,7 @@ _COMMAND_MODULES = {
     "report": "verify",
     "inspect": "inspect_cmd",
     "view": "view",
+    "open": "open",
     "simulate": "simulate_cmd",
     "compare": "compare",
     "rules": "rules",

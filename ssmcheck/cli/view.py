@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import subprocess
 import sys
 from pathlib import Path
 
@@ -22,24 +20,28 @@ def _human_size(n: int) -> str:
     return f"{n} B"
 
 
-def spawn_viewer(path: Path) -> str | None:
-    """Open the Rerun viewer of the installed rerun-sdk on `path`, detached; None if started,
-    else why it could not be started."""
-    if sys.platform.startswith("linux") and not (
-        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-    ):
-        return "no display (DISPLAY / WAYLAND_DISPLAY unset)"
+def spawn_viewer(path: Path) -> str:
+    """Open `path` in a Rerun viewer of the installed rerun-sdk (a detached window), its cursor
+    at the first violation's peak (as `ssmcheck open`); the line saying where it opened, or
+    raises SsmcheckError (ViewerError: the viewer cannot start, e.g. no display)."""
+    from .open import show
+
+    line, _ = show(path, None, headless=False, port=None)
+    return line
+
+
+def _spawn(output: Path) -> None:
+    """--spawn: open the viewer; a viewer that cannot start is a note, not the audit's status."""
+    from ..errors import SsmcheckError
+
     try:
-        subprocess.Popen(
-            [sys.executable, "-m", "rerun", str(path)],
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            start_new_session=True,
+        click.echo(spawn_viewer(output))
+    except SsmcheckError as exc:
+        click.echo(
+            f"ssmcheck: could not start the Rerun viewer ({exc.cause}); "
+            f"open it with: ssmcheck open {output} (or rerun {output})",
+            err=True,
         )
-    except OSError as exc:
-        return f"{exc.__class__.__name__}: {exc}"
-    return None
 
 
 @main.command("view")
@@ -58,7 +60,9 @@ def spawn_viewer(path: Path) -> str | None:
     type=click.Path(dir_okay=False, path_type=Path),
     help="Rerun recording to write (.rrd).",
 )
-@click.option("--spawn", is_flag=True, help="Open the Rerun viewer on the recording when done.")
+@click.option(
+    "--spawn", is_flag=True, help="Open the Rerun viewer on the recording when done, at the first violation."
+)
 @click.option(
     "--quiet", "-q", is_flag=True, help="No progress bar and no summary (errors still go to stderr)."
 )
@@ -92,9 +96,11 @@ def view(
     The recording holds the robot (URDF meshes) and its checked segments, the labelled human
     cloud, the binding link-point -> human-point pair per cycle, the time series of delta,
     utilisation, margin and minimum distance, and every violation interval as a warning.
-    Clouds within 1 s of a violation are always kept whole. With a violation the recording
-    selects the first violation (its peak to 1 s after it) and plays it in a loop. A progress bar (cycles done of the cloud messages in
-    the MCAP summary) shows on a terminal unless --quiet. Exits with the audit's status
+    Clouds within 1 s of a violation are always kept whole. The recording records the first
+    violation's peak: --spawn (and `ssmcheck open REC.rrd`) opens the viewer there, paused;
+    plain `rerun REC.rrd` shows the first violation selected (peak to 1 s after it), looped.
+    A progress bar (cycles done of the cloud messages in the MCAP summary) shows on a
+    terminal unless --quiet. Exits with the audit's status
     (0 ok, 1 violation, 2 unreadable input, 3 unverifiable cycles).
 
     \b
@@ -102,7 +108,7 @@ def view(
       ssmcheck view run.mcap --config cell.toml -o run.rrd
       ssmcheck view run.mcap --config cell.toml -o run.rrd --spawn
       ssmcheck view bag_dir/ --config cell.toml -o long.rrd --cloud-every 5 --max-points 2000
-      rerun run.rrd        # open it later
+      ssmcheck open run.rrd   # open it later, at the first violation
     """
     from ..audit import audit_recording
     from ..config import load_config
@@ -140,9 +146,5 @@ def view(
     for note in sink.notes:
         click.echo(f"note: {note}", err=True)
     if spawn:
-        why = spawn_viewer(output)
-        if why:
-            click.echo(
-                f"ssmcheck: could not start the Rerun viewer ({why}); open it with: rerun {output}", err=True
-            )
+        _spawn(output)
     sys.exit(ExitStatus(result.exit_status))

@@ -12,6 +12,7 @@ Entities (all spatial ones in the model's base frame [m]):
 - ``events/violations``: one TextLog (WARN) per violation interval, at its start
 - ``events/unverifiable``: one TextLog (WARN) per unverifiable interval
 - ``events/recording``: summary, damage (ERROR), notes (INFO)
+- ``__properties/ssmcheck_opening``: where the recording opens (opening.py)
 
 Timelines: ``stamp`` (header-stamp time, datetime64[ns]) and ``cycle`` (cycle index).
 """
@@ -34,6 +35,7 @@ from ..errors import UsageError
 from ..logs.types import Cycle
 from .blueprint import default_blueprint
 from .clouds import DEFAULT_WINDOW_NS, CloudDecision, CloudSelector
+from .opening import write_opening
 from .robot_visual import RobotVisual
 from .series import SeriesBuffer
 from .style import GREY, VIOLATION_RED, annotation_context, utilisation_colors
@@ -260,6 +262,7 @@ class RerunSink:
         self.notes = list(self.robot.notes)
         self._log_events(result)
         focus = first_violation_focus(result)
+        write_opening(self.rec, None if focus is None else focus[0], len(result.violations))
         if focus is not None:  # open at the first violation's peak (replaces the default layout)
             self.rec.send_blueprint(default_blueprint(focus), make_active=True, make_default=True)
         self.rec.flush()
