@@ -130,6 +130,36 @@ def check_rrd(ctx: CaseContext) -> list[str]:
     return fails
 
 
+def first_peak_stamp(rows: list[dict[str, str]]) -> int | None:
+    """The stamp [ns] of the first violation interval's highest utilisation (first of ties)."""
+    best: tuple[float, int] | None = None
+    for row in rows:
+        if row["status"] != "violation":
+            if best is not None:
+                break
+            continue
+        u = float(row["utilisation"])
+        if best is None or u > best[0]:
+            best = (u, int(row["stamp_ns"]))
+    return None if best is None else best[1]
+
+
+def check_rrd_opening(ctx: CaseContext) -> list[str]:
+    """`ssmcheck open REC.rrd --screenshot` on a violating log's recording: the headless viewer
+    reports its cursor at the cycles table's first peak stamp, paused; the screenshot is a PNG."""
+    rrd, png = ctx.path("run.rrd"), ctx.path("open.png")
+    run = ctx.verify([write_log(ctx.path("run.mcap"), violating_plan())], write_cell(ctx), "--rrd", str(rrd))
+    fails = expect_exit(run, 1)
+    out = ctx.runner(["open", str(rrd), "--screenshot", str(png)])
+    fails += expect_exit(out, 0)
+    want = first_peak_stamp(run.rows)
+    if f"(stamp {want} ns on stamp), paused" not in out.stdout:
+        fails.append(f"opened {out.stdout.strip()!r} {out.stderr.strip()!r}; the first peak is at {want} ns")
+    if not png.is_file() or not png.read_bytes().startswith(b"\x89PNG\r\n\x1a\n"):
+        fails.append("no PNG screenshot written")
+    return fails
+
+
 def check_inspect(ctx: CaseContext) -> list[str]:
     log = write_log(ctx.path("run.mcap"), base_plan(duration=3.0))
     cut = damage.truncate(log, ctx.path("cut.mcap"), 0.6)
@@ -198,6 +228,12 @@ CLI_CASES = [
         check_report,
     ),
     Case("rerun_recording", ("SSM-REQ-132",), "--rrd writes a Rerun recording", check_rrd),
+    Case(
+        "rerun_opening",
+        ("SSM-REQ-135",),
+        "ssmcheck open: the viewer's cursor at the first violation's peak, paused (needs Vulkan)",
+        check_rrd_opening,
+    ),
     Case("inspect", ("SSM-REQ-105",), "inspect: 0 on an intact log, 2 on a truncated one", check_inspect),
     Case(
         "limits_by_hand",

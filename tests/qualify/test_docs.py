@@ -65,7 +65,7 @@ def test_fixed_problems_cite_only_implemented_requirements():
 @pytest.mark.parametrize("section", ["open", "fixed in 0.2.0"])
 def test_every_entry_states_its_effect_workaround_and_fix(section):
     rows = kp_rows(OPEN if section == "open" else FIXED_NEXT)
-    assert len(rows) >= 3
+    assert len(rows) >= (2 if section == "open" else 3)  # open: the by-design entries
     for cells in rows:
         assert len(cells) == 5 and all(cells), cells
         assert any(w in cells[2] for w in ("permissive", "strict", "none", "either way")), cells

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -10,9 +11,9 @@ import pytest
 from click.testing import CliRunner
 
 from ssmcheck.cli import main
-from ssmcheck.qualify import cases_exact
+from ssmcheck.qualify import cases_exact, kit
 from ssmcheck.qualify.kit import all_cases, coverage_problems, run_qualification
-from ssmcheck.qualify.requirements import load_requirements
+from ssmcheck.qualify.requirements import RequirementSet, load_requirements
 from ssmcheck.qualify.suite import Case
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -24,6 +25,21 @@ def validate(doc: dict) -> None:
     jsonschema.Draft202012Validator(SCHEMA).validate(doc)
 
 
+@pytest.fixture
+def planned_example(monkeypatch) -> RequirementSet:
+    """The shipped requirements with SSM-REQ-135 made planned again and its case left out (this
+    build plans none; the kit must still report a planned one as not applicable, with its why)."""
+    real = load_requirements()
+    example = dataclasses.replace(
+        real.by_id("SSM-REQ-135"), status="planned", why="an example: the viewer's 'opening' time"
+    )
+    reqs = RequirementSet(real.groups, tuple(example if r.id == example.id else r for r in real.requirements))
+    cases = [c for c in all_cases() if example.id not in c.requirements]
+    monkeypatch.setattr(kit, "load_requirements", lambda: reqs)
+    monkeypatch.setattr(kit, "all_cases", lambda: cases)
+    return reqs
+
+
 def test_schema_is_valid_and_the_package_copy_matches_the_repository():
     jsonschema.Draft202012Validator.check_schema(SCHEMA)
     package = ROOT / "ssmcheck" / "qualify" / "qualification.schema.json"
@@ -31,7 +47,7 @@ def test_schema_is_valid_and_the_package_copy_matches_the_repository():
 
 
 @pytest.mark.req("SSM-REQ-150", "SSM-REQ-151")
-def test_quick_subset_through_the_cli(tmp_path):
+def test_quick_subset_through_the_cli(tmp_path, planned_example):
     args = ["qualify", "-o", str(tmp_path / "q")]
     for name in QUICK:
         args += ["--case", name]
@@ -41,7 +57,7 @@ def test_quick_subset_through_the_cli(tmp_path):
     validate(doc)
     assert doc["exit_status"] == 0 and doc["complete"] is False
     assert [c["name"] for c in doc["cases"]] == list(QUICK)
-    reqs = load_requirements()
+    reqs = planned_example
     assert [e["id"] for e in doc["requirements"]] == [r.id for r in reqs.requirements]
     results = {e["id"]: e["result"] for e in doc["requirements"]}
     shown = {r for c in all_cases() if c.name in QUICK for r in c.requirements}
@@ -50,7 +66,7 @@ def test_quick_subset_through_the_cli(tmp_path):
             assert results[r.id] == "not applicable in this version"
         elif r.id in shown:
             assert results[r.id] == "passed", r.id
-    assert results["SSM-REQ-135"] == "not applicable in this version"  # Rerun opening time: planned
+    assert results["SSM-REQ-135"] == "not applicable in this version"  # made planned by the fixture
     assert results["SSM-REQ-016"] == "not run"  # iso15066-ssm: implemented, its cases left out
     assert "not run" in results.values()
     env = doc["environment"]
@@ -113,12 +129,12 @@ def test_a_requirement_without_a_case_is_not_validated_and_fails_a_complete_run(
 
 
 @pytest.mark.req("SSM-REQ-152")
-def test_the_shipped_cases_cover_every_implemented_requirement():
+def test_the_shipped_cases_cover_every_implemented_requirement(planned_example):
     assert coverage_problems(load_requirements(), all_cases()) == []
     names = [c.name for c in all_cases()]
     assert len(names) == len(set(names))
     bad = [Case("x", ("SSM-REQ-999", "SSM-REQ-135"), "", lambda ctx: [])]
-    problems = coverage_problems(load_requirements(), bad)
+    problems = coverage_problems(planned_example, bad)
     assert any("unknown requirement SSM-REQ-999" in p for p in problems)
     assert any("SSM-REQ-135, which is planned" in p for p in problems)
     assert any("SSM-REQ-001 is implemented but no validation case" in p for p in problems)

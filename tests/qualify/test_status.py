@@ -87,6 +87,7 @@ PROBES = {
     "SSM-REQ-081": lambda p: _accepts(p, extra_safety="velocity_from_positions = true"),
     "SSM-REQ-085": lambda p: not _accepts(p, extra='03 = "upper_arm"'),
     "SSM-REQ-087": lambda p: _option("verify", "--max-chunk-mib") and not _loads("/dev/zero"),
+    "SSM-REQ-135": lambda p: _option("open", "--at") and _option("view", "--spawn"),
     "SSM-REQ-133": lambda p: all(
         _option("verify", o) for o in ("--assessor", "--site", "--reference", "--pdf")
     ),
@@ -109,9 +110,9 @@ def test_a_probed_feature_is_present_exactly_when_implemented(req_id, tmp_path):
 
 
 def test_every_planned_requirement_that_can_be_probed_is():
-    """The eye-in-hand frame is probed; the Rerun opening time cannot be (a viewer property)."""
+    """Every planned requirement has a probe (none is planned in this build)."""
     planned = {r.id for r in load_requirements().requirements if not r.applicable}
-    assert planned - set(PROBES) <= {"SSM-REQ-135"}, sorted(planned - set(PROBES))
+    assert planned <= set(PROBES), sorted(planned - set(PROBES))
 
 
 def test_the_probes_can_see_a_present_and_an_absent_feature(tmp_path):
