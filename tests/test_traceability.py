@@ -8,6 +8,7 @@ docs/requirements.md must be exactly the text generated from requirements.toml.
 from __future__ import annotations
 
 import ast
+import dataclasses
 from collections import defaultdict
 from pathlib import Path
 
@@ -185,9 +186,12 @@ def test_every_group_has_a_requirement_and_sources_cite_a_clause():
 
 
 def test_every_planned_requirement_says_why_in_the_document():
-    reqs = load_requirements()
+    """This build plans none: one is made planned (SSM-REQ-135, as it was in 0.2.0)."""
+    real = load_requirements()
+    example = dataclasses.replace(real.by_id("SSM-REQ-135"), status="planned", why="an example why")
+    reqs = RequirementSet(real.groups, tuple(example if r.id == example.id else r for r in real.requirements))
     doc = render_markdown(reqs, cases_by_requirement())
     planned = [r for r in reqs.requirements if not r.applicable]
-    assert planned, "no planned requirement left: drop this test's premise"
+    assert planned == [example]
     for r in planned:
         assert f"| planned: {r.why} |" in doc, r.id
