@@ -15,6 +15,7 @@ EXPECTED = {
     "verify",
     "report",
     "view",
+    "open",
     "inspect",
     "simulate",
     "compare",
