@@ -133,6 +133,22 @@ def test_card_numbers_agree_with_the_cycles_table(report_dir):
     assert width == 5_000_000
 
 
+@pytest.mark.req("SSM-REQ-135")
+def test_cards_give_the_command_that_opens_the_recording_at_each_peak(report_dir):
+    import pandas as pd
+
+    df = pd.read_csv(report_dir.parent / "c.csv")
+    html = (report_dir / "index.html").read_text(encoding="utf-8")
+    violations = _verdict(report_dir.parent / "v.json")["recordings"][0]["violations"]
+    for v in violations:
+        rows = df[(df.stamp_ns >= v["start_ns"]) & (df.stamp_ns <= v["end_ns"])]
+        peak_ns = int(rows.loc[rows.utilisation.idxmax()].stamp_ns)
+        assert f"ssmcheck open REC.rrd --at {peak_ns}</span> opens the viewer there, paused" in html
+    assert (
+        len(violations) > 1 and html.count('<span class="mono">ssmcheck open REC.rrd</span> opens here') == 1
+    )
+
+
 @pytest.mark.req("SSM-REQ-133")
 @pytest.mark.skipif(not HAS_CHROMIUM, reason="chromium is not installed (apt-get install chromium)")
 def test_pdf_renders_a4_with_page_numbers(report_dir):
