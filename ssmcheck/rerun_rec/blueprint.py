@@ -14,8 +14,8 @@ def time_panel(focus: tuple[int, int] | None = None) -> rrb.TimePanel:
     violation, a time selection from its peak to 1 s after it, played in a loop.
 
     The rerun 0.41 blueprint has no field for the time cursor (and a local file takes no
-    `#when=` fragment): the viewer starts playing at the recording's start, enters the
-    selection and then repeats it (docs/rerun.md).
+    `#when=` fragment): plain `rerun REC.rrd` starts playing at the recording's start, enters
+    the selection and then repeats it; `ssmcheck open` puts the cursor at the peak (opening.py).
     """
     if focus is None:
         return rrb.TimePanel(timeline="stamp")

@@ -28,6 +28,9 @@ from ..errors import SsmcheckError
 START_TIMEOUT_S = 20.0
 LOAD_TIMEOUT_S = 300.0
 POLL_S = 0.2
+#: A screenshot is taken when two in a row agree, within this time [s], this far apart [s].
+SETTLE_TIMEOUT_S = 60.0
+SETTLE_PAUSE_S = 0.5
 #: The headless viewer's window [logical points]: the docs' screenshots are made at this size.
 HEADLESS_WINDOW = "1600x1000"
 #: The viewer's panic lines that say why it could not start, first match wins.
@@ -219,8 +222,17 @@ class Viewer:
         return cur
 
     def screenshot(self) -> bytes:
-        """The whole viewer window as PNG bytes (once it has painted)."""
-        return self.client.take_screenshot()
+        """The whole viewer window as PNG bytes, once two in a row are identical: after open the
+        viewer fetches the chunks at the cursor (the clouds) on demand, and its notices fade."""
+        deadline = time.monotonic() + SETTLE_TIMEOUT_S
+        last = self.client.take_screenshot()
+        while time.monotonic() < deadline:
+            time.sleep(SETTLE_PAUSE_S)
+            png = self.client.take_screenshot()
+            if png == last:
+                return png
+            last = png
+        return last
 
     def close(self) -> None:
         """Stop a headless viewer (the process ssmcheck started, by its pid); a GUI one stays."""
