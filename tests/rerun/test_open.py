@@ -22,6 +22,7 @@ import pytest
 import rerun as rr
 from audit.calibrated import reference_utilisation, write_calibrated_log, write_cell
 from click.testing import CliRunner
+from rr_readback import read_rrd
 
 from ssmcheck.cli import main
 from ssmcheck.config import load_config
@@ -85,6 +86,11 @@ def test_the_recording_records_the_first_violation_peak(recs):
     assert abs(verdict_first_peak_ns(recs["bad_verdict"]) - peak) < 1_000  # two sources agree [ns]
     assert read_opening(recs["bad"]) == Opening("stamp", peak, 2)
     assert read_opening(recs["ok"]) == Opening("stamp", None, 0)
+    # the same property read by a whole-file scan (rr_readback), not the footer index
+    stored = read_rrd(recs["bad"])["/__properties/ssmcheck_opening"].static
+    assert stored == {"time_ns": [peak], "timeline": ["stamp"], "violations": [2]}
+    stored = read_rrd(recs["ok"])["/__properties/ssmcheck_opening"].static
+    assert not stored.get("time_ns") and stored["violations"] == [0]  # no time: none, or empty
 
 
 @pytest.mark.req("SSM-REQ-135")
