@@ -114,8 +114,10 @@ def test_compliant_recording_opens_without_seeking(recs, headless):
 @needs_vulkan
 def test_open_screenshot_at_the_peak_writes_a_png(recs, tmp_path):
     png = tmp_path / "first.png"
+    inputs = sorted(recs["folder"].iterdir())
     code, stdout, stderr = run("open", str(recs["bad"]), "--screenshot", str(png))
     assert code == 0, stderr
+    assert sorted(recs["folder"].iterdir()) == inputs  # nothing written beside the recording
     peak = recs["stamps"][FIRST_PEAK]
     assert (
         "opened at the first violation's peak" in stdout and f"(stamp {peak} ns on stamp), paused" in stdout
@@ -201,11 +203,13 @@ def test_no_display_is_exit_2_one_line(recs, monkeypatch):
 
 @needs_vulkan
 def test_a_viewer_that_cannot_render_is_exit_2_one_line(recs, tmp_path, monkeypatch):
-    """No Vulkan driver (an ICD list naming none): the viewer panics; its output is not shown."""
+    """No Vulkan driver (an ICD list naming none, Vulkan only): the viewer panics at its start;
+    the line gives its reason, its other output is not shown."""
     monkeypatch.setenv("VK_ICD_FILENAMES", str(tmp_path / "no_such_icd.json"))
+    monkeypatch.setenv("WGPU_BACKEND", "vulkan")  # no fallback to a working OpenGL
     code, stdout, stderr = run("open", str(recs["bad"]), "--screenshot", str(tmp_path / "x.png"))
     assert code == 2 and stdout == "", stderr
-    assert one_error_line(stderr, "viewer error", "the Rerun viewer stopped at its start"), stderr
+    assert one_error_line(stderr, "viewer error", "stopped at its start", "No graphics adapter"), stderr
     assert not (tmp_path / "x.png").exists()
 
 
