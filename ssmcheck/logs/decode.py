@@ -129,11 +129,7 @@ class Decoders:
         arrays as ndarrays, uint8[] as a memoryview); anything else, and payloads with another
         encapsulation header, through mcap-ros2-support's dynamic decoder.
         """
-        key = (msg.file_index, msg.channel.id)
-        pair = self._cache.get(key)
-        if pair is None:
-            pair = self._cache[key] = self._make_decoders(msg)
-        fast, slow = pair
+        fast, slow = self._decoders(msg)
         dec = fast if fast is not None and fastcdr.plain_cdr(msg.data) else slow
         try:
             return dec(msg.data)
@@ -141,6 +137,17 @@ class Decoders:
             raise self.fail(
                 msg, f"cannot decode CDR message at log time {msg.log_time}: {exc.__class__.__name__}: {exc}"
             ) from None
+
+    def fast_decoder(self, msg: RawMessage) -> Callable[[bytes], Any] | None:
+        """The fastcdr decoder of a CDR message's channel, or None (dynamic decoder only)."""
+        return self._decoders(msg)[0]
+
+    def _decoders(self, msg: RawMessage) -> tuple[Callable[[bytes], Any] | None, Callable[[bytes], Any]]:
+        key = (msg.file_index, msg.channel.id)
+        pair = self._cache.get(key)
+        if pair is None:
+            pair = self._cache[key] = self._make_decoders(msg)
+        return pair
 
     def _make_decoders(self, msg: RawMessage) -> tuple[Callable[[bytes], Any] | None, Callable[[bytes], Any]]:
         """(fast decoder or None, dynamic decoder) of a channel; the definition is parsed once."""

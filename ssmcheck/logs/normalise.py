@@ -39,6 +39,7 @@ class JointMapper:
         self.partial = partial  # messages may name a subset of the joints (merged by JointStates)
         self._cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._joints: dict[tuple[str, ...], tuple[int, ...]] = {}
+        self._whole: dict[tuple[str, ...], np.ndarray] = {}  # names -> idx when no joint is fixed
         self.notes: list[str] = []
 
     def layout(self, names: tuple[str, ...], file: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -87,6 +88,8 @@ class JointMapper:
                 f"(mimic followers or joints the model lacks): {', '.join(other)}"
             )
         self._cache[names] = (idx, fixed, idx < 0)
+        if not (idx < 0).any():
+            self._whole[names] = idx
         self._joints[names] = tuple(j for j, m in enumerate(self.model) if m in where or m in self.fixed)
         return self._cache[names]
 
@@ -108,12 +111,16 @@ class JointMapper:
     def map(self, s: JointSample, file: str) -> Sample:
         """The sample's positions and velocities in model order (fixed joints: value, speed 0)."""
         idx, fixed, mask = self.layout(s.names, file)
+        joints = self._joints[s.names] if self.partial else None
+        if idx is self._whole.get(s.names):  # every model joint in the message: one gather each
+            q = s.position[idx] if len(s.position) else fixed.copy()
+            return Sample(s.stamp_ns, q, None if s.velocity is None else s.velocity[idx], joints)
         safe = np.where(mask, 0, idx)
         q = np.where(mask, fixed, s.position[safe]) if len(s.position) else fixed.copy()
         v = None
         if s.velocity is not None:
             v = np.where(mask, 0.0, s.velocity[safe])
-        return Sample(s.stamp_ns, q, v, self._joints[s.names] if self.partial else None)
+        return Sample(s.stamp_ns, q, v, joints)
 
 
 class CloudProcessor:

@@ -16,6 +16,7 @@ from ..errors import SsmcheckError
 from .assembler import CycleAssembler, Sample
 from .decode import Decoders, StaticTransform
 from .frames import FrameTree, urdf_frames
+from .joint_blocks import JointBlocks
 from .normalise import CloudProcessor, JointMapper
 from .pointcloud import decode_cloud
 from .source import Damage, McapFile, RawMessage
@@ -49,6 +50,7 @@ class MessagePass:
         self.dec = Decoders(rec._file_names, self.cfg.topics.command_joints)
         t = self.cfg.topics
         self.roles = roles(self.cfg)
+        self.blocks = JointBlocks(self.dec, self.roles)  # joint states decoded per chunk
         self.states = JointMapper(self.cfg, rec.joint_names, t.joint_states, partial=True)
         self.commands = JointMapper(self.cfg, rec.joint_names, t.joint_command or "")
         robot, from_positions = self.cfg.robot, self.cfg.safety.velocity_from_positions
@@ -86,7 +88,7 @@ class MessagePass:
         tree = self._frame_tree()
         self.clouds = self._cloud_processor(tree)
         try:
-            for msg in merged_messages(self.rec.files, list(self.roles), self.damage):
+            for msg in merged_messages(self.rec.files, list(self.roles), self.damage, self.blocks.prepare):
                 self._take(msg)
                 yield from self._count(self.asm.ready(msg.log_time))
         except SsmcheckError:
@@ -113,7 +115,8 @@ class MessagePass:
         marks = (len(self.asm.gaps), self.asm.out_of_order)
         f = self.rec.files[0]
         assert isinstance(f, McapFile)  # windowable()
-        for msg in window_messages(f, list(self.roles), self.damage.setdefault(f.index, []), start):
+        damage = self.damage.setdefault(f.index, [])
+        for msg in window_messages(f, list(self.roles), damage, start, self.blocks.prepare):
             if not self.counting and msg.log_time >= lo:  # type: ignore[operator]
                 marks = self._open_window(rep)
             if hi is not None and msg.log_time >= hi:
@@ -204,7 +207,9 @@ class MessagePass:
             stamp, delta = self.dec.scaling(msg)
             self.asm.scaling.add(Sample(stamp, np.array([delta if np.isfinite(delta) else np.nan])))
         else:
-            js = self.dec.joint(msg, command=role == "command")
+            js = self.blocks.take(msg)  # decoded with its chunk, or None: decode it now
+            if js is None:
+                js = self.dec.joint(msg, command=role == "command")
             stamp = js.stamp_ns
             self._behind_floor(stamp, self.asm.max_state_age + self.asm.max_command_age)
             if role == "joint":

@@ -29,7 +29,7 @@ from rosbags.typesys.store import Typestore
 
 from ..errors import InputError, LogDamagedError
 from .rosbag1_salvage import Bag1Connection, LinearBag1
-from .source import Damage, RawMessage
+from .source import ChunkHook, Damage, RawMessage
 
 #: Types for bags that carry no message definitions (sqlite3 bags before Iron).
 DEFAULT_TYPESTORE = Stores.ROS2_HUMBLE
@@ -140,9 +140,15 @@ class RosbagFile:
         self.channels[cid] = Channel(id=cid, topic=topic, message_encoding="cdr", metadata={}, schema_id=cid)
 
     def messages(
-        self, topics: Iterable[str] | None, damage: list[Damage] | None = None
+        self,
+        topics: Iterable[str] | None,
+        damage: list[Damage] | None = None,
+        hook: ChunkHook | None = None,
     ) -> Iterator[RawMessage]:
-        """Messages of `topics` (None: all) in log-time order; read errors go to `damage`."""
+        """Messages of `topics` (None: all) in log-time order; read errors go to `damage`.
+
+        `hook` is not called: the rosbags readers hand out messages one at a time.
+        """
         wanted = None if topics is None else set(topics)
         sink: list[Damage] = damage if damage is not None else []
         ids = [c for c, ch in self.channels.items() if wanted is None or ch.topic in wanted]

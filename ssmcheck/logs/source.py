@@ -16,7 +16,7 @@ import heapq
 import io
 import struct
 import zlib
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -55,6 +55,9 @@ class Damage:
     start_ns: int | None = None
     end_ns: int | None = None
     tail: bool = False  # the rest of the file after the damage is lost
+
+
+ChunkHook = Callable[[list[RawMessage]], None]  # sees a chunk's messages before they are yielded
 
 
 def resolve_log(paths: Sequence[Path]) -> tuple[str, list[Path]]:
@@ -209,21 +212,23 @@ class McapFile:
         self._scanned = True
 
     def messages(
-        self, topics: Iterable[str] | None, damage: list[Damage] | None = None
+        self, topics: Iterable[str] | None, damage: list[Damage] | None = None, hook: ChunkHook | None = None
     ) -> Iterator[RawMessage]:
         """Messages of `topics` (None: all); log-time order when indexed, file order otherwise.
 
         Damage found while reading is appended to `damage` (the file's open-time damage, such
-        as a missing footer, stays in `self.damage`).
+        as a missing footer, stays in `self.damage`); `hook` sees each chunk's (indexed files).
         """
         wanted = None if topics is None else set(topics)
         sink: list[Damage] = damage if damage is not None else []
         if self.indexed:
-            yield from self._indexed(wanted, sink)
+            yield from self._indexed(wanted, sink, hook)
         else:
             yield from self._linear(wanted, sink)
 
-    def _indexed(self, wanted: set[str] | None, damage: list[Damage]) -> Iterator[RawMessage]:
+    def _indexed(
+        self, wanted: set[str] | None, damage: list[Damage], hook: ChunkHook | None
+    ) -> Iterator[RawMessage]:
         assert self.summary is not None
         ids = {c.id for c in self.channels.values() if wanted is None or c.topic in wanted}
         chunks = sorted(
@@ -231,7 +236,7 @@ class McapFile:
             key=lambda c: (c.message_start_time, c.chunk_start_offset),
         )
         with open(self.path, "rb") as stream:
-            yield from self.merge_chunks(stream, chunks, ids, damage)
+            yield from self.merge_chunks(stream, chunks, ids, damage, hook=hook)
 
     def merge_chunks(
         self,
@@ -240,18 +245,22 @@ class McapFile:
         ids: set[int],
         damage: list[Damage],
         seed: Iterable[RawMessage] = (),
+        hook: ChunkHook | None = None,
     ) -> Iterator[RawMessage]:
         """The messages of `chunks` (sorted by start time) and `seed`, merged in log-time order.
 
         A chunk is loaded only when the merge reaches its start time, so memory holds about one
-        chunk's messages at a time; ties keep file order (seed first).
+        chunk's messages at a time; ties keep file order (seed first); `hook`: each chunk's.
         """
         heap: list[tuple[int, int, RawMessage]] = [(m.log_time, k, m) for k, m in enumerate(seed)]
         heapq.heapify(heap)
         seq, i = len(heap), 0
         while i < len(chunks) or heap:
             while i < len(chunks) and (not heap or chunks[i].message_start_time <= heap[0][0]):
-                for msg in self._load_chunk(stream, chunks[i], ids, damage):
+                loaded = self._load_chunk(stream, chunks[i], ids, damage)
+                if hook is not None and len(loaded) > 1:  # one message: nothing to decode together
+                    hook(loaded)
+                for msg in loaded:
                     heapq.heappush(heap, (msg.log_time, seq, msg))
                     seq += 1
                 i += 1

@@ -31,7 +31,7 @@ from mcap.summary import Summary
 
 from ..errors import InputError, LogDamagedError
 from .rosbag_reader import RosbagFile, rosbags_reader_name
-from .source import Damage, McapFile, RawMessage, resolve_log
+from .source import ChunkHook, Damage, McapFile, RawMessage, resolve_log
 
 MCAP_READER = "ssmcheck mcap reader"
 SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -56,7 +56,10 @@ class LogFile(Protocol):
     def scan_channels(self) -> None: ...
 
     def messages(
-        self, topics: Iterable[str] | None, damage: list[Damage] | None = None
+        self,
+        topics: Iterable[str] | None,
+        damage: list[Damage] | None = None,
+        hook: ChunkHook | None = None,
     ) -> Iterator[RawMessage]: ...
 
 
@@ -209,15 +212,19 @@ def _decompressed(name: str, path: Path) -> OpenedLog:
 
 
 def merged_messages(
-    files: Sequence[LogFile], topics: Iterable[str] | None, damage: dict[int, list[Damage]] | None = None
+    files: Sequence[LogFile],
+    topics: Iterable[str] | None,
+    damage: dict[int, list[Damage]] | None = None,
+    hook: ChunkHook | None = None,
 ) -> Iterator[RawMessage]:
     """Messages of all files on one timeline (log-time merge of the per-file streams).
 
-    Damage found while reading file i is appended to damage[i].
+    Damage found while reading file i is appended to damage[i]; `hook` sees each chunk's
+    messages as it is loaded (source.ChunkHook; MCAP files only).
     """
     wanted = None if topics is None else list(topics)
     sinks = damage if damage is not None else {}
-    streams = [f.messages(wanted, sinks.setdefault(f.index, [])) for f in files]
+    streams = [f.messages(wanted, sinks.setdefault(f.index, []), hook) for f in files]
     if len(streams) == 1:
         return streams[0]
     return heapq.merge(*streams, key=lambda m: m.log_time)

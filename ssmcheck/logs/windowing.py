@@ -18,7 +18,7 @@ from mcap.records import ChunkIndex
 from ..config import CellConfig
 from .assembler import REORDER_WINDOW_NS, edge_gaps
 from .plausibility import LimitExcess, merge_excesses
-from .source import Damage, McapFile, RawMessage, _chunk_may_hold
+from .source import ChunkHook, Damage, McapFile, RawMessage, _chunk_may_hold
 from .types import Interval, RecordingInfo
 
 if TYPE_CHECKING:
@@ -125,16 +125,21 @@ def _merge_topics(into: dict[str, dict[str, Any]], part: dict[str, dict[str, Any
 
 
 def window_messages(
-    f: McapFile, topics: Iterable[str], damage: list[Damage], start_ns: int | None
+    f: McapFile,
+    topics: Iterable[str],
+    damage: list[Damage],
+    start_ns: int | None,
+    hook: ChunkHook | None = None,
 ) -> Iterator[RawMessage]:
     """An indexed file's messages of `topics` in log-time order from about start_ns [ns].
 
     Every chunk ending at or after start_ns is read (so every message from start_ns on comes,
     in the order of McapFile.messages), plus, per channel, its last message in the last chunk
     ending before start_ns that holds it (the newest history a single pass would still hold).
+    `hook`: see source.ChunkHook (not called for those last messages).
     """
     if start_ns is None:
-        yield from f.messages(topics, damage)
+        yield from f.messages(topics, damage, hook)
         return
     assert f.summary is not None
     wanted = set(topics)
@@ -146,7 +151,7 @@ def window_messages(
     )
     with open(f.path, "rb") as stream:
         seed = _seed_messages(f, stream, chunks, ids, start_ns, damage)
-        yield from f.merge_chunks(stream, later, ids, damage, seed)
+        yield from f.merge_chunks(stream, later, ids, damage, seed, hook)
 
 
 def _seed_messages(
