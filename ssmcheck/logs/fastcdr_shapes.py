@@ -2,7 +2,9 @@
 
 A channel's definition text is parsed (mcap-ros2-support's parser) and its wire structure
 compared with the known shapes of JointState, PointCloud2 and Float64; a decoder is returned
-only on an exact match (anything else keeps the dynamic decoder). Imports logs.fastcdr only.
+only on an exact match (anything else keeps the dynamic decoder). FLOAT64_ARRAY_SHAPE: the
+standard std_msgs/msg/Float64MultiArray (logs.joint_blocks decodes those in bulk). Imports
+logs.fastcdr only.
 """
 
 from __future__ import annotations
@@ -31,6 +33,11 @@ _POINT_FIELD = (
     ("datatype", _p("uint8")),
     ("count", _p("uint32")),
 )
+
+
+_DIMENSION = (("label", _p("string")), ("size", _p("uint32")), ("stride", _p("uint32")))
+_ARRAY_LAYOUT = (("dim", (_DIMENSION, True, None, False, None)), ("data_offset", _p("uint32")))
+FLOAT64_ARRAY_SHAPE = (("layout", (_ARRAY_LAYOUT, False, None, False, None)), ("data", _p("float64", True)))
 
 
 def _joint_shape(sec: str) -> tuple:
@@ -116,10 +123,15 @@ def decoder_for(schema_name: str, schema_text: str) -> Callable[[bytes], Any] | 
     known = SHAPES.get(schema_name)
     if known is None:
         return None
+    shape = wire_shape(schema_name, schema_text)
+    make = known.get(shape) if shape is not None else None
+    return make() if make is not None else None
+
+
+def wire_shape(schema_name: str, schema_text: str) -> tuple | None:
+    """The wire structure of a definition as mcap-ros2-support parses it (None: it does not)."""
     try:
         defs = _msgdefs(schema_name, schema_text)
-        shape = _shape(defs[schema_name], defs)
+        return _shape(defs[schema_name], defs)
     except Exception:  # noqa: BLE001 - any parse problem: the dynamic decoder reports it
         return None
-    make = known.get(shape)
-    return make() if make is not None else None

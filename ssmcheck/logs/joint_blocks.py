@@ -1,9 +1,10 @@
-"""JointState messages decoded per chunk (logs.bulkcdr), handed back one by one in log order.
+"""Joint states and commands decoded per chunk (logs.bulkcdr), handed back in log order.
 
 The reader calls JointBlocks.prepare with each chunk's messages as it loads the chunk (see
 source.ChunkHook); the joint-state and command messages among them whose channel has the
-standard JointState definition and whose payload has one of the channel's learned layouts
-are decoded together into the JointSamples that Decoders.joint would give them. The pass
+standard JointState definition (or, commands, the standard Float64MultiArray one) and whose
+payload has one of the channel's learned layouts are decoded together into the JointSamples
+that Decoders.joint would give them. The pass
 then takes each one back (take) when it reaches the message in log order; a message that was
 not prepared gives None and is decoded one by one as before. Preparing never raises and never
 reads ahead: where a message would fail (bad definition, malformed payload, names that do not
@@ -13,9 +14,14 @@ Imports logs.bulkcdr, logs.decode, logs.fastcdr, logs.source.
 
 from __future__ import annotations
 
-from .bulkcdr import JointBlock, JointLayout, decode_block, learn_layout
-from .decode import JOINT_STATE, Decoders, JointSample
+from typing import NamedTuple
+
+import numpy as np
+
+from .bulkcdr import JointBlock, JointLayout, decode_block, learn_array_layout, learn_layout
+from .decode import FLOAT64_ARRAY, JOINT_STATE, Decoders, JointSample
 from .fastcdr import JointStateDecoder
+from .fastcdr_shapes import FLOAT64_ARRAY_SHAPE, wire_shape
 from .source import RawMessage
 
 #: layouts kept per channel (a channel alternating between a few name lists keeps them all)
@@ -25,6 +31,15 @@ NEW_LAYOUTS = 4
 
 Channel = tuple[int, int]  # (file index, channel id)
 MessageKey = tuple[int, int, int, bytes]  # (file index, channel id, log time [ns], payload)
+
+
+class Kind(NamedTuple):
+    """How a channel is decoded in bulk: a command (True) or a joint state; a Float64MultiArray
+    (True) or a JointState, then with its stamp's signedness."""
+
+    command: bool
+    array: bool
+    signed_sec: bool | None
 
 
 class JointBlocks:
@@ -37,15 +52,15 @@ class JointBlocks:
         self.dec, self.roles = dec, roles
         self.layouts: dict[Channel, list[JointLayout]] = {}
         self.ready: dict[MessageKey, JointSample] = {}
-        self._signed: dict[Channel, bool | None] = {}  # the fast decoder's stamp sign; None: not bulk
+        self._kinds: dict[Channel, Kind | None] = {}  # None: decoded one by one
 
     def prepare(self, msgs: list[RawMessage]) -> None:
         """Decode the chunk's JointState messages that fit a layout (see the module doc)."""
         by_channel: dict[Channel, list[RawMessage]] = {}
         for m in msgs:
             key = (m.file_index, m.channel.id)
-            signed = self._signed[key] if key in self._signed else self._learn_channel(key, m)
-            if signed is not None:
+            kind = self._kinds[key] if key in self._kinds else self._learn_channel(key, m)
+            if kind is not None:
                 by_channel.setdefault(key, []).append(m)
         for key, group in by_channel.items():
             self._prepare_channel(key, group)
@@ -56,33 +71,40 @@ class JointBlocks:
             return None
         return self.ready.pop((msg.file_index, msg.channel.id, msg.log_time, msg.data), None)
 
-    def _learn_channel(self, key: Channel, m: RawMessage) -> bool | None:
-        """Whether a channel is decoded in bulk: its stamp signedness, or None (one by one)."""
-        signed = None
+    def _learn_channel(self, key: Channel, m: RawMessage) -> Kind | None:
+        """How a channel is decoded in bulk, or None (one by one)."""
+        self._kinds[key] = kind = self._kind(m)
+        return kind
+
+    def _kind(self, m: RawMessage) -> Kind | None:
         role = self.roles.get(m.channel.topic)
-        schema = m.schema.name if m.schema is not None else ""
-        if role in ("joint", "command") and m.channel.message_encoding == "cdr" and schema == JOINT_STATE:
-            try:
-                fast = self.dec.fast_decoder(m)
-            except Exception:  # noqa: BLE001 - a bad definition: the one-by-one path reports it
-                fast = None
-            if isinstance(fast, JointStateDecoder):
-                signed = fast.signed_sec
-        self._signed[key] = signed
-        return signed
+        if role not in ("joint", "command") or m.channel.message_encoding != "cdr" or m.schema is None:
+            return None
+        try:
+            fast = self.dec.fast_decoder(m)  # the definition parses (else reported one by one)
+        except Exception:  # noqa: BLE001
+            return None
+        if m.schema.name == JOINT_STATE and isinstance(fast, JointStateDecoder):
+            return Kind(role == "command", False, fast.signed_sec)
+        if (
+            m.schema.name == FLOAT64_ARRAY
+            and role == "command"
+            and wire_shape(m.schema.name, m.schema.data.decode(errors="replace")) == FLOAT64_ARRAY_SHAPE
+        ):
+            return Kind(True, True, None)
+        return None
 
     def _prepare_channel(self, key: Channel, group: list[RawMessage]) -> None:
-        command = self.roles.get(group[0].channel.topic) == "command"
+        kind = self._kinds[key]
+        assert kind is not None
         known = self.layouts.setdefault(key, [])
         for layout in list(known):
             group = self._decode(group, layout)
             if not group:
                 return
-        signed = self._signed[key]
-        assert signed is not None
         for _ in range(NEW_LAYOUTS):
-            learned = learn_layout(group[0].data, signed)
-            if learned is None or not fits(learned, command):
+            learned = self._learn(group[0], kind)
+            if learned is None:
                 group = group[1:]  # left to the one-by-one path (which reports the problem)
             else:
                 known.insert(0, learned)
@@ -90,6 +112,22 @@ class JointBlocks:
                 group = self._decode(group, learned)
             if not group:
                 return
+
+    def _learn(self, m: RawMessage, kind: Kind) -> JointLayout | None:
+        """The layout of m's payload when every message of it is accepted by Decoders.joint."""
+        if not kind.array:
+            layout = learn_layout(m.data, bool(kind.signed_sec))
+            return layout if layout is not None and fits(layout, kind.command) else None
+        names = self.dec.command_joints
+        layout = learn_array_layout(m.data)
+        if layout is None or names is None or layout.counts != (len(names),) or len(set(names)) != len(names):
+            return None
+        try:  # the dynamic decoder (Decoders.joint's) reads the same values there
+            data = np.asarray(self.dec.cdr(m).data, dtype=np.float64)
+        except Exception:  # noqa: BLE001 - reported by the one-by-one path
+            return None
+        ((offset, count),) = layout.arrays
+        return layout if data.tobytes() == m.data[offset : offset + 8 * count] else None
 
     def _decode(self, group: list[RawMessage], layout: JointLayout) -> list[RawMessage]:
         """Prepare the messages of `group` that have `layout`; returns the others."""
@@ -103,7 +141,11 @@ class JointBlocks:
         return [m for i, m in enumerate(group) if i not in taken]
 
     def _store(self, group: list[RawMessage], block: JointBlock) -> None:
+        if block.layout.signed_sec is None:  # Float64MultiArray: velocities of command_joints
+            self._store_array(group, block)
+            return
         names = block.layout.names
+        position, velocity = block.values[0], block.values[1]
         has_velocity = block.layout.counts[1] > 0
         for k, i in enumerate(block.rows):
             m = group[i]
@@ -111,9 +153,19 @@ class JointBlocks:
             self.ready[(m.file_index, m.channel.id, m.log_time, m.data)] = JointSample(
                 stamp if stamp > 0 else m.log_time,  # decode.header_stamp: zero stamp -> log time
                 names,
-                block.position[k],
-                block.velocity[k] if has_velocity else None,
+                position[k],
+                velocity[k] if has_velocity else None,
             )
+
+    def _store_array(self, group: list[RawMessage], block: JointBlock) -> None:
+        assert self.dec.command_joints is not None
+        names = tuple(self.dec.command_joints)
+        (data,) = block.values
+        empty = np.zeros((len(block.rows), 0))  # no positions
+        for k, i in enumerate(block.rows):
+            m = group[i]  # no header: stamped with the log time
+            key = (m.file_index, m.channel.id, m.log_time, m.data)
+            self.ready[key] = JointSample(m.log_time, names, empty[k], data[k])
 
 
 def fits(layout: JointLayout, command: bool) -> bool:

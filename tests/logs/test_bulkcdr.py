@@ -8,12 +8,16 @@
   the one-by-one path every message that does not fit: other layouts beyond the learned ones,
   truncated and corrupted payloads, big-endian payloads, non-standard definitions, names that
   do not fit the arrays (which Decoders.joint then reports).
+- Float64MultiArray commands likewise (random dimensions shift the data's alignment); those
+  Decoders.joint refuses (no or wrong `[topics] command_joints`) or of another definition
+  are never prepared.
 - A whole log reads to the same cycles and RecordingInfo with and without the bulk path.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import io
 
 import numpy as np
 import pytest
@@ -141,8 +145,8 @@ def test_block_decodes_exactly_as_the_dynamic_decoder(block, signed):
         # seconds drawn in [0, 2**31): int32 and uint32 read them alike
         assert got.stamps[k] == slow.header.stamp.sec * 1_000_000_000 + slow.header.stamp.nanosec
         assert (layout.frame_id, list(layout.names)) == (slow.header.frame_id, slow.name)
-        for key in ("position", "velocity", "effort"):
-            values = getattr(got, key)[k]
+        for key, column in zip(("position", "velocity", "effort"), got.values, strict=True):
+            values = column[k]
             assert values.dtype == np.float64 and bits(values) == bits(getattr(slow, key))
     for i, m in enumerate(block):
         # exactly the payloads written with the first one's structure have its layout
@@ -325,3 +329,91 @@ def _without_bulk(init):
         self.blocks.prepare = lambda msgs: None  # nothing prepared: every message one by one
 
     return wrapped
+
+
+# ------------------------------------------------------------------------------ Float64MultiArray
+
+ARRAY = "std_msgs/msg/Float64MultiArray"
+COMMAND_JOINTS = ["c", "b", "a"]
+dimensions = st.fixed_dictionaries(
+    {"label": texts, "size": st.integers(0, 2**32 - 1), "stride": st.integers(0, 9)}
+)
+
+
+@st.composite
+def array_messages(draw) -> dict:
+    """A Float64MultiArray: random dimensions (labels shift the data's alignment), mostly as
+    many values as COMMAND_JOINTS."""
+    n = len(COMMAND_JOINTS) if draw(st.integers(0, 3)) else draw(st.integers(0, 5))
+    dims = draw(st.lists(dimensions, max_size=2))
+    layout = {"dim": dims, "data_offset": draw(st.integers(0, 2**32 - 1))}
+    return {"layout": layout, "data": draw(st.lists(floats, min_size=n, max_size=n))}
+
+
+def written_arrays(messages: list[dict]):
+    from mcap.reader import make_reader
+    from mcap_ros2.writer import Writer
+
+    from ssmcheck.logs.source import RawMessage
+
+    from .test_command_types import FLOAT64_ARRAY_DEF
+
+    buf = io.BytesIO()
+    w = Writer(buf)
+    schema = w.register_msgdef(ARRAY, FLOAT64_ARRAY_DEF)
+    for i, m in enumerate(messages):
+        w.write_message("/joint_command", schema, m, log_time=i + 1, publish_time=i + 1)
+    w.finish()
+    buf.seek(0)
+    return [RawMessage(m.log_time, ch, s, m.data, 0) for s, ch, m in make_reader(buf).iter_messages()]
+
+
+@pytest.mark.req("SSM-REQ-063")
+@PROP
+@given(first=array_messages(), more=st.lists(array_messages(), max_size=8), data=st.data())
+def test_prepared_array_commands_equal_the_one_by_one_decoder(first, more, data):
+    block = [first] + [
+        {"layout": first["layout"], "data": data.draw(st.lists(floats, min_size=len(first["data"]),
+                                                                max_size=len(first["data"])))}
+        if data.draw(st.booleans()) else m
+        for m in more
+    ]  # fmt: skip
+    msgs = written_arrays(block)
+    blocks_ = JointBlocks(Decoders(["f.mcap"], COMMAND_JOINTS), {"/joint_command": "command"})
+    blocks_.prepare(msgs)
+    for i, m in enumerate(msgs):
+        got = blocks_.take(m)
+        try:
+            ref = Decoders(["f.mcap"], COMMAND_JOINTS).joint(m, command=True)
+        except InputError as exc:  # as many values as command_joints, or reported
+            assert got is None and exc.where == "/joint_command"
+            continue
+        if block[i]["layout"] == first["layout"] and len(block[i]["data"]) == len(first["data"]):
+            assert got is not None  # the first layout: prepared (the test can fail)
+        if got is not None:
+            assert_same_sample(got, ref)
+    assert not blocks_.ready
+
+
+def test_array_commands_without_command_joints_or_with_other_definitions_are_not_prepared():
+    m = {"layout": {"dim": [], "data_offset": 0}, "data": [1.0, 2.0, 3.0]}
+    msgs = written_arrays([m, m])
+    for joints in (None, ["a", "a", "b"], ["a", "b"]):  # missing, duplicate, too few
+        blocks_ = JointBlocks(Decoders(["f.mcap"], joints), {"/joint_command": "command"})
+        blocks_.prepare(msgs)
+        assert not blocks_.ready
+        with pytest.raises(InputError):
+            Decoders(["f.mcap"], joints).joint(msgs[0], command=True)
+    # as joint states (not a command role) or with a definition of another structure: not in bulk
+    blocks_ = JointBlocks(Decoders(["f.mcap"], COMMAND_JOINTS), {"/joint_command": "joint"})
+    blocks_.prepare(msgs)
+    assert not blocks_.ready
+    other = [
+        m._replace(schema=dataclasses.replace(m.schema, data=m.schema.data + b"\nuint8 extra")) for m in msgs
+    ]
+    blocks_ = JointBlocks(Decoders(["f.mcap"], COMMAND_JOINTS), {"/joint_command": "command"})
+    blocks_.prepare(other)
+    assert not blocks_.ready
+    ok = JointBlocks(Decoders(["f.mcap"], COMMAND_JOINTS), {"/joint_command": "command"})
+    ok.prepare(msgs)
+    assert len(ok.ready) == 2  # the standard one is: the test can fail
