@@ -151,8 +151,9 @@ def _stamps(rows: np.ndarray, signed_sec: bool | None) -> list[int]:
 
 
 def _column(rows: np.ndarray, offset: int, count: int) -> np.ndarray:
-    """(N, count) float64 values at byte `offset` of every row (native order)."""
+    """(N, count) float64 values at byte `offset` of every row (native order; a writeable copy,
+    never a view of the payloads, as the one-by-one decoder's arrays are)."""
     if count == 0:
         return np.zeros((len(rows), 0))
-    raw = np.ascontiguousarray(rows[:, offset : offset + 8 * count])
+    raw = rows[:, offset : offset + 8 * count].copy()
     return raw.view("<f8").astype(np.float64, copy=False)

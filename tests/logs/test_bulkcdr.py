@@ -417,3 +417,15 @@ def test_array_commands_without_command_joints_or_with_other_definitions_are_not
     ok = JointBlocks(Decoders(["f.mcap"], COMMAND_JOINTS), {"/joint_command": "command"})
     ok.prepare(msgs)
     assert len(ok.ready) == 2  # the standard one is: the test can fail
+
+
+def test_prepared_arrays_are_writeable_copies_of_their_own():
+    (msg,) = written([_named(["a", "b"], 1)])  # one payload: its columns are contiguous slices
+    blocks_ = JointBlocks(Decoders(["f.mcap"]), {TOPIC[JS]: "joint"})
+    blocks_.prepare([msg])
+    got = blocks_.take(msg)
+    assert got is not None and got.position.flags.writeable  # as the one-by-one decoder's copy
+    got.position[0] = 7.0
+    assert bulkcdr.decode_block([msg.data], blocks_.layouts[(0, msg.channel.id)][0]).values[0].tolist() == [
+        [0.1, 0.1]
+    ]
