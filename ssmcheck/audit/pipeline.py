@@ -25,9 +25,11 @@ if TYPE_CHECKING:
     from ..robot import RobotModel
 
 
-#: A single-pass log with fewer cycles than this is audited without an engine pool (about
-#: 6 s of engine work at ~3 ms per control-rate cycle, against a few seconds of worker start).
-LIGHT_LOG_CYCLES = 2000
+#: A single-pass log with fewer cycles than this is audited without an engine pool. Measured
+#: (docs/performance.md, issue 17): 4,198 control-rate cycles took 16.1 s with a pool of 2
+#: against 14.3 s without (the workers' start and the pickled batches cost more than they
+#: saved); a windowable log long enough for windows takes the window path first anyway.
+LIGHT_LOG_CYCLES = 20_000
 
 
 def audit_recording(
@@ -111,8 +113,9 @@ def engine_pool(jobs: int, given: Executor | None = None) -> Iterator[Executor |
 
 def is_light(rec: Recording, cfg: CellConfig) -> bool:
     """True when a single-pass log is too little work for an engine pool: fewer than
-    LIGHT_LOG_CYCLES cycles by its summary's message counts (at control rate a 20 s log is
-    thousands of cycles), or, without counts, shorter than SHORT_LOG_S. Starting workers
+    LIGHT_LOG_CYCLES cycles by its summary's message counts (a log's duration says little: 60 s
+    are 600 cycles at 10 Hz clouds, 24,000 at 200 Hz control), or, without counts, shorter
+    than SHORT_LOG_S. Starting workers
     (interpreter, imports, kernel cache: a few seconds) then costs more than they save."""
     t = cfg.topics
     expected = rec.message_count([x for x in (t.human_cloud, t.joint_command, t.joint_states) if x])
