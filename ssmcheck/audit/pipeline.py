@@ -115,8 +115,8 @@ def is_light(rec: Recording, cfg: CellConfig) -> bool:
     """True when a single-pass log is too little work for an engine pool: fewer than
     LIGHT_LOG_CYCLES cycles by its summary's message counts (a log's duration says little: 60 s
     are 600 cycles at 10 Hz clouds, 24,000 at 200 Hz control), or, without counts, shorter
-    than SHORT_LOG_S. Starting workers
-    (interpreter, imports, kernel cache: a few seconds) then costs more than they save."""
+    than SHORT_LOG_S. Starting workers (interpreter, imports, kernel cache: a few seconds)
+    then costs more than they save."""
     t = cfg.topics
     expected = rec.message_count([x for x in (t.human_cloud, t.joint_command, t.joint_states) if x])
     return expected < LIGHT_LOG_CYCLES if expected is not None else is_short(rec)
