@@ -166,14 +166,31 @@ def test_full_qualification_passes_within_5_minutes(tmp_path):
     assert elapsed < 300
 
 
-def test_processes_runs_each_command_in_a_real_process(tmp_path):
+def test_processes_runs_each_command_in_a_real_process(tmp_path, monkeypatch):
+    import subprocess
+    import sys
+
+    from ssmcheck.qualify import suite
+
+    started: list[list[str]] = []
+    real_run = subprocess.run
+
+    def run_and_record(cmd, *args, **kwargs):  # the real process still runs
+        started.append(list(cmd))
+        return real_run(cmd, *args, **kwargs)
+
+    monkeypatch.setattr(suite.subprocess, "run", run_and_record)
     res = CliRunner().invoke(
         main, ["qualify", "-o", str(tmp_path / "q"), "--processes", "--case", "limits_by_hand"]
     )
     assert res.exit_code == 0, res.output
     doc = json.loads((tmp_path / "q" / "qualification.json").read_text())
     assert doc["cases"][0]["result"] == "passed"
-    assert doc["cases"][0]["seconds"] > 0.2  # an interpreter start, not an in-process call
+    # every command of the case ran as `python -m ssmcheck ...`, not in this process (a timing
+    # bound such as "> 0.2 s" failed once start-up became faster)
+    tool = [cmd for cmd in started if cmd[:1] == [sys.executable]]  # not e.g. platform's uname
+    assert tool and all(cmd[1:3] == ["-m", "ssmcheck"] for cmd in tool)
+    assert {cmd[3] for cmd in tool} == {"limits"}  # the case's command
 
 
 def test_output_directory_that_is_a_file_is_a_usage_error(tmp_path):
