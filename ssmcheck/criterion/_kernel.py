@@ -8,9 +8,11 @@ exact quantities (tests/criterion/test_kernels.py checks them against each other
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import sys
 from collections.abc import Iterator
+from pathlib import Path
 from types import ModuleType
 
 _CHOICES = ("auto", "numba", "numpy")
@@ -26,6 +28,7 @@ def _load_numba() -> ModuleType | None:
     if _numba_module is None and _numba_error is None:
         try:
             with _numba_without_scipy_linalg():
+                _use_cache_of_these_sources()
                 from . import _kernel_numba
 
                 _kernel_numba.warm_up()  # compiles or loads the cache; fails here, not mid-log
@@ -34,6 +37,50 @@ def _load_numba() -> ModuleType | None:
         else:
             _numba_module = _kernel_numba
     return _numba_module
+
+
+def sources_digest(folder: Path | None = None) -> str:
+    """SHA-256 (first 16 hex digits) of every source file of this package (or of folder), in
+    name order."""
+    h = hashlib.sha256()
+    for path in sorted((folder or Path(__file__).parent).glob("*.py")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def kernel_cache_dir() -> Path:
+    """Where the compiled kernels are cached: a directory named after sources_digest().
+
+    numba keys a cached function by its own file's time stamp only, so a kernel whose callee in
+    another module changed (an edited or pulled checkout, an editable install) would load the
+    old machine code; a directory per digest of every source makes any change a fresh cache.
+    Inside NUMBA_CACHE_DIR when set, else the package's __pycache__ when writable, else the
+    user's cache directory.
+    """
+    name = f"ssmcheck-kernels-{sources_digest()}"
+    given = os.environ.get("NUMBA_CACHE_DIR", "").strip()
+    if given:
+        return Path(given) / name
+    local = Path(__file__).parent / "__pycache__"
+    if _writable(local):
+        return local / name
+    home = os.environ.get("XDG_CACHE_HOME", "").strip() or str(Path.home() / ".cache")
+    return Path(home) / "ssmcheck" / name
+
+
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return os.access(folder, os.W_OK | os.X_OK)
+
+
+def _use_cache_of_these_sources() -> None:
+    """Point numba's cache at kernel_cache_dir() before the kernel modules are compiled."""
+    from numba.core import config
+
+    config.CACHE_DIR = str(kernel_cache_dir())  # type: ignore[attr-defined]  # set at import by numba
 
 
 @contextlib.contextmanager

@@ -14,6 +14,8 @@ Same definitions, same candidates, same guards as the numpy path:
   reach (1 - CULL_SLACK) of a true lower bound of the cycle maximum (the exact maximum of a few
   likely pairs, raised as pairs are solved). Q_min bounds the full quartic e^T M(s) e + m_H^-1 D
   from below (cubic and quartic terms, zero for a rigid segment, are subtracted in magnitude).
+  A pair that passes is then bounded piece by piece along s (_kernel_pieces.piece_bound)
+  before its exact maximum: a quarter of the exact maxima remain on a control-rate log.
 - a point exactly on a segment (d = 0) is rare: the kernel reports it and the engine uses the
   numpy path for that cycle.
 """
