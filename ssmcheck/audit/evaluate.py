@@ -8,6 +8,7 @@ violation when its utilisation exceeds 1 by more than VIOLATION_TOLERANCE (CONTR
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -112,26 +113,36 @@ def tool_metric(
 
 
 class _HeldCloud:
-    """The HumanPoints of the last cloud evaluated in this process. The cycles that hold one
+    """The HumanPoints of the last cloud evaluated in this thread. The cycles that hold one
     cloud share its arrays (one object, also after pickling a batch), so the region gathers
     and what the criterion caches per cloud (finiteness, the far-point bound, the m_H^-1
-    groups) are computed once per cloud instead of once per cycle."""
+    groups) are computed once per cloud instead of once per cycle. One slot per thread (a
+    fleet worker may run several audits in threads), stored and read as one tuple."""
 
-    key: tuple[np.ndarray, np.ndarray, EngineConstants] | None = None
-    humans: HumanPoints | None = None
+    _slot = threading.local()
 
     @classmethod
     def of(cls, task: CycleTask) -> HumanPoints:
-        key = cls.key
-        if key is not None and cls.humans is not None:
-            if key[0] is task.points and key[1] is task.region and key[2] is task.constants:
-                return cls.humans
+        entry = getattr(cls._slot, "entry", None)
+        if (
+            entry is not None
+            and entry[0] is task.points
+            and entry[1] is task.region
+            and entry[2] is task.constants
+        ):
+            return entry[3]
         k = task.constants
         humans = HumanPoints(
             points=task.points, C=k.C_table[task.region], mh_inv=k.mh_table[task.region], region=task.region
         )
-        cls.key, cls.humans = (task.points, task.region, task.constants), humans
+        cls._slot.entry = (task.points, task.region, task.constants, humans)
         return humans
+
+    @classmethod
+    def last(cls) -> HumanPoints | None:
+        """This thread's held HumanPoints (tests)."""
+        entry = getattr(cls._slot, "entry", None)
+        return None if entry is None else entry[3]
 
 
 def evaluate_task(task: CycleTask) -> EngineOutcome:

@@ -47,7 +47,7 @@ def test_one_cloud_one_humanpoints_same_outcomes() -> None:
     held = []
     for t in tasks:
         out = evaluate_task(t)
-        held.append(_HeldCloud.humans)
+        held.append(_HeldCloud.last())
         assert out.checked is not None and out.measured is not None
         assert (dataclasses.astuple(out.checked), dataclasses.astuple(out.measured)) == fresh(t)
     assert all(h is held[0] for h in held)
@@ -59,13 +59,40 @@ def test_another_cloud_or_cell_is_not_reused() -> None:
     region = np.zeros(50, dtype=int)
     k = constants()
     evaluate_task(task(points, region, k, 0.0))
-    first = _HeldCloud.humans
+    first = _HeldCloud.last()
     for other in (
         task(points.copy(), region, k, 0.0),  # equal values, another cloud
         task(points, np.ones(50, dtype=int), k, 0.0),  # other labels
         task(points, region, constants(), 0.0),  # another cell
     ):
         evaluate_task(other)
-        assert _HeldCloud.humans is not first
-        assert np.array_equal(_HeldCloud.humans.C, other.constants.C_table[other.region])
-        first = _HeldCloud.humans
+        assert _HeldCloud.last() is not first
+        held = _HeldCloud.last()
+        assert held is not None and np.array_equal(held.C, other.constants.C_table[other.region])
+        first = _HeldCloud.last()
+
+
+def test_each_thread_holds_its_own_cloud() -> None:
+    import threading
+
+    rng = np.random.default_rng(5)
+    k = constants()
+    clouds = [rng.normal(scale=0.4, size=(80, 3)) + [0.2, 0.6, 0.3] for _ in range(2)]
+    region = np.zeros(80, dtype=int)
+    seen: dict[int, list[bool]] = {0: [], 1: []}
+    barrier = threading.Barrier(2)
+
+    def run(i: int) -> None:
+        for s in np.linspace(0.0, 0.05, 20):
+            barrier.wait()  # interleave the two threads cycle by cycle
+            t = task(clouds[i], region, k, float(s))
+            evaluate_task(t)
+            held = _HeldCloud.last()
+            seen[i].append(held is not None and held.points is clouds[i])
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in (0, 1)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert all(seen[0]) and all(seen[1]) and len(seen[0]) == len(seen[1]) == 20
