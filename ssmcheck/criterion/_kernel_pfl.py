@@ -55,6 +55,37 @@ def _sym_form(tab: NDArray[np.float64], k: int, o: int, x: float, y: float, z: f
 
 
 @njit(**_OPT)
+def q_coefficients(
+    tab: NDArray[np.float64],
+    k: int,
+    e0x: float,
+    e0y: float,
+    e0z: float,
+    mh: float,
+    d0: float,
+    d1: float,
+    d2: float,
+) -> tuple[float, float, float, float, float]:
+    """Coefficients c0..c4 of Q(s) = e(s)^T M(s) e(s) + m_H^-1 D(s), e(s) = e0 - s L,
+    M(s) = M_aa + s M_s + s^2 M_dd, from the per-segment table; D(s) = d0 + d1 s + d2 s^2."""
+    c0 = _sym_form(tab, k, 0, e0x, e0y, e0z) + mh * d0
+    c1 = (
+        _sym_form(tab, k, 6, e0x, e0y, e0z)
+        - (tab[k, 18] * e0x + tab[k, 19] * e0y + tab[k, 20] * e0z)
+        + mh * d1
+    )
+    c2 = (
+        tab[k, 27]
+        - (tab[k, 21] * e0x + tab[k, 22] * e0y + tab[k, 23] * e0z)
+        + _sym_form(tab, k, 12, e0x, e0y, e0z)
+        + mh * d2
+    )
+    c3 = tab[k, 28] - (tab[k, 24] * e0x + tab[k, 25] * e0y + tab[k, 26] * e0z)
+    c4 = tab[k, 29]
+    return c0, c1, c2, c3, c4
+
+
+@njit(**_OPT)
 def _pfl_floor_t(
     tab: NDArray[np.float64],
     k: int,
@@ -70,20 +101,7 @@ def _pfl_floor_t(
     d0 = e0x * e0x + e0y * e0y + e0z * e0z
     d1 = -2.0 * (e0x * Lx + e0y * Ly + e0z * Lz)
     d2 = Lx * Lx + Ly * Ly + Lz * Lz
-    c0 = _sym_form(tab, k, 0, e0x, e0y, e0z) + mh * d0
-    c1 = (
-        _sym_form(tab, k, 6, e0x, e0y, e0z)
-        - (tab[k, 18] * e0x + tab[k, 19] * e0y + tab[k, 20] * e0z)
-        + mh * d1
-    )
-    c2 = (
-        tab[k, 27]
-        - (tab[k, 21] * e0x + tab[k, 22] * e0y + tab[k, 23] * e0z)
-        + _sym_form(tab, k, 12, e0x, e0y, e0z)
-        + mh * d2
-    )
-    c3 = tab[k, 28] - (tab[k, 24] * e0x + tab[k, 25] * e0y + tab[k, 26] * e0z)
-    c4 = tab[k, 29]
+    c0, c1, c2, c3, c4 = q_coefficients(tab, k, e0x, e0y, e0z, mh, d0, d1, d2)
     q_min = _quadratic_min(c0, c1, c2) - abs(c3) - abs(c4)
     q_min -= 1e-9 * (abs(c0) + abs(c1) + abs(c2) + abs(c3) + abs(c4))
     if q_min < 0.0:

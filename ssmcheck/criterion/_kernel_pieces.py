@@ -3,7 +3,7 @@
 On each of PIECES equal pieces of s in [0, 1] the ratio alpha / (D/T + C sqrt(Q)) is at most
 max(alpha) / (min(D)/T + C sqrt(min(Q))): alpha(s) = e(s) . w(s) and D(s) = |e(s)|^2 are exact
 quadratics in s (max and min in closed form), Q(s) = e(s)^T M(s) e(s) + m_H^-1 D(s) an exact
-quartic (the coefficients of _kernel_pfl._pfl_floor_t), bounded below on a piece by its Taylor
+quartic (_kernel_pfl.q_coefficients, as the line bound's floor), bounded below on a piece by its Taylor
 quadratic about the piece's start minus the cubic and quartic terms in magnitude. The pieces
 decouple numerator and denominator over 1/PIECES of the segment only, so the bound is far
 tighter than the whole-segment line bound; rounding slack is added on the safe side (the
@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from ._kernel_pfl import _sym_form
+from ._kernel_pfl import q_coefficients
 from ._kernel_poly import _OPT
 
 PIECES = 8
@@ -76,7 +76,7 @@ def piece_bound(
     d0 = e0x * e0x + e0y * e0y + e0z * e0z
     d1 = -2.0 * (e0x * Lx + e0y * Ly + e0z * Lz)
     d2 = Lx * Lx + Ly * Ly + Lz * Lz
-    c0, c1, c2, c3, c4 = q_coefficients(tab, k, L, e0x, e0y, e0z, mh)
+    c0, c1, c2, c3, c4 = q_coefficients(tab, k, e0x, e0y, e0z, mh, d0, d1, d2)
     # magnitudes that bound every term of the direct evaluations for s in [0, 1]
     E = math.sqrt(d0) + math.sqrt(d2)
     W = math.sqrt(wx * wx + wy * wy + wz * wz) + math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -108,30 +108,3 @@ def piece_bound(
         if g > best:
             best = g
     return best * (1.0 + INFLATION)
-
-
-@njit(**_OPT)
-def q_coefficients(
-    tab: NDArray[np.float64], k: int, L: NDArray[np.float64], e0x: float, e0y: float, e0z: float, mh: float
-) -> tuple[float, float, float, float, float]:
-    """Coefficients c0..c4 of Q(s) = e(s)^T M(s) e(s) + m_H^-1 |e(s)|^2, e(s) = e0 - s L,
-    M(s) = M_aa + s M_s + s^2 M_dd (as _kernel_pfl._pfl_floor_t)."""
-    Lx, Ly, Lz = L[k, 0], L[k, 1], L[k, 2]
-    d0 = e0x * e0x + e0y * e0y + e0z * e0z
-    d1 = -2.0 * (e0x * Lx + e0y * Ly + e0z * Lz)
-    d2 = Lx * Lx + Ly * Ly + Lz * Lz
-    c0 = _sym_form(tab, k, 0, e0x, e0y, e0z) + mh * d0
-    c1 = (
-        _sym_form(tab, k, 6, e0x, e0y, e0z)
-        - (tab[k, 18] * e0x + tab[k, 19] * e0y + tab[k, 20] * e0z)
-        + mh * d1
-    )
-    c2 = (
-        tab[k, 27]
-        - (tab[k, 21] * e0x + tab[k, 22] * e0y + tab[k, 23] * e0z)
-        + _sym_form(tab, k, 12, e0x, e0y, e0z)
-        + mh * d2
-    )
-    c3 = tab[k, 28] - (tab[k, 24] * e0x + tab[k, 25] * e0y + tab[k, 26] * e0z)
-    c4 = tab[k, 29]
-    return c0, c1, c2, c3, c4
