@@ -18,7 +18,8 @@ Part 2, in this process (one core): the engine tasks of the 20 s log (collected 
 bench_paper.py does) timed one by one with `evaluate_task` (checked and measured velocity,
 tool metric): the cost of a cycle at a cloud's own instant (cloud_age 0: the first cycle that
 holds the cloud) against a between-cloud cycle (the same cloud held, a new command/state), for
-every cycle and for the hard scene (the operator within reach: min_distance < 0.5 m).
+every cycle and for the hard scene (the operator within reach: min_distance < 0.5 m); then
+the compiled kernel alone on every 10th task: ms per call and the exact pair maxima per call.
 """
 
 from __future__ import annotations
@@ -135,6 +136,54 @@ def engine_split(workdir: Path, duration: float) -> None:
             c = cost[mask & sel]
             if c.size:
                 print(f"| {scene} | {kind} | {c.size} | {np.median(c):.3f} | {c.mean():.3f} |")
+    kernel_split(tasks)
+
+
+def kernel_split(tasks: list, every: int = 10) -> None:
+    """The compiled kernel alone on every `every`-th task (checked velocity): milliseconds per
+    call, and the exact pair maxima per call with the kernel's own thresholds and with the
+    thresholds set to the call's true maxima (how many pairs the cheap bounds let through)."""
+    from ssmcheck.criterion import _kernel
+    from ssmcheck.criterion._kernel_solve import _geometry, _solve_pairs
+    from ssmcheck.criterion.engine import _compiled_segment_terms
+
+    kernel = _kernel.numba_kernel()
+    if kernel is None:
+        print(f"kernel split: numba unavailable ({_kernel.unavailable_reason()})")
+        return
+    c = np.ascontiguousarray
+    calls = []
+    for t in tasks[::every]:
+        k = t.constants
+        seg, M_s = _compiled_segment_terms(kernel, t.state, t.checked)
+        C, mh = c(k.C_table[t.region], dtype=float), c(k.mh_table[t.region], dtype=float)
+        values, index = np.unique(mh, return_inverse=True)
+        segs = (c(seg.r_a), c(seg.L), c(seg.w_a), c(seg.dw), c(seg.M_aa), M_s, c(seg.M_dd))
+        calls.append((segs, c(t.points, dtype=float), C, mh, values, index.reshape(-1).astype(np.int64), k))
+
+    def one(call):
+        segs, pts, C, mh, values, index, k = call
+        return kernel.cycle(*segs, pts, C, mh, k.stopping_time, k.d_min, True, values, index)
+
+    for call in calls[:5]:
+        one(call)
+    start = time.perf_counter()
+    outs = [one(call) for call in calls]
+    ms = 1e3 * (time.perf_counter() - start) / len(calls)
+    at_true = []
+    for (segs, pts, C, mh, _, _, k), out in zip(calls, outs):
+        S, P = segs[1].shape[0], pts.shape[0]
+        D, amax, est = np.empty((S, P)), np.empty((S, P)), np.empty((S, P))
+        _geometry(segs[0], segs[1], segs[2], segs[3], pts, D, amax, C, k.stopping_time, np.ones(S), est)
+        thr_c = out[2] * (1 - 1e-6) if out[2] > 0 else -np.inf
+        thr_s = out[6] * (1 - 1e-6) if out[6] > 0 else -np.inf
+        buffers = (np.zeros(8), np.zeros((8, 8)), np.zeros(24), np.zeros(24), np.zeros(48))
+        res = _solve_pairs(*segs, pts, C, mh, k.stopping_time, D, amax, True, thr_c, thr_s, 1, *buffers)
+        at_true.append(res[8])
+    print(
+        f"kernel alone, {len(calls)} calls: {ms:.3f} ms per call; exact pair maxima per call "
+        f"{np.mean([o[13] for o in outs]):.1f} (thresholds set to the true maxima: {np.mean(at_true):.1f})"
+    )
 
 
 def main() -> None:
