@@ -12,7 +12,6 @@ from typing import TYPE_CHECKING
 from ..config import CellConfig
 from ..errors import SsmcheckError
 from ..logs import Recording
-from ..logs.types import RecordingInfo
 from ..status import ExitStatus
 from .auditor import DEFAULT_OPTIONS, AuditOptions, CycleAuditor, ProgressFn
 from .result import CycleSink, RecordingResult
@@ -76,7 +75,7 @@ def _one_pass(
     error = None
     with engine_pool(jobs, given) as pool:
         auditor = CycleAuditor(cfg, model, rec.info, recording_name(paths), options, pool)
-        total = _expected_cycles(rec.info, cfg)
+        total = expected_cycles(rec, cfg)
         try:
             for audited in auditor.run(rec.cycles()):
                 for sink in sinks:
@@ -117,17 +116,13 @@ def is_light(rec: Recording, cfg: CellConfig) -> bool:
     are 600 cycles at 10 Hz clouds, 24,000 at 200 Hz control), or, without counts, shorter
     than SHORT_LOG_S. Starting workers (interpreter, imports, kernel cache: a few seconds)
     then costs more than they save."""
-    t = cfg.topics
-    expected = rec.message_count([x for x in (t.human_cloud, t.joint_command, t.joint_states) if x])
+    expected = expected_cycles(rec, cfg)
     return expected < LIGHT_LOG_CYCLES if expected is not None else is_short(rec)
 
 
-def _expected_cycles(info: RecordingInfo, cfg: CellConfig) -> int | None:
-    """Upper bound on the cycles (for the progress bar): every cloud, command and state message
-    in the summary (shared stamps merge), if known."""
+def expected_cycles(rec: Recording, cfg: CellConfig) -> int | None:
+    """Upper bound on the cycles before reading (progress bar, pool decision): every cloud,
+    command and state message by the summaries' statistics (shared stamps merge); None when a
+    file has no statistics."""
     t = cfg.topics
-    counts = [
-        (info.topics or {}).get(x or "", {}).get("count")
-        for x in (t.human_cloud, t.joint_command, t.joint_states)
-    ]
-    return sum(int(c) for c in counts if c) or None
+    return rec.message_count([x for x in (t.human_cloud, t.joint_command, t.joint_states) if x])

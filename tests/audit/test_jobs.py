@@ -136,9 +136,23 @@ def test_light_log_by_its_cycles_not_its_duration(tmp_path, monkeypatch):
     log = tmp_path / "short.mcap"
     write_calibrated_log(log, [0.3, 0.9] * 50, reference_utilisation(cfg, model))
     rec = open_timeline([log], cfg, model)  # as audit_recording opens it
-    t = cfg.topics
-    expected = rec.message_count([x for x in (t.human_cloud, t.joint_command, t.joint_states) if x])
+    expected = pipeline.expected_cycles(rec, cfg)
     assert expected is not None and expected >= 100  # every message counted by the summary
     assert pipeline.is_light(rec, cfg)
     monkeypatch.setattr(pipeline, "LIGHT_LOG_CYCLES", expected)  # as many cycles: worth a pool
     assert not pipeline.is_light(rec, cfg)
+
+
+def test_progress_gets_the_summarys_cycle_bound(tmp_path):
+    """The progress callback is given a total before reading (it was None: the count was
+    taken from what had been read so far, i.e. nothing)."""
+    cell = write_cell(tmp_path)
+    cfg = load_config(cell)
+    model = RobotModel.from_config(cfg)
+    log = tmp_path / "p.mcap"
+    write_calibrated_log(log, [0.3, 0.9] * 20, reference_utilisation(cfg, model))
+    seen: list[tuple[int, int | None]] = []
+    result = audit_recording(log, cfg, model, progress=lambda n, total: seen.append((n, total)))
+    totals = {total for _, total in seen}
+    assert len(totals) == 1 and None not in totals
+    assert len(result.cycles) <= totals.pop()
