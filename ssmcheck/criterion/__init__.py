@@ -4,7 +4,8 @@ Owns: the rule sets (rules.py), the evaluation of one cycle (evaluate.py -> engi
 paper's criterion, budget_cycle.py for budgets and the iso15066 rules), the allowed-speed curves
 (limits.py), the ISO/TS 15066 body-region table (regions.py) and the nearest human point to a
 robot point (nearest.py, the tool metric). What depends on a cloud alone is cached on its
-HumanPoints (types.py), so the cycles that share one cloud compute it once. May import numpy, numba and
+HumanPoints (types.py), so the cycles that share one cloud compute it once; among it the points
+grouped in grid cells (cells.py), which the compiled kernel bounds cell by cell (_kernel_cells.py). May import numpy, numba and
 ssmcheck.errors and ssmcheck.status only: no pinocchio, nothing from audit, logs, robot, report or cli.
 """
 

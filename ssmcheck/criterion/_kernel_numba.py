@@ -16,6 +16,8 @@ Same definitions, same candidates, same guards as the numpy path:
   from below (cubic and quartic terms, zero for a rigid segment, are subtracted in magnitude).
   A pair that passes is then bounded piece by piece along s (_kernel_pieces.piece_bound)
   before its exact maximum: a quarter of the exact maxima remain on a control-rate log.
+- with the points in cells (cells.py), the engine calls _kernel_cells.cycle_cells instead: the
+  same results, with one bound per (segment, cell) before the pairs of the cell.
 - a point exactly on a segment (d = 0) is rare: the kernel reports it and the engine uses the
   numpy path for that cycle.
 """
@@ -28,128 +30,21 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from ._kernel_cells import cycle_cells
 from ._kernel_nearest import nearest_candidates
-from ._kernel_pair import _OPT, _pair_max
-from ._kernel_pfl import _pfl_max
+from ._kernel_pair import _OPT, ratio_lower
 from ._kernel_segments import binding_speeds, segment_arrays
 from ._kernel_solve import CULL_SLACK, _geometry, _solve_pairs
-from .types import MAX_DISTINCT_MH
+from ._kernel_table import _distinct, _finite_inputs, _pfl_ratio, _pfl_table
+from .cells import point_cells
 
-__all__ = ["cycle", "segment_arrays", "binding_speeds", "nearest_candidates", "warm_up"]
+__all__ = ["cycle", "cycle_cells", "segment_arrays", "binding_speeds", "nearest_candidates", "warm_up"]
 
 SCOUT_STRIDE = 16
 _BUF = 24
 
 
 # ----------------------------------------------------------------------------- the cycle
-
-
-@njit(**_OPT)
-def _distinct(values: NDArray[np.float64], index: NDArray[np.int64]) -> tuple[NDArray[np.float64], bool]:
-    """Distinct entries of values (first-seen order) and each entry's index; ok=False if too many."""
-    out = np.empty(MAX_DISTINCT_MH)
-    n = 0
-    last = 0
-    for p in range(values.shape[0]):
-        x = values[p]
-        if n > 0 and out[last] == x:
-            index[p] = last
-            continue
-        found = -1
-        for j in range(n):
-            if out[j] == x:
-                found = j
-                break
-        if found < 0:
-            if n == MAX_DISTINCT_MH:
-                return out[:0].copy(), False
-            out[n] = x
-            found = n
-            n += 1
-        index[p] = found
-        last = found
-    return out[:n].copy(), True
-
-
-@njit(**_OPT)
-def _pfl_ratio(u: float, C: float) -> float:
-    if C > 0:
-        return u / C
-    return np.inf if u > 0 else 0.0
-
-
-@njit(**_OPT)
-def _finite_inputs(
-    r_a: NDArray[np.float64],
-    L: NDArray[np.float64],
-    w_a: NDArray[np.float64],
-    dw: NDArray[np.float64],
-    Maa: NDArray[np.float64],
-    Ms: NDArray[np.float64],
-    Mdd: NDArray[np.float64],
-    pts: NDArray[np.float64],
-    C: NDArray[np.float64],
-    mh: NDArray[np.float64],
-) -> bool:
-    """True when every input of the cycle is finite."""
-    for p in range(pts.shape[0]):
-        if not (
-            np.isfinite(pts[p, 0])
-            and np.isfinite(pts[p, 1])
-            and np.isfinite(pts[p, 2])
-            and np.isfinite(C[p])
-            and np.isfinite(mh[p])
-        ):
-            return False
-    for k in range(L.shape[0]):
-        for i in range(3):
-            if not (
-                np.isfinite(r_a[k, i])
-                and np.isfinite(L[k, i])
-                and np.isfinite(w_a[k, i])
-                and np.isfinite(dw[k, i])
-            ):
-                return False
-            for j in range(3):
-                if not (np.isfinite(Maa[k, i, j]) and np.isfinite(Ms[k, i, j]) and np.isfinite(Mdd[k, i, j])):
-                    return False
-    return True
-
-
-@njit(**_OPT)
-def _pfl_table(
-    w_a: NDArray[np.float64],
-    dw: NDArray[np.float64],
-    Maa: NDArray[np.float64],
-    Ms: NDArray[np.float64],
-    Mdd: NDArray[np.float64],
-    C: NDArray[np.float64],
-    mh_vals: NDArray[np.float64],
-    mh_idx: NDArray[np.int64],
-    work: NDArray[np.float64],
-    chain: NDArray[np.float64],
-    b1: NDArray[np.float64],
-    b2: NDArray[np.float64],
-    roots: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64], float, int]:
-    """Pure PFL per (segment, distinct m_H^-1): (U_max, s_star, PFL-alone utilisation, n_fb)."""
-    S = w_a.shape[0]
-    M = mh_vals.shape[0]
-    U = np.empty((S, M))
-    Us = np.empty((S, M))
-    umax = np.full(M, -np.inf)
-    n_fb = 0
-    for k in range(S):
-        for m in range(M):
-            u, s, fb = _pfl_max(k, w_a, dw, Maa, Ms, Mdd, mh_vals[m], work, chain, b1, b2, roots)
-            U[k, m] = u
-            Us[k, m] = s
-            n_fb += fb
-            umax[m] = max(umax[m], u)
-    u_pfl = -np.inf
-    for p in range(C.shape[0]):
-        u_pfl = max(u_pfl, _pfl_ratio(umax[mh_idx[p]], C[p]))
-    return U, Us, u_pfl, n_fb
 
 
 @njit(**_OPT)
@@ -173,8 +68,10 @@ def _thresholds(
     b2: NDArray[np.float64],
     roots: NDArray[np.float64],
 ) -> tuple[float, float]:
-    """Cull thresholds (1 - CULL_SLACK) x the exact maxima (combined, SSM-alone) of the picks:
-    true lower bounds of the cycle's maxima; -inf where no pick is positive."""
+    """Cull thresholds (1 - CULL_SLACK) x the picks' ratios at the candidates every exact
+    maximum evaluates (_kernel_pair.ratio_lower; combined, SSM-alone): true lower bounds of the
+    cycle's maxima, for a few evaluations instead of an exact maximum per pick; -inf where no
+    pick is positive."""
     lower_c = -np.inf
     lower_s = -np.inf
     for i in range(pk.shape[0]):
@@ -184,12 +81,8 @@ def _thresholds(
         ex = pts[p, 0] - r_a[k, 0]
         ey = pts[p, 1] - r_a[k, 1]
         ez = pts[p, 2] - r_a[k, 2]
-        u, s, fb = _pair_max(
-            k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T, work, chain, b1, b2, roots
-        )
-        lower_c = max(lower_c, u)
-        u, s, fb = _pair_max(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T, work, chain, b1, b2, roots)
-        lower_s = max(lower_s, u)
+        lower_c = max(lower_c, ratio_lower(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T))
+        lower_s = max(lower_s, ratio_lower(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T))
     thr_c = lower_c * (1.0 - CULL_SLACK) if lower_c > 0 else -np.inf
     thr_s = lower_s * (1.0 - CULL_SLACK) if lower_s > 0 else -np.inf
     return thr_c, thr_s
@@ -381,6 +274,25 @@ def warm_up() -> None:
         )
     cycle(
         r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, 0.25, 0.05, True, np.zeros(1), np.zeros(P, dtype=np.int64)
+    )
+    cells = point_cells(pts)
+    assert cells is not None
+    cycle_cells(
+        r_a,
+        L,
+        w_a,
+        dw,
+        Maa,
+        Ms,
+        Mdd,
+        pts,
+        C,
+        mh,
+        0.25,
+        0.05,
+        np.zeros(0),
+        np.zeros(0, dtype=np.int64),
+        *cells,
     )
     binding_speeds(r_a, L, w_a, dw, Maa, Ms, Mdd, 0, 0.05, 0.5, 0.0, 1.0, 0.0, 0.25, 0.5, False)
     nearest_candidates(pts, 0.0, 0.0, 0.0)

@@ -94,6 +94,33 @@ def _ratio_ninf(
 
 
 @njit(**_OPT)
+def ratio_lower(
+    k: int,
+    L: NDArray[np.float64],
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    Maa: NDArray[np.float64],
+    Ms: NDArray[np.float64],
+    Mdd: NDArray[np.float64],
+    ex: float,
+    ey: float,
+    ez: float,
+    C: float,
+    mh: float,
+    T: float,
+) -> float:
+    """The pair's ratio at s = 0, 1 and the clamped closest line point, the largest: the
+    candidates _pair_max always evaluates, by the same function, so never above its maximum."""
+    Lx, Ly, Lz = L[k, 0], L[k, 1], L[k, 2]
+    LL = Lx * Lx + Ly * Ly + Lz * Lz
+    s_c = (ex * Lx + ey * Ly + ez * Lz) / LL if LL > 0 else 0.0
+    sc = min(max(s_c, 0.0), 1.0)
+    u = _ratio_ninf(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C, mh, T, 0.0)
+    u = max(u, _ratio_ninf(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C, mh, T, 1.0))
+    return max(u, _ratio_ninf(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C, mh, T, sc))
+
+
+@njit(**_OPT)
 def _bilinear(
     M: NDArray[np.float64], k: int, x0: float, x1: float, x2: float, y0: float, y1: float, y2: float
 ) -> float:

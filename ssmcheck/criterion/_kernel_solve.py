@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from ._kernel_pair import _OPT, _line_bound, _pair_max
 from ._kernel_pfl import _pfl_floor_t, _segment_table
-from ._kernel_pieces import piece_bound
+from ._kernel_pieces import refined_bound
 
 #: Culling keeps every pair whose upper bound is within this fraction of the lower bound.
 CULL_SLACK = 1e-6
@@ -136,7 +136,7 @@ def _solve_pairs(
                     c = _pfl_floor_t(tab, k, L, ex, ey, ez, C[p], mh[p])
                     if _line_bound(k, L, w_a, dw, ex, ey, ez, c, T) < thr_c:
                         continue
-                    if piece_bound(k, L, w_a, dw, tab, ex, ey, ez, C[p], mh[p], T) < thr_c:
+                    if refined_bound(k, L, w_a, dw, tab, ex, ey, ez, C[p], mh[p], T, thr_c) < thr_c:
                         continue  # the piecewise bound, tighter, before the exact maximum
                 u, s, fb = _pair_max(
                     k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T, work, chain, b1, b2, roots

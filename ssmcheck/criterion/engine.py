@@ -150,7 +150,11 @@ def _evaluate_compiled(
         d_min,
         bool(cull),
     )
-    out = kernel.cycle(*args, *humans.mh_groups)
+    cells = humans.cells if cull else None
+    if cells is not None:  # a bound per (segment, cell) first: the same results, fewer pairs
+        out = kernel.cycle_cells(*args[:-1], *humans.mh_groups, *cells)
+    else:
+        out = kernel.cycle(*args, *humans.mh_groups)
     status, min_d, u_c, ck, cp, cs, u_s, u_p, close_u, lk, lp, ls, n_fb, _n_exact = out
     if status != 0:
         return None

@@ -10,6 +10,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .cells import PointCells, point_cells
+
 #: Distinct m_H^-1 values the compiled kernel groups by itself (more: the engine sorts them).
 MAX_DISTINCT_MH = 64
 
@@ -118,6 +120,11 @@ class HumanPoints:
         """(points (P, 3), C (P,), mh_inv (P,)) as C-contiguous float64 arrays."""
         c = np.ascontiguousarray
         return c(self.points, dtype=float), c(self.C, dtype=float), c(self.mh_inv, dtype=float)
+
+    @cached_property
+    def cells(self) -> PointCells | None:
+        """The points grouped in grid cells (cells.point_cells), None when they cannot be."""
+        return point_cells(self.arrays[0])
 
     @cached_property
     def mh_groups(self) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
