@@ -145,6 +145,7 @@ def kernel_split(tasks: list, every: int = 10) -> None:
     thresholds set to the call's true maxima (how many pairs the cheap bounds let through)."""
     from ssmcheck.criterion import _kernel
     from ssmcheck.criterion._kernel_solve import _geometry, _solve_pairs
+    from ssmcheck.criterion.cells import point_cells
     from ssmcheck.criterion.engine import _compiled_segment_terms
 
     kernel = _kernel.numba_kernel()
@@ -165,11 +166,24 @@ def kernel_split(tasks: list, every: int = 10) -> None:
         segs, pts, C, mh, values, index, k = call
         return kernel.cycle(*segs, pts, C, mh, k.stopping_time, k.d_min, True, values, index)
 
+    cells = {id(call): point_cells(call[1]) for call in calls}
+
+    def by_cells(call):
+        segs, pts, C, mh, values, index, k = call
+        return kernel.cycle_cells(
+            *segs, pts, C, mh, k.stopping_time, k.d_min, values, index, *cells[id(call)]
+        )
+
     for call in calls[:5]:
         one(call)
-    start = time.perf_counter()
+        by_cells(call)
+    start = time.process_time()
     outs = [one(call) for call in calls]
-    ms = 1e3 * (time.perf_counter() - start) / len(calls)
+    ms = 1e3 * (time.process_time() - start) / len(calls)
+    start = time.process_time()
+    outs_cells = [by_cells(call) for call in calls]
+    ms_cells = 1e3 * (time.process_time() - start) / len(calls)
+    assert all(a[:12] == b[:12] or str(a[:12]) == str(b[:12]) for a, b in zip(outs, outs_cells))
     at_true = []
     for (segs, pts, C, mh, _, _, k), out in zip(calls, outs):
         S, P = segs[1].shape[0], pts.shape[0]
@@ -181,8 +195,10 @@ def kernel_split(tasks: list, every: int = 10) -> None:
         res = _solve_pairs(*segs, pts, C, mh, k.stopping_time, D, amax, True, thr_c, thr_s, 1, *buffers)
         at_true.append(res[8])
     print(
-        f"kernel alone, {len(calls)} calls: {ms:.3f} ms per call; exact pair maxima per call "
-        f"{np.mean([o[13] for o in outs]):.1f} (thresholds set to the true maxima: {np.mean(at_true):.1f})"
+        f"kernel alone, {len(calls)} calls (CPU time): pair by pair {ms:.3f} ms per call, exact pair "
+        f"maxima per call {np.mean([o[13] for o in outs]):.1f} (thresholds set to the true maxima: "
+        f"{np.mean(at_true):.1f}); by cells (what the engine runs) {ms_cells:.3f} ms per call, "
+        f"{np.mean([o[13] for o in outs_cells]):.1f} exact maxima"
     )
 
 
