@@ -31,14 +31,23 @@ from numba import njit
 from numpy.typing import NDArray
 
 from ._kernel_cells import cycle_cells
+from ._kernel_grid import grid_cells
 from ._kernel_nearest import nearest_candidates
 from ._kernel_pair import _OPT, ratio_lower
 from ._kernel_segments import binding_speeds, segment_arrays
 from ._kernel_solve import CULL_SLACK, _geometry, _solve_pairs
 from ._kernel_table import _distinct, _finite_inputs, _pfl_ratio, _pfl_table
-from .cells import point_cells
+from .cells import sorted_cells
 
-__all__ = ["cycle", "cycle_cells", "segment_arrays", "binding_speeds", "nearest_candidates", "warm_up"]
+__all__ = [
+    "cycle",
+    "cycle_cells",
+    "grid_cells",
+    "segment_arrays",
+    "binding_speeds",
+    "nearest_candidates",
+    "warm_up",
+]
 
 SCOUT_STRIDE = 16
 _BUF = 24
@@ -275,8 +284,9 @@ def warm_up() -> None:
     cycle(
         r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, 0.25, 0.05, True, np.zeros(1), np.zeros(P, dtype=np.int64)
     )
-    cells = point_cells(pts)
+    cells = sorted_cells(pts)
     assert cells is not None
+    grid_cells(pts, 0.06, 4096, 1e-9, 1e-12)
     cycle_cells(
         r_a,
         L,

@@ -15,6 +15,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _kernel
+
 #: Edge of a grid cell [m]: small enough that a cell's bound is close to its points' (a human
 #: is about 0.5 x 0.5 x 1.8 m; 5,000 points make a few hundred cells), large enough that the
 #: cells are far fewer than the points.
@@ -22,6 +24,10 @@ CELL_SIZE = 0.06
 #: Relative and absolute [m] inflation of a cell's radius: far above the rounding of |p - c|.
 RADIUS_INFLATION = 1e-9
 RADIUS_FLOOR = 1e-12
+#: The compiled counting sort runs over the bounding box's dense grid when it has at most
+#: this many cells per point (plus the floor); a sparser cloud is sorted by keys.
+MAX_GRID_PER_POINT = 16
+MAX_GRID_FLOOR = 4096
 
 
 class PointCells(NamedTuple):
@@ -36,11 +42,24 @@ class PointCells(NamedTuple):
 
 def point_cells(points: NDArray[np.float64], size: float = CELL_SIZE) -> PointCells | None:
     """The cells of points (P, 3) [m] on a grid of edge `size` [m]; None without points or
-    when a coordinate is not finite (the kernel then works point by point)."""
+    when a coordinate is not finite (the kernel then works point by point). Compiled (a
+    counting sort, _kernel_grid) when the numba kernel is active, else sorted_cells."""
     pts = np.ascontiguousarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] == 0 or not np.all(np.isfinite(pts)):
         return None
-    grid = np.floor((pts - pts.min(axis=0)) / size)
+    kernel = _kernel.numba_kernel()
+    if kernel is not None:
+        ok, order, starts, centres, radii = kernel.grid_cells(
+            pts, size, MAX_GRID_PER_POINT * pts.shape[0] + MAX_GRID_FLOOR, RADIUS_INFLATION, RADIUS_FLOOR
+        )
+        if ok:
+            return PointCells(order, starts, centres, radii)
+    return sorted_cells(pts, size)
+
+
+def sorted_cells(pts: NDArray[np.float64], size: float = CELL_SIZE) -> PointCells | None:
+    """point_cells by a sort of the cells' keys (numpy): the same cells, any grid size."""
+    grid = np.floor((pts - pts.min(axis=0)) * (1.0 / size))
     if not np.all(grid < 2.0**20):  # a cloud kilometres wide: the cell keys would not fit
         return None
     g = grid.astype(np.int64)

@@ -185,3 +185,33 @@ def test_ties_between_segments_bind_the_first_segment(kernel, seed):
     old, new = both(kernel, *twice, B_inv, qd, pts, C, mh, T, d_min)
     assert same(old[:RESULTS], new[:RESULTS]), (old, new)
     assert old[3] != 1 and old[9] != 1  # the binding and the close-range pair never on the twin
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=SEEDS, size=st.sampled_from([0.02, 0.06, 0.5]))
+def test_compiled_grid_makes_the_cells_of_the_sort(kernel, seed, size):
+    # the counting sort (_kernel_grid) and the key sort (sorted_cells) group alike: same
+    # cells in the same order, points ascending within a cell, the same centres; radii equal
+    # but for the order of summation in |p - c|
+    from ssmcheck.criterion.cells import sorted_cells
+
+    rng = np.random.default_rng(seed)
+    P = int(rng.integers(1, 2000))
+    pts = rng.normal(scale=rng.choice([0.05, 0.3]), size=(P, 3)) + rng.uniform(-2, 2, 3)
+    pts = np.concatenate([pts, pts[: P // 5]])  # duplicates
+    ok, order, starts, centres, radii = kernel.grid_cells(pts, size, 16 * len(pts) + 4096, 1e-9, 1e-12)
+    ref = sorted_cells(pts, size)
+    if not ok:  # a sparse cloud on a fine grid: the key sort serves it
+        assert ref is not None
+        return
+    assert np.array_equal(order, ref.order)
+    assert np.array_equal(starts, ref.starts)
+    assert np.array_equal(centres, ref.centres)
+    np.testing.assert_allclose(radii, ref.radii, rtol=1e-12, atol=1e-15)
+
+
+def test_compiled_grid_declines_a_cloud_too_wide_for_its_grid(kernel):
+    pts = np.array([[0.0, 0.0, 0.0], [1e9, 0.0, 0.0], [0.0, 1e300, 0.0]])
+    ok, *_ = kernel.grid_cells(pts, 0.06, 4096, 1e-9, 1e-12)
+    assert not ok
+    assert point_cells(pts) is None  # and the key sort declines it too: point by point
