@@ -50,6 +50,8 @@ __all__ = [
 ]
 
 SCOUT_STRIDE = 16
+#: The distinct m_H^-1 of a cloud in first-seen order (HumanPoints.mh_groups, once per cloud).
+distinct_values = _distinct
 _BUF = 24
 
 

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _kernel
 from .cells import PointCells, point_cells
 
 #: Distinct m_H^-1 values the compiled kernel groups by itself (more: the engine sorts them).
@@ -130,16 +131,28 @@ class HumanPoints:
     def mh_groups(self) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
         """The distinct m_H^-1 values and each point's index into them, in the order the
         compiled kernel would find them itself: first seen for up to MAX_DISTINCT_MH values,
-        sorted beyond (as the engine regroups then)."""
+        sorted beyond (as the engine regroups then). Compiled (one pass) when the numba kernel
+        is active, else mh_groups_sorted."""
         mh = self.arrays[2]
-        values, first, inverse = np.unique(mh, return_index=True, return_inverse=True)
-        inverse = inverse.reshape(-1).astype(np.int64)
-        if values.size > MAX_DISTINCT_MH:
-            return np.ascontiguousarray(values), np.ascontiguousarray(inverse)
-        order = np.argsort(first, kind="stable")
-        rank = np.empty_like(order)
-        rank[order] = np.arange(order.size)
-        return np.ascontiguousarray(mh[first[order]]), np.ascontiguousarray(rank[inverse].astype(np.int64))
+        kernel = _kernel.numba_kernel()
+        if kernel is not None:
+            index = np.empty(mh.shape[0], dtype=np.int64)
+            values, ok = kernel.distinct_values(mh, index)
+            if ok:
+                return values, index
+        return mh_groups_sorted(mh)
+
+
+def mh_groups_sorted(mh: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """HumanPoints.mh_groups through a sort (np.unique): the same groups in the same order."""
+    values, first, inverse = np.unique(mh, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1).astype(np.int64)
+    if values.size > MAX_DISTINCT_MH:
+        return np.ascontiguousarray(values), np.ascontiguousarray(inverse)
+    order = np.argsort(first, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    return np.ascontiguousarray(mh[first[order]]), np.ascontiguousarray(rank[inverse].astype(np.int64))
 
 
 @dataclass(frozen=True)

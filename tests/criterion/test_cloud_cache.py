@@ -13,7 +13,7 @@ from hypothesis.extra.numpy import arrays
 
 from ssmcheck.criterion import HumanPoints, _kernel
 from ssmcheck.criterion.nearest import nearest_point
-from ssmcheck.criterion.types import MAX_DISTINCT_MH
+from ssmcheck.criterion.types import MAX_DISTINCT_MH, mh_groups_sorted
 
 FINITE = st.floats(-50.0, 50.0, allow_nan=False, allow_infinity=False)
 
@@ -79,18 +79,20 @@ def test_mh_groups_are_the_kernels_own(values: list[float]) -> None:
     index = np.empty(mh.size, dtype=np.int64)
     expected, ok = _distinct(mh, index)
     assert ok
-    got_values, got_index = humans(mh).mh_groups
-    assert got_values.tolist() == expected.tolist()
-    assert [math.copysign(1, v) for v in got_values] == [math.copysign(1, v) for v in expected]
-    assert got_index.tolist() == index.tolist()
+    # the cached groups (compiled) and their definition by a sort (mh_groups_sorted) are both
+    # the kernel's own
+    for got_values, got_index in (humans(mh).mh_groups, mh_groups_sorted(mh)):
+        assert got_values.tolist() == expected.tolist()
+        assert [math.copysign(1, v) for v in got_values] == [math.copysign(1, v) for v in expected]
+        assert got_index.tolist() == index.tolist()
 
 
 def test_mh_groups_beyond_the_kernels_limit_are_sorted() -> None:
     mh = np.linspace(1.0, 0.0, MAX_DISTINCT_MH + 5)[::-1].copy()
     np.random.default_rng(1).shuffle(mh)
-    values, index = humans(mh).mh_groups
-    assert values.tolist() == sorted(mh.tolist())
-    assert np.array_equal(values[index], mh)
+    for values, index in (humans(mh).mh_groups, mh_groups_sorted(mh)):
+        assert values.tolist() == sorted(mh.tolist())
+        assert np.array_equal(values[index], mh)
 
 
 def test_cached_checks_per_cloud() -> None:
