@@ -88,7 +88,7 @@ def _one_pass(
     from ..criterion import _kernel
 
     rec.info.notes.append(f"engine kernel: {_kernel.active_kernel()}")
-    result = recording_result(table.rows(), rec.info, cfg, model, recording_name(paths))
+    result = recording_result(table, rec.info, cfg, model, recording_name(paths))
     if error is not None:
         result.error, result.exit_status = error, ExitStatus.INPUT_ERROR
     for sink in sinks:

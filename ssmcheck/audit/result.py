@@ -6,8 +6,9 @@ audit). Values only: nothing here reads a log or formats text.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, overload
 
 import numpy as np
 import pandas as pd
@@ -16,6 +17,9 @@ from ..config import CellConfig
 from ..criterion.types import RobotState
 from ..logs.types import Cycle, RecordingInfo
 from ..status import ExitStatus
+
+if TYPE_CHECKING:
+    from .spill import CycleSpill
 
 #: Columns of the per-cycle table, in order (CONTRACT §5 plus evidence columns).
 CYCLE_COLUMNS = (
@@ -122,16 +126,43 @@ class PeakSnapshot:
     velocity_source: str
 
 
+class LazyCycles:
+    """The descriptor of RecordingResult.cycles: the table held, or, for a result whose table
+    was spilled to disk (audit.spill, issue 17), loaded from the spill on first access and then
+    held. Assigning a table replaces it (and the spill is no longer read for `cycles`)."""
+
+    @overload
+    def __get__(self, obj: None, owner: type | None = None) -> LazyCycles: ...
+    @overload
+    def __get__(self, obj: RecordingResult, owner: type | None = None) -> pd.DataFrame: ...
+    def __get__(self, obj: RecordingResult | None, owner: type | None = None) -> Any:
+        if obj is None:  # no class-level default: `cycles` stays a required field
+            raise AttributeError("cycles")
+        held = obj.__dict__.get("_cycles")
+        if held is None and obj.spill is not None:
+            held = obj.__dict__["_cycles"] = obj.spill.frame()
+        return held
+
+    def __set__(self, obj: RecordingResult, value: pd.DataFrame | None) -> None:
+        obj.__dict__["_cycles"] = value
+
+
 @dataclass
 class RecordingResult:
-    """Everything known about one audited recording."""
+    """Everything known about one audited recording.
+
+    cycles: the per-cycle table. For a long log it is spilled (spill: typed blocks on disk,
+    cycles=None given): `cycles` loads it whole on first access; cycle_columns, cycle_blocks,
+    cycle_row, n_cycles and the counts read the spill without holding the table. Pickling
+    ships the table itself, never the spill (a temporary file of this process).
+    """
 
     name: str
     info: RecordingInfo
     config: CellConfig
     model_sha256: str
     model_summary: dict[str, Any]
-    cycles: pd.DataFrame
+    cycles: LazyCycles = LazyCycles()
     violations: list[ViolationInterval] = field(default_factory=list)
     unverifiable: list[UnverifiableInterval] = field(default_factory=list)
     assumptions: list[str] = field(default_factory=list)
@@ -139,10 +170,56 @@ class RecordingResult:
     error: str | None = None
     #: the scene at each violation interval's peak, when a PeakSink ran (report evidence)
     peaks: list[PeakSnapshot] = field(default_factory=list)
+    #: the table's typed blocks on disk (None: the table is held in `cycles`)
+    spill: CycleSpill | None = field(default=None, repr=False, compare=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        if self.spill is not None:
+            state["_cycles"], state["spill"] = self.cycles, None
+        return state
+
+    def _from_spill(self) -> CycleSpill | None:
+        """The spill to read, while the table is not held (None: read `cycles`)."""
+        return self.spill if self.__dict__.get("_cycles") is None else None
+
+    @property
+    def n_cycles(self) -> int:
+        """Rows of the table (without loading a spilled one)."""
+        spill = self._from_spill()
+        return spill.n_rows if spill is not None else len(self.cycles)
+
+    def cycle_columns(self, columns: Sequence[str]) -> pd.DataFrame:
+        """Only these columns of the table (those it has), in that order, read from the spill
+        without holding the table; the same values and dtypes as cycles[columns]."""
+        spill = self._from_spill()
+        if spill is not None:
+            return spill.frame([c for c in columns if c in spill.columns or c == "t"])
+        df = self.cycles
+        return df[[c for c in columns if c in df.columns]]
+
+    def cycle_blocks(self) -> Iterator[pd.DataFrame]:
+        """The table in consecutive blocks (the spill's; a held table is one block)."""
+        spill = self._from_spill()
+        if spill is not None:
+            yield from spill.blocks()
+        elif self.cycles is not None:
+            yield self.cycles
+
+    def cycle_row(self, position: int) -> pd.Series:
+        """The row at this position (0-based), every column."""
+        spill = self._from_spill()
+        return spill.row(position) if spill is not None else self.cycles.iloc[position]
+
+    def cycle_column_names(self) -> list[str]:
+        spill = self._from_spill()
+        if spill is not None:
+            return list(spill.columns)
+        return list(self.cycles.columns) if self.cycles is not None else []
 
     def event_counts(self) -> dict[str, int]:
         """Cycles per stream: how many have a cloud, command or joint-state message at their stamp."""
-        df = self.cycles
+        df = self.cycle_columns(["event"])
         if not len(df) or "event" not in df:
             return dict.fromkeys(EVENTS, 0)
         parts = df["event"].astype(str).str.split("+")
@@ -150,7 +227,7 @@ class RecordingResult:
 
     def counts(self) -> dict[str, int]:
         """cycles, ok, violations, unverifiable, no_human (ok cycles with an empty cloud)."""
-        df = self.cycles
+        df = self.cycle_columns(["status", "n_points"])
         status = df["status"] if len(df) else pd.Series([], dtype=object)
         return {
             "cycles": int(len(df)),
@@ -159,6 +236,14 @@ class RecordingResult:
             "unverifiable": int((status == "unverifiable").sum()),
             "no_human": int(((status == "ok") & (df["n_points"] == 0)).sum()) if len(df) else 0,
         }
+
+    def worst_row(self) -> dict[str, Any] | None:
+        """worst_cycle(cycles), reading two columns and one row (not the whole table)."""
+        if not self.n_cycles:
+            return None
+        df = self.cycle_columns(["status", "utilisation"])
+        position = _worst_position(df)
+        return None if position is None else self.cycle_row(position).to_dict()
 
 
 class CycleSink(Protocol):
@@ -171,9 +256,14 @@ class CycleSink(Protocol):
 
 def worst_cycle(df: pd.DataFrame) -> dict[str, Any] | None:
     """The checked cycle with the largest utilisation (None when no cycle was checked)."""
-    checked = df[df["status"] != "unverifiable"]
-    if checked.empty:
+    position = _worst_position(df)
+    return None if position is None else df.iloc[position].to_dict()
+
+
+def _worst_position(df: pd.DataFrame) -> int | None:
+    """The position of the first checked row of largest utilisation (None: none checked)."""
+    checked = np.flatnonzero((df["status"] != "unverifiable").to_numpy(bool))
+    if not checked.size:
         return None
-    util = checked["utilisation"].to_numpy(dtype=float)
-    i = int(np.nanargmax(np.where(np.isnan(util), -np.inf, util)))
-    return checked.iloc[i].to_dict()
+    util = df["utilisation"].to_numpy(dtype=float)[checked]
+    return int(checked[np.nanargmax(np.where(np.isnan(util), -np.inf, util))])

@@ -1,7 +1,8 @@
 """The per-cycle table: one row (CYCLE_COLUMNS) per cycle from its input and engine outcome.
 
-A row is a plain mapping column -> value (the table's row, as the CycleSinks receive it); rows
-are kept compactly in a RowStore and typed into the cycles DataFrame by cycles_frame.
+A row is a plain mapping column -> value (the table's row, as the CycleSinks receive it); a
+RowStore types them block by block and spills the blocks to disk (audit.spill), a short table
+is typed into the cycles DataFrame by cycles_frame.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from ..criterion.types import CycleEvaluation, RobotState
 from ..logs.types import Cycle
 from .evaluate import EngineOutcome, ToolMetric, is_violation
 from .result import CYCLE_COLUMNS
+from .spill import CycleSpill, type_frame
 from .timeline import CycleInput
 
 #: r is only defined for cycles with the tool within this distance of the human [m].
@@ -174,34 +176,51 @@ def drop_sink_only(row: Row) -> Row:
 
 
 class RowStore:
-    """Result rows kept compactly: every ROW_BLOCK rows become a small DataFrame block.
+    """Result rows, at most one block of them in memory (issue 17: memory independent of length).
 
-    Keeps the audit's memory close to the size of the final table (a few numbers per cycle),
-    not one Python dict per cycle.
+    Every block_rows rows are typed once (type_frame, the cycles DataFrame's typing) and
+    appended to a CycleSpill on disk; only the pending block is held. A table of one block or
+    less is never spilled (finish() types it in memory, as before).
     """
 
     ROW_BLOCK = 4096
 
-    def __init__(self) -> None:
-        self.blocks: list[pd.DataFrame] = []
+    def __init__(self, block_rows: int | None = None) -> None:
+        self.block_rows = int(block_rows or self.ROW_BLOCK)
         self.pending: list[Row] = []
+        self.spill: CycleSpill | None = None
         self.n = 0
+        #: the first row's stamp [ns] (t counts from it when the reader knows no first stamp)
+        self.first_stamp_ns: int | None = None
 
     def __len__(self) -> int:
         return self.n
 
     def add(self, row: Row) -> None:
+        if self.first_stamp_ns is None:
+            self.first_stamp_ns = int(row["stamp_ns"])
         self.pending.append(drop_sink_only(row))
         self.n += 1
-        if len(self.pending) >= self.ROW_BLOCK:
-            self.blocks.append(rows_frame(self.pending))
-            self.pending = []
+        if len(self.pending) >= self.block_rows:
+            self._spill_pending()
 
-    def rows(self) -> pd.DataFrame:
-        if self.pending or not self.blocks:
-            self.blocks.append(rows_frame(self.pending))
+    def _spill_pending(self) -> None:
+        if self.spill is None:
+            self.spill = CycleSpill()
+        self.spill.append(type_frame(rows_frame(self.pending)))
+        self.pending = []
+
+    def finish(self, first_ns: int) -> CycleSpill | pd.DataFrame:
+        """No more rows: the spill (closed; t counts from first_ns [ns]) or, when nothing was
+        spilled, the typed table itself (cycles_frame)."""
+        if self.spill is None:
+            table = cycles_frame(self.pending, first_ns)
             self.pending = []
-        return pd.concat(self.blocks, ignore_index=True) if len(self.blocks) > 1 else self.blocks[0]
+            return table
+        if self.pending:
+            self._spill_pending()
+        self.spill.close(first_ns)
+        return self.spill
 
 
 def rows_frame(rows: Sequence[Row]) -> pd.DataFrame:
@@ -215,18 +234,4 @@ def cycles_frame(rows: Sequence[Row] | pd.DataFrame, first_ns: int) -> pd.DataFr
     df = rows.copy() if isinstance(rows, pd.DataFrame) else rows_frame(rows)
     if len(df):
         df["t"] = (df["stamp_ns"].astype("int64") - int(first_ns)) / 1e9
-    for col in ("stamp_ns", "cycle", "n_points", "n_dropped", "binding_point", "cloud_stamp_ns"):
-        df[col] = df[col].astype("int64")
-    df["close_range"] = df["close_range"].astype(bool)
-    for col in (
-        "status",
-        "segment",
-        "body_region",
-        "reason",
-        "checked_velocity",
-        "binding_velocity",
-        "log",
-        "event",
-    ):
-        df[col] = df[col].astype(object)
-    return df
+    return type_frame(df)

@@ -1,4 +1,5 @@
-"""From the rows of one recording to its RecordingResult: typed table, intervals, exit status."""
+"""From the rows of one recording to its RecordingResult: typed table (or its spill), intervals,
+exit status."""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ from ..status import ExitStatus, most_severe
 from .assumptions import assumptions
 from .intervals import unverifiable_intervals, violation_intervals
 from .result import RecordingResult, UnverifiableInterval
-from .rows import cycles_frame
+from .rows import RowStore, cycles_frame
+from .spill import CycleSpill
 from .timeline import recording_name
 
 if TYPE_CHECKING:
@@ -32,14 +34,29 @@ def exit_status(damaged: bool, violations: int, unverifiable: int) -> ExitStatus
     return most_severe(status for status, present in found if present)
 
 
+#: The columns the intervals and the exit status are computed from (not the whole table).
+SUMMARY_COLUMNS = (
+    "t",
+    "stamp_ns",
+    "status",
+    "utilisation",
+    "utilisation_measured",
+    "segment",
+    "body_region",
+    "reason",
+)
+
+
 def recording_result(
-    rows: pd.DataFrame, info: RecordingInfo, cfg: CellConfig, model: RobotModel, name: str
+    rows: RowStore, info: RecordingInfo, cfg: CellConfig, model: RobotModel, name: str
 ) -> RecordingResult:
-    """The result of one recording from its (untyped) rows and what the reader found."""
-    first = (
-        info.first_ns if info.first_ns is not None else (int(rows["stamp_ns"].iloc[0]) if len(rows) else 0)
-    )
-    df = cycles_frame(rows, first)
+    """The result of one recording from its rows (all added) and what the reader found.
+
+    A spilled table stays on disk: the intervals and counts read only SUMMARY_COLUMNS."""
+    first = info.first_ns if info.first_ns is not None else (rows.first_stamp_ns or 0)
+    finished = rows.finish(first)
+    spill = finished if isinstance(finished, CycleSpill) else None
+    df = finished if isinstance(finished, pd.DataFrame) else finished.frame(SUMMARY_COLUMNS)
     violations = violation_intervals(df)
     unverifiable = unverifiable_intervals(df, info, first)
     n_viol = int((df["status"] == "violation").sum()) if len(df) else 0
@@ -52,11 +69,12 @@ def recording_result(
         config=cfg,
         model_sha256=model.sha256,
         model_summary=model.summary(),
-        cycles=df,
+        cycles=None if spill is not None else df,
         violations=violations,
         unverifiable=unverifiable,
         assumptions=assumptions(cfg, model, info),
         exit_status=exit_status(bool(info.damage), n_viol, n_unv + len(unverifiable)),
+        spill=spill,
     )
 
 

@@ -172,7 +172,7 @@ def merge_outcomes(
             progress(len(table), None)
     info = merge_windows(rec, reports)
     info.notes.append(f"engine kernel: {outs[0].kernel}")
-    return recording_result(table.rows(), info, cfg, model, recording_name(paths))
+    return recording_result(table, info, cfg, model, recording_name(paths))
 
 
 def _window_worker_init(config_path: str | None) -> None:
