@@ -8,6 +8,7 @@ unwritable parent folder — each a usage error, nothing written. `-` names stdo
 file in the same folder, then renames it over the target: a failed write leaves no temporary
 file and an existing file unchanged, and raises OutputError naming the path and the OS error.
 Targets that exist and are not regular files (a device, a FIFO) are written directly.
+write_output_stream() does the same for a document written piece by piece (a long cycles table).
 The writers in ssmcheck.report produce the bytes; this module is the one file-writing policy.
 """
 
@@ -17,9 +18,10 @@ import os
 import stat
 import sys
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 from ..errors import OutputError, UsageError
 
@@ -150,7 +152,28 @@ def write_output(out: Output, data: bytes) -> None:
     if path.exists() and not _regular(path):
         _write_direct(path, data)
     else:
-        _write_atomic(path, data)
+        _write_atomic(path, lambda fh: fh.write(data))
+
+
+def write_output_stream(out: Output, write: Callable[[BinaryIO], object]) -> None:
+    """write_output for a document written piece by piece: write(fh) writes it to a binary file
+    object (the cycles table of a long log, never held whole); the same targets and safety."""
+    if out.path is None:
+        try:
+            write(sys.stdout.buffer)
+            sys.stdout.buffer.flush()
+        except OSError as exc:
+            raise OutputError(f"cannot write to stdout: {exc.strerror or exc}", where=out.option) from None
+        return
+    path = out.path
+    if not (path.exists() and not _regular(path)):
+        _write_atomic(path, write)
+        return
+    try:
+        with open(path, "wb") as fh:
+            write(fh)
+    except OSError as exc:
+        raise _fail(path, exc) from None
 
 
 def _fail(path: Path, exc: OSError) -> OutputError:
@@ -168,7 +191,7 @@ def _write_direct(path: Path, data: bytes) -> None:
         raise _fail(path, exc) from None
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
+def _write_atomic(path: Path, write: Callable[[BinaryIO], object]) -> None:
     parent = path.absolute().parent
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent)
@@ -176,7 +199,7 @@ def _write_atomic(path: Path, data: bytes) -> None:
         raise _fail(path, exc) from None
     try:
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         if path.exists():  # keep the permissions of the file replaced

@@ -14,7 +14,7 @@ from ..errors import UsageError
 from ..status import ExitStatus
 from . import MAX_CHUNK_OPT, apply_max_chunk, guarded, main
 from .audits import rrd_path_for, run_audits
-from .outputs import Output, Wanted, plan_outputs, write_output
+from .outputs import Output, Wanted, plan_outputs, write_output, write_output_stream
 from .render import print_summary
 from .report_out import report_options
 
@@ -83,10 +83,11 @@ def write_outputs(
     if json_path:
         write_output(plan.get("--json") or Output("--json", Path(json_path)), dumps(verdict).encode("utf-8"))
     if cycles_path:
-        from ..report.tables import cycles_bytes
+        from ..report.tables import write_cycles_to
 
         out = plan.get("--cycles") or Output("--cycles", Path(cycles_path))
-        write_output(out, cycles_bytes(results, out.path.suffix if out.path else ".csv"))
+        suffix = out.path.suffix if out.path else ".csv"
+        write_output_stream(out, lambda fh: write_cycles_to(fh, results, suffix))
     if report_dir:
         from .report_out import write_report_outputs
 

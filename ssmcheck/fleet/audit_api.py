@@ -28,7 +28,7 @@ from ..logs.source import resolve_log, sha256_file
 from ..logs.windowing import Window
 from ..report import verdict as _verdict
 from ..report.html import write_report
-from ..report.tables import cycles_table
+from ..report.tables import cycles_table, write_cycles
 from ..report.verdict import build_verdict, dependency_versions, dumps
 from ..robot import RobotModel
 
@@ -55,6 +55,7 @@ __all__ = [
     "rule_identity",
     "sha256_file",
     "windows_result",
+    "write_cycles",
     "write_report",
 ]
 

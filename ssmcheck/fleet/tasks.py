@@ -198,8 +198,8 @@ def finish(job: Job, key: str | None, result: Any, started: float, windows: int 
     try:
         verdict = api.build_verdict([result], command=None)
         (staged / "verdict.json").write_text(api.dumps(verdict), encoding="utf-8")
-        if len(result.cycles):
-            api.cycles_table([result]).to_parquet(staged / "cycles.parquet", index=False, engine="pyarrow")
+        if result.n_cycles:  # streamed from the result's spill when it has one (issue 17)
+            api.write_cycles(staged / "cycles.parquet", [result])
         if job.reports:
             with _REPORT_LOCK:
                 api.write_report(staged / "report", [result], verdict)

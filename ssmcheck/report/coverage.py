@@ -19,6 +19,9 @@ import pandas as pd
 
 from ..audit.result import RecordingResult
 
+#: The columns of the cycles table coverage reads.
+COVERAGE_COLUMNS = ("stamp_ns", "status", "reason", "event")
+
 
 @dataclass(frozen=True)
 class Stretch:
@@ -109,7 +112,7 @@ def _unverifiable_pieces(result: RecordingResult, df: pd.DataFrame) -> dict[str,
 
 def coverage(result: RecordingResult) -> Coverage:
     """The coverage of one audited recording (see the module docstring)."""
-    df = result.cycles
+    df = result.cycle_columns(COVERAGE_COLUMNS)  # not the whole table (issue 17)
     if len(df):
         df = df.sort_values("stamp_ns", kind="stable")
     first_ns = result.info.first_ns

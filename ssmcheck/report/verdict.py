@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..audit.result import RecordingResult, UnverifiableInterval, ViolationInterval, worst_cycle
+from ..audit.result import RecordingResult, UnverifiableInterval, ViolationInterval
 from ..status import ExitStatus, most_severe
 from .coverage import coverage
 from .rule_terms import budget_terms, interval_peak, rule_record
@@ -152,7 +152,7 @@ def dependency_versions() -> dict[str, str | None]:
 
 
 def _worst(result: RecordingResult) -> dict[str, Any] | None:
-    row = worst_cycle(result.cycles) if len(result.cycles) else None
+    row = result.worst_row()  # = worst_cycle(result.cycles), without loading the table
     if row is None:
         return None
     return {
@@ -171,8 +171,19 @@ def _worst(result: RecordingResult) -> dict[str, Any] | None:
     }
 
 
-def _violation(v: ViolationInterval, df: Any) -> dict[str, Any]:
-    peak = interval_peak(df, v.start_ns, v.end_ns)
+def _violations(result: RecordingResult) -> list[dict[str, Any]]:
+    """The violation intervals, each with the budget terms of its peak row (read by position)."""
+    if not result.violations:
+        return []
+    df = result.cycle_columns(("stamp_ns", "status", "utilisation", "utilisation_measured"))
+    out = []
+    for v in result.violations:
+        at = interval_peak(df, v.start_ns, v.end_ns)
+        out.append(_violation(v, None if at is None else result.cycle_row(df.index.get_loc(at.name))))
+    return out
+
+
+def _violation(v: ViolationInterval, peak: Any) -> dict[str, Any]:
     return {
         "start_t": _number(v.start_t),
         "end_t": _number(v.end_t),
@@ -201,7 +212,8 @@ def _unverifiable(u: UnverifiableInterval) -> dict[str, Any]:
     }
 
 
-def _column_stat(df: Any, column: str, how: str) -> Any:
+def _column_stat(result: RecordingResult, column: str, how: str) -> Any:
+    df = result.cycle_columns((column,))
     if column not in df or not len(df):
         return None
     values = df[column].to_numpy(dtype=float)
@@ -218,7 +230,7 @@ def productivity(result: RecordingResult) -> dict[str, Any] | None:
     given away per cycle is max(0, min(δ_nominal, 1) - δ_applied) as a fraction of the
     nominal speed. A productivity finding, not a violation.
     """
-    df = result.cycles
+    df = result.cycle_columns(("delta_applied", "delta_nominal"))
     if not result.info.has_scaling or "delta_applied" not in df or "delta_nominal" not in df:
         return None
     applied = df["delta_applied"].to_numpy(dtype=float)
@@ -279,10 +291,10 @@ def recording_verdict(result: RecordingResult) -> dict[str, Any]:
         "counts": {k: int(v) for k, v in result.counts().items()},
         "events": result.event_counts(),
         "worst_cycle": _worst(result),
-        "max_utilisation_measured": _column_stat(result.cycles, "utilisation_measured", "max"),
-        "min_delta": {c: _column_stat(result.cycles, c, "min") for c in ("delta", "delta_ssm", "delta_pfl")},
+        "max_utilisation_measured": _column_stat(result, "utilisation_measured", "max"),
+        "min_delta": {c: _column_stat(result, c, "min") for c in ("delta", "delta_ssm", "delta_pfl")},
         "rule": rule_record(cfg),
-        "violations": [_violation(v, result.cycles) for v in result.violations],
+        "violations": _violations(result),
         "unverifiable": [_unverifiable(u) for u in result.unverifiable],
         "productivity": productivity(result),
         "coverage": coverage(result).as_json(),
