@@ -222,8 +222,10 @@ class RecordingResult:
         df = self.cycle_columns(["event"])
         if not len(df) or "event" not in df:
             return dict.fromkeys(EVENTS, 0)
-        parts = df["event"].astype(str).str.split("+")
-        return {e: int(parts.map(lambda p, e=e: e in p).sum()) for e in EVENTS}
+        # each distinct `event` split once (a long log has a handful of them, not one per row)
+        per_value = df["event"].astype(str).value_counts(sort=False)
+        parts = {value: value.split("+") for value in per_value.index}
+        return {e: int(sum(n for v, n in per_value.items() if e in parts[v])) for e in EVENTS}
 
     def counts(self) -> dict[str, int]:
         """cycles, ok, violations, unverifiable, no_human (ok cycles with an empty cloud)."""

@@ -57,21 +57,21 @@ def _arrow_type(column: str) -> pa.DataType:
     return pa.string() if column in FRAME_TEXT_COLUMNS else pa.float64()
 
 
-def _text_values(col: pa.ChunkedArray) -> np.ndarray:
+def _text_values(col: pa.Array) -> np.ndarray:
     """A text column as Python strings, one object per distinct value (a status is 'ok' a
     million times: one string, not a million); nulls as None."""
-    encoded = pc.dictionary_encode(col).combine_chunks()
+    encoded = pc.dictionary_encode(col)
     values = np.asarray(encoded.dictionary.to_pylist() + [None], dtype=object)
     index = encoded.indices.fill_null(len(encoded.dictionary)).to_numpy(zero_copy_only=False)
     return values[index]
 
 
-def _column_values(col: pa.ChunkedArray, column: str) -> np.ndarray:
+def _column_values(col: pa.Array, column: str) -> np.ndarray:
     if column in FRAME_TEXT_COLUMNS:
         return _text_values(col)
     if column in FRAME_INT_COLUMNS or column in FRAME_BOOL_COLUMNS:
-        return col.to_numpy()
-    return col.to_numpy().astype(np.float64, copy=False)  # nulls come back as NaN
+        return col.to_numpy(zero_copy_only=False)
+    return col.to_numpy(zero_copy_only=False).astype(np.float64, copy=False)  # nulls come back as NaN
 
 
 class CycleSpill:
@@ -122,39 +122,56 @@ class CycleSpill:
     def removed(self) -> bool:
         return not self._finalizer.alive
 
-    def _reader(self) -> pa.ipc.RecordBatchFileReader:
+    def _batches(self, first: int = 0, stop: int | None = None) -> Iterator[pa.RecordBatch]:
+        """The blocks [first, stop) as read from the file (read, not memory-mapped: a mapped
+        file's touched pages would count in the resident memory until it is unmapped)."""
         assert self._writer is None and self.first_ns is not None, "read before the spill was closed"
-        return pa.ipc.open_file(pa.memory_map(str(self.path)))
+        with pa.OSFile(str(self.path)) as source:
+            reader = pa.ipc.open_file(source)
+            for i in range(first, reader.num_record_batches if stop is None else stop):
+                yield reader.get_batch(i)
 
     def frame(self, columns: Sequence[str] | None = None) -> pd.DataFrame:
-        """The table (or only `columns`, in that order), typed as the cycles DataFrame."""
+        """The table (or only `columns`, in that order), typed as the cycles DataFrame.
+
+        Read block by block, each block's columns copied out, so that only those columns of
+        the table are held, never the whole file."""
         if self._schema is None:
             raise ValueError("an empty spill has no table")
-        table = self._reader().read_all()
-        return self._to_frame(table, columns)
+        wanted = list(self.columns if columns is None else columns)
+        parts: dict[str, list[np.ndarray]] = {c: [] for c in wanted}
+        for batch in self._batches():
+            for c, values in self._values(batch, wanted).items():
+                parts[c].append(np.array(values, copy=True))  # no view into the block's buffer
+        return _frame({c: np.concatenate(parts[c]) for c in wanted}, wanted)
 
     def blocks(self, columns: Sequence[str] | None = None) -> Iterator[pd.DataFrame]:
         """The table block by block (as appended), each typed as the cycles DataFrame."""
         if self._schema is None:
             return
-        reader = self._reader()
-        for i in range(reader.num_record_batches):
-            yield self._to_frame(pa.Table.from_batches([reader.get_batch(i)]), columns)
+        wanted = list(self.columns if columns is None else columns)
+        for batch in self._batches():
+            yield _frame(self._values(batch, wanted), wanted)
 
     def row(self, position: int) -> pd.Series:
         """One row by its position in the table (0-based), every column."""
         if not 0 <= position < self.n_rows:
             raise IndexError(position)
         k = bisect.bisect_right(self._starts, position) - 1
-        batch = self._reader().get_batch(k)
-        row = self._to_frame(pa.Table.from_batches([batch]), None).iloc[position - self._starts[k]]
-        return row.rename(position)
+        block = next(
+            _frame(self._values(b, list(self.columns)), list(self.columns)) for b in self._batches(k, k + 1)
+        )
+        return block.iloc[position - self._starts[k]].rename(position)
 
-    def _to_frame(self, table: pa.Table, columns: Sequence[str] | None) -> pd.DataFrame:
-        wanted = list(self.columns if columns is None else columns)
-        data = {c: _column_values(table.column(c), c) for c in wanted if c != "t"}
+    def _values(self, batch: pa.RecordBatch, wanted: list[str]) -> dict[str, np.ndarray]:
+        """The wanted columns of one block as numpy arrays; `t` from stamp_ns and first_ns."""
+        data = {c: _column_values(batch.column(c), c) for c in wanted if c != "t"}
         if "t" in wanted:  # recomputed as cycles_frame does, from the recording's first stamp
-            stamps = table.column("stamp_ns").to_numpy().astype("int64")
+            stamps = batch.column("stamp_ns").to_numpy().astype("int64")
             data["t"] = (stamps - int(self.first_ns or 0)) / 1e9
-        frame = pd.DataFrame({c: pd.Series(data[c], dtype=data[c].dtype) for c in wanted}, columns=wanted)
-        return frame
+        return data
+
+
+def _frame(data: dict[str, np.ndarray], columns: list[str]) -> pd.DataFrame:
+    """A DataFrame of these arrays with their dtypes (text stays Python objects, not `str`)."""
+    return pd.DataFrame({c: pd.Series(data[c], dtype=data[c].dtype) for c in columns}, columns=columns)
