@@ -1,0 +1,187 @@
+"""The cycles table spilled to disk (issue 17): a RowStore holds at most one block, a spilled
+result equals the table held in memory (the path before the spill), pickles with its table and
+removes its spill folder.
+
+The reference is the same log audited with the default block size (its table is one block,
+never spilled: the in-memory path as before); the spilled run sets RowStore.ROW_BLOCK small.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ssmcheck.audit import audit_recording
+from ssmcheck.audit.result import worst_cycle
+from ssmcheck.audit.rows import RowStore, cycles_frame, drop_sink_only, empty_row
+from ssmcheck.audit.spill import FRAME_TEXT_COLUMNS
+from ssmcheck.config import load_config
+from ssmcheck.logs.types import Cycle
+from ssmcheck.report.verdict import build_verdict, dumps
+from ssmcheck.robot import RobotModel
+
+from .calibrated import reference_utilisation, write_calibrated_log, write_cell
+
+ROOT = Path(__file__).resolve().parents[2]
+SAMPLE = ROOT / "sample_logs" / "handover_mixed_fault_sign"  # 3 violation intervals
+BLOCK = 64
+
+
+def _cycle(k: int) -> Cycle:
+    return Cycle(
+        k, 1_000_000_000 + k * 5_000_000, None, None, None, np.zeros((k % 3, 3)), np.zeros(k % 3, int)
+    )
+
+
+def test_store_holds_at_most_one_block_in_memory():
+    store = RowStore(block_rows=50)
+    for k in range(1234):
+        store.add(empty_row("x.mcap", _cycle(k), 1_000_000_000))
+        assert len(store.pending) < 50  # the pending block only; the rest is on disk
+    assert len(store) == 1234 and store.spill is not None and store.spill.n_blocks == 24
+    spill = store.finish(1_000_000_000)
+    assert spill is store.spill and spill.n_blocks == 25 and spill.n_rows == 1234 and not store.pending
+    # the independent reference: all rows typed at once by cycles_frame
+    rows = [drop_sink_only(empty_row("x.mcap", _cycle(k), 1_000_000_000)) for k in range(1234)]
+    pd.testing.assert_frame_equal(spill.frame(), cycles_frame(rows, 1_000_000_000))
+    assert spill.frame(["t"])["t"].iloc[-1] == pytest.approx(1233 * 0.005, abs=1e-12)
+
+
+def test_a_short_table_is_not_spilled():
+    store = RowStore(block_rows=50)
+    for k in range(50 - 1):
+        store.add(empty_row("x.mcap", _cycle(k), 0))
+    table = store.finish(0)
+    assert store.spill is None and isinstance(table, pd.DataFrame) and len(table) == 49
+
+
+def _audit(log: Path, cell: Path, block: int | None, monkeypatch: pytest.MonkeyPatch):
+    if block is not None:
+        monkeypatch.setattr(RowStore, "ROW_BLOCK", block)
+    cfg = load_config(cell)
+    result = audit_recording(log, cfg, RobotModel.from_config(cfg))
+    monkeypatch.undo()
+    return result
+
+
+def _calibrated(folder: Path, targets: list[float], cloud_period: float) -> tuple[Path, Path]:
+    cell = write_cell(folder)
+    cfg = load_config(cell)
+    u0 = reference_utilisation(cfg, RobotModel.from_config(cfg))
+    log = folder / "long.mcap"
+    write_calibrated_log(log, targets, u0, cloud_period=cloud_period)
+    return log, cell
+
+
+@pytest.fixture(scope="module")
+def calibrated(tmp_path_factory):
+    """Violations (utilisation 1.2 and 1.05), 360 cycles."""
+    return _calibrated(tmp_path_factory.mktemp("spill"), [0.3, 0.9, 1.2, 0.5, 1.05, 0.7] * 60, 0.1)
+
+
+@pytest.fixture(scope="module")
+def gaps(tmp_path_factory):
+    """Clouds 0.7 s apart: the state cycles between them hold a cloud too old (unverifiable,
+    reasons that differ in their numbers), some clouds violate; about 1,700 cycles."""
+    return _calibrated(tmp_path_factory.mktemp("gaps"), [0.4, 1.2, 0.6] * 8, 0.7)
+
+
+@pytest.fixture(scope="module", params=["calibrated", "gaps", "sample"])
+def pair(request, calibrated, gaps):
+    """(held, spilled): one log audited with its table in memory, and spilled in blocks."""
+    logs = {
+        "calibrated": calibrated,
+        "gaps": gaps,
+        "sample": (SAMPLE.with_suffix(".mcap"), SAMPLE.with_suffix(".toml")),
+    }
+    log, cell = logs[request.param]
+    with pytest.MonkeyPatch.context() as mp:
+        held = _audit(log, cell, None, mp)
+        spilled = _audit(log, cell, BLOCK, mp)
+    assert held.spill is None and spilled.spill is not None
+    assert spilled.spill.n_blocks == math.ceil(len(held.cycles) / BLOCK) > 3
+    return held, spilled
+
+
+def test_the_summary_of_a_spilled_table_equals_the_held_one(pair):
+    held, spilled = pair
+    assert spilled.violations == held.violations and spilled.unverifiable == held.unverifiable
+    assert spilled.exit_status == held.exit_status
+    assert spilled.counts() == held.counts() and spilled.event_counts() == held.event_counts()
+    _assert_same_row(spilled.worst_row(), worst_cycle(held.cycles))
+    # the verdict reads columns and rows, never the whole table (it stays on disk)
+    assert dumps(build_verdict([spilled])) == dumps(build_verdict([held]))
+    assert spilled.__dict__["_cycles"] is None
+
+    assert len(held.cycles) > 4 * BLOCK
+
+
+def test_the_logs_cover_violations_and_unverifiable_runs(calibrated, gaps):
+    # the comparisons above cover both kinds of interval (and a run split by its reason)
+    with pytest.MonkeyPatch.context() as mp:
+        viol, unv = _audit(*calibrated, None, mp), _audit(*gaps, None, mp)
+    assert len(viol.violations) >= 100 and len(unv.unverifiable) >= 10 and unv.violations
+
+
+def _assert_same_row(a: dict | None, b: dict | None) -> None:
+    """Equal rows: the same keys, values of the same type, equal or both NaN."""
+    assert a is not None and b is not None and list(a) == list(b)
+    for key in a:
+        assert type(a[key]) is type(b[key]), key
+        assert a[key] == b[key] or (a[key] != a[key] and b[key] != b[key]), key
+
+
+def test_columns_and_rows_read_from_the_spill_equal_the_table(pair):
+    held, spilled = pair
+    df = held.cycles
+    for cols in (["status", "t"], ["event", "n_points", "utilisation"], ["no_such_column", "stamp_ns"]):
+        pd.testing.assert_frame_equal(spilled.cycle_columns(cols), df[[c for c in cols if c in df]])
+    for i in (0, BLOCK - 1, BLOCK, len(df) - 1):
+        pd.testing.assert_series_equal(spilled.cycle_row(i), df.iloc[i])
+    pd.testing.assert_frame_equal(pd.concat(spilled.cycle_blocks(), ignore_index=True), df)
+    assert spilled.n_cycles == len(df) and spilled.__dict__["_cycles"] is None
+
+
+def test_lazily_loaded_cycles_equal_the_held_table(pair):
+    held, spilled = pair
+    pd.testing.assert_frame_equal(spilled.cycles, held.cycles)
+    assert list(spilled.cycles.dtypes) == list(held.cycles.dtypes)
+    for col in FRAME_TEXT_COLUMNS:  # the same Python values (str, no None for NaN)
+        assert [type(v) for v in spilled.cycles[col]] == [type(v) for v in held.cycles[col]], col
+    assert spilled.cycles is spilled.cycles  # loaded once, then held
+
+
+def test_pickling_a_spilled_result_ships_its_table(pair):
+    held, spilled = pair
+    data = pickle.dumps(spilled)
+    assert str(spilled.spill.folder).encode() not in data  # no reference to this process's file
+    back = pickle.loads(data)
+    assert back.spill is None
+    pd.testing.assert_frame_equal(back.cycles, held.cycles)
+    assert back.violations == held.violations and back.counts() == held.counts()
+
+
+def test_the_spill_folder_is_removed_with_the_result(calibrated):
+    with pytest.MonkeyPatch.context() as mp:
+        result = _audit(*calibrated, BLOCK, mp)
+    folder = result.spill.folder
+    assert (folder / "cycles.arrow").is_file()
+    del result
+    gc.collect()
+    assert not folder.exists()
+
+
+def test_remove_deletes_the_spill_now():
+    store = RowStore(block_rows=10)
+    for k in range(25):
+        store.add(empty_row("x.mcap", _cycle(k), 0))
+    spill = store.finish(0)
+    assert spill.folder.is_dir() and not spill.removed
+    spill.remove()
+    assert not spill.folder.exists() and spill.removed
