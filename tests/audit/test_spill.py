@@ -49,7 +49,7 @@ def test_store_holds_at_most_one_block_in_memory():
     assert spill is store.spill and spill.n_blocks == 25 and spill.n_rows == 1234 and not store.pending
     # the independent reference: all rows typed at once by cycles_frame
     rows = [drop_sink_only(empty_row("x.mcap", _cycle(k), 1_000_000_000)) for k in range(1234)]
-    pd.testing.assert_frame_equal(spill.frame(), cycles_frame(rows, 1_000_000_000))
+    pd.testing.assert_frame_equal(spill.frame(), cycles_frame(rows, 1_000_000_000), check_exact=True)
     assert spill.frame(["t"])["t"].iloc[-1] == pytest.approx(1233 * 0.005, abs=1e-12)
 
 
@@ -141,16 +141,18 @@ def test_columns_and_rows_read_from_the_spill_equal_the_table(pair):
     held, spilled = pair
     df = held.cycles
     for cols in (["status", "t"], ["event", "n_points", "utilisation"], ["no_such_column", "stamp_ns"]):
-        pd.testing.assert_frame_equal(spilled.cycle_columns(cols), df[[c for c in cols if c in df]])
+        pd.testing.assert_frame_equal(
+            spilled.cycle_columns(cols), df[[c for c in cols if c in df]], check_exact=True
+        )
     for i in (0, BLOCK - 1, BLOCK, len(df) - 1):
-        pd.testing.assert_series_equal(spilled.cycle_row(i), df.iloc[i])
-    pd.testing.assert_frame_equal(pd.concat(spilled.cycle_blocks(), ignore_index=True), df)
+        pd.testing.assert_series_equal(spilled.cycle_row(i), df.iloc[i], check_exact=True)
+    pd.testing.assert_frame_equal(pd.concat(spilled.cycle_blocks(), ignore_index=True), df, check_exact=True)
     assert spilled.n_cycles == len(df) and spilled.__dict__["_cycles"] is None
 
 
 def test_lazily_loaded_cycles_equal_the_held_table(pair):
     held, spilled = pair
-    pd.testing.assert_frame_equal(spilled.cycles, held.cycles)
+    pd.testing.assert_frame_equal(spilled.cycles, held.cycles, check_exact=True)
     assert list(spilled.cycles.dtypes) == list(held.cycles.dtypes)
     for col in FRAME_TEXT_COLUMNS:  # the same Python values (str, no None for NaN)
         assert [type(v) for v in spilled.cycles[col]] == [type(v) for v in held.cycles[col]], col
@@ -163,7 +165,7 @@ def test_pickling_a_spilled_result_ships_its_table(pair):
     assert str(spilled.spill.folder).encode() not in data  # no reference to this process's file
     back = pickle.loads(data)
     assert back.spill is None
-    pd.testing.assert_frame_equal(back.cycles, held.cycles)
+    pd.testing.assert_frame_equal(back.cycles, held.cycles, check_exact=True)
     assert back.violations == held.violations and back.counts() == held.counts()
 
 

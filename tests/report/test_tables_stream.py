@@ -8,6 +8,7 @@ RowStore.ROW_BLOCK small so that each table is spilled in many blocks.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 from pathlib import Path
 
@@ -60,15 +61,18 @@ def _failed():
 
 
 def _cases(audited):
-    """(held results, the same with spilled tables): one recording, two, and two with a failed
-    recording (an empty table) before, between and after them."""
+    """(held results, the same with spilled tables): one recording, two, two with a failed
+    recording (an empty table) before, between and after them, and one with an extra column."""
     held = [audited[n][0] for n in NAMES]
     spilled = [audited[n][1] for n in NAMES]
     bad = _failed()
+    extra = dataclasses.replace(held[0], cycles=held[0].cycles.assign(extra_evidence=7))  # int64
     return {
         "one": ([held[0]], [spilled[0]]),
         "two": (held, spilled),
         "mixed": ([bad, held[0], bad, held[1], bad], [bad, spilled[0], bad, held[1], bad]),
+        # a column only one recording has: NaN elsewhere, its dtype that of the whole table
+        "extra": ([held[1], extra], [spilled[1], extra]),
     }
 
 
@@ -77,11 +81,11 @@ def _assert_parquet_equal(streamed: bytes, reference: bytes) -> None:
     assert a.equals(b)
     da, db = a.to_pandas(), b.to_pandas()
     assert list(da.dtypes.items()) == list(db.dtypes.items())
-    pd.testing.assert_frame_equal(da, db)
+    pd.testing.assert_frame_equal(da, db, check_exact=True)
     assert pq.ParquetFile(io.BytesIO(streamed)).num_row_groups > 5  # written block by block
 
 
-@pytest.mark.parametrize("case", ["one", "two", "mixed"])
+@pytest.mark.parametrize("case", ["one", "two", "mixed", "extra"])
 def test_streamed_csv_is_byte_identical_to_the_in_memory_table(audited, case, tmp_path):
     held, spilled = _cases(audited)[case]
     path = tmp_path / "cycles.csv"
@@ -91,23 +95,23 @@ def test_streamed_csv_is_byte_identical_to_the_in_memory_table(audited, case, tm
     assert reference.count(b"\n") == 1 + sum(len(r.cycles) for r in held)
 
 
-@pytest.mark.parametrize("case", ["one", "two", "mixed"])
+@pytest.mark.parametrize("case", ["one", "two", "mixed", "extra"])
 def test_streamed_parquet_equals_the_in_memory_table(audited, case, tmp_path):
     held, spilled = _cases(audited)[case]
     path = tmp_path / "cycles.parquet"
     write_cycles(path, spilled)
     _assert_parquet_equal(path.read_bytes(), cycles_bytes(held, ".parquet"))
-    pd.testing.assert_frame_equal(pd.read_parquet(path), cycles_table(held))
+    pd.testing.assert_frame_equal(pd.read_parquet(path), cycles_table(held), check_exact=True)
 
 
-@pytest.mark.parametrize("case", ["one", "two", "mixed"])
+@pytest.mark.parametrize("case", ["one", "two", "mixed", "extra"])
 def test_table_blocks_are_the_table_in_pieces(audited, case):
     held, spilled = _cases(audited)[case]
     pieces = list(table_blocks(spilled))
     assert len(pieces) > 5 and max(len(p) for p in pieces) <= max(
         [BLOCK, *(r.n_cycles for r in spilled if not r.spill)]
     )
-    pd.testing.assert_frame_equal(pd.concat(pieces, ignore_index=True), cycles_table(held))
+    pd.testing.assert_frame_equal(pd.concat(pieces, ignore_index=True), cycles_table(held), check_exact=True)
     assert all(spilled_r.__dict__.get("_cycles") is None for spilled_r in spilled if spilled_r.spill)
 
 
