@@ -4,6 +4,7 @@ Owns the pipeline log -> timeline -> criterion -> result:
   timeline    which instants are checked, with what robot state, command and cloud
   evaluate    the engine work of one cycle (CycleTask -> EngineOutcome; calls the criterion)
   rows        the per-cycle table's rows; binding_geometry (the binding pair in space)
+  spill       the per-cycle table's typed blocks on disk (a long log's table is not held)
   auditor     the one-pass cycle auditor (batches, optional engine pool)
   windows     the --jobs driver (one log window by window over a process pool)
   intervals   violation / unverifiable intervals; assumptions: the verdict's assumptions

@@ -94,11 +94,8 @@ def print_summary(results: list[Any], verdict: dict[str, Any]) -> None:
             click.echo(f"  error: {result.error}")
         for d in result.info.damage:
             click.echo(f"  damage: {d}")
-        df = result.cycles
-        checked = df[df["status"] != "unverifiable"] if len(df) else df
-        if len(checked):
-            i = checked["utilisation"].astype(float).fillna(-1).idxmax()
-            w = checked.loc[i]
+        w = result.worst_row()  # two columns and one row read, not the whole table (issue 17)
+        if w is not None:
             click.echo(
                 f"  worst utilisation {_fmt(w['utilisation'])} (delta {_fmt(w['delta'], 4)}) at "
                 f"t = {_fmt(w['t'], 2)} s, segment {w['segment'] or '-'}, "
