@@ -212,6 +212,7 @@ class RecordingResult:
         return spill.row(position) if spill is not None else self.cycles.iloc[position]
 
     def cycle_column_names(self) -> list[str]:
+        """The table's columns (none for a result without a table)."""
         spill = self._from_spill()
         if spill is not None:
             return list(spill.columns)

@@ -114,6 +114,14 @@ def test_the_summary_of_a_spilled_table_equals_the_held_one(pair):
     assert spilled.violations == held.violations and spilled.unverifiable == held.unverifiable
     assert spilled.exit_status == held.exit_status
     assert spilled.counts() == held.counts() and spilled.event_counts() == held.event_counts()
+    # and both as counted from the table itself, row by row
+    df = held.cycles
+    events = df["event"].astype(str).str.split("+")
+    assert held.event_counts() == {
+        e: int(events.map(lambda p, e=e: e in p).sum()) for e in ("cloud", "command", "state")
+    }
+    assert held.counts()["violations"] == int((df["status"] == "violation").sum())
+    assert held.counts()["cycles"] == len(df) and spilled.n_cycles == len(df)
     _assert_same_row(spilled.worst_row(), worst_cycle(held.cycles))
     # the verdict reads columns and rows, never the whole table (it stays on disk)
     assert dumps(build_verdict([spilled])) == dumps(build_verdict([held]))
