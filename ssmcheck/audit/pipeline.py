@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..config import CellConfig
-from ..errors import SsmcheckError
+from ..errors import OutputError, SsmcheckError
 from ..logs import Recording
 from ..status import ExitStatus
 from .auditor import DEFAULT_OPTIONS, AuditOptions, CycleAuditor, ProgressFn
@@ -83,6 +83,8 @@ def _one_pass(
                 table.add(audited.row)
                 if progress:
                     progress(len(table), total)
+        except OutputError:  # the table itself cannot be kept (audit.rows.spill_error)
+            raise
         except SsmcheckError as exc:  # bad input mid-log: keep what was verified before it
             error = exc.one_line()
     from ..criterion import _kernel

@@ -8,6 +8,7 @@ is typed into the cycles DataFrame by cycles_frame.
 from __future__ import annotations
 
 import math
+import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -17,6 +18,7 @@ import pandas as pd
 
 from ..criterion.engine import delta_from_utilisation
 from ..criterion.types import CycleEvaluation, RobotState
+from ..errors import OutputError
 from ..logs.types import Cycle
 from .evaluate import EngineOutcome, ToolMetric, is_violation
 from .result import CYCLE_COLUMNS
@@ -205,9 +207,12 @@ class RowStore:
             self._spill_pending()
 
     def _spill_pending(self) -> None:
-        if self.spill is None:
-            self.spill = CycleSpill()
-        self.spill.append(type_frame(rows_frame(self.pending)))
+        try:
+            if self.spill is None:
+                self.spill = CycleSpill()
+            self.spill.append(type_frame(rows_frame(self.pending)))
+        except OSError as exc:  # no room or no right in the temporary folder: say so, exit 2
+            raise spill_error(exc) from None
         self.pending = []
 
     def finish(self, first_ns: int) -> CycleSpill | pd.DataFrame:
@@ -219,8 +224,21 @@ class RowStore:
             return table
         if self.pending:
             self._spill_pending()
-        self.spill.close(first_ns)
+        try:
+            self.spill.close(first_ns)
+        except OSError as exc:
+            raise spill_error(exc) from None
         return self.spill
+
+
+def spill_error(exc: OSError) -> OutputError:
+    """The one line for a cycles table that could not be spilled to the temporary folder."""
+    folder = exc.filename or tempfile.gettempdir()
+    return OutputError(
+        f"cannot write the cycles table's temporary file: {exc.strerror or exc} (set TMPDIR to a "
+        "folder with room)",
+        file=str(folder),
+    )
 
 
 def rows_frame(rows: Sequence[Row]) -> pd.DataFrame:

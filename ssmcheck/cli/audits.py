@@ -67,7 +67,7 @@ def audit_one(
             )
         if result.error:
             click.echo(
-                f"ssmcheck: error: {result.error} (the {len(result.cycles)} cycles before it were verified)",
+                f"ssmcheck: error: {result.error} (the {result.n_cycles} cycles before it were verified)",
                 err=True,
             )
         elif result.info.damage:

@@ -195,3 +195,20 @@ def test_remove_deletes_the_spill_now():
     assert spill.folder.is_dir() and not spill.removed
     spill.remove()
     assert not spill.folder.exists() and spill.removed
+
+
+def test_a_spill_that_cannot_be_written_is_one_clear_error(tmp_path, monkeypatch):
+    # no room or no right in the temporary folder: exit 2 with one line naming the folder and
+    # the OS error, not an internal error (exit 4) nor a verdict without its table
+    from click.testing import CliRunner
+
+    from ssmcheck.cli import main
+
+    missing = tmp_path / "no-such-folder"
+    monkeypatch.setattr(RowStore, "ROW_BLOCK", BLOCK)
+    monkeypatch.setattr("tempfile.tempdir", str(missing))  # as TMPDIR=missing, without fallback
+    res = CliRunner().invoke(main, ["verify", f"{SAMPLE}.mcap", "--config", f"{SAMPLE}.toml", "-q"])
+    assert res.exit_code == 2, res.output
+    lines = [line for line in res.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1
+    assert "cycles table's temporary file" in lines[0] and str(missing) in lines[0]
