@@ -15,10 +15,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..criterion import HumanPoints, RuleParams, evaluate_cycle
+from ..criterion import HumanPoints, RuleParams
 from ..criterion.nearest import nearest_point
 from ..criterion.terms import NonRigidSegmentError
 from ..criterion.types import CycleEvaluation, RobotState
+from ..criterion.velocities import evaluate_velocities
 from .timeline import CycleInput
 
 #: A cycle is a violation when its utilisation exceeds 1 by more than this (CONTRACT §4).
@@ -149,21 +150,24 @@ def evaluate_task(task: CycleTask) -> EngineOutcome:
     """The criterion on the checked (and measured) velocity of one cycle."""
     humans = _HeldCloud.of(task)
     tool = tool_metric(task.points, task.tool_position, task.tool_velocity)
-    try:
-        ev = _evaluate(task, task.checked, humans)
-        ev_meas = None if task.measured is None else _evaluate(task, task.measured, humans)
+    velocities = [task.checked] if task.measured is None else [task.checked, task.measured]
+    k = task.constants
+    try:  # one call: the state's checks and blocks are shared by both velocities
+        evs = evaluate_velocities(
+            task.state,
+            velocities,
+            humans,
+            k.stopping_time,
+            k.d_min,
+            cull=k.cull,
+            rule=k.rule,
+            cloud_age=task.cloud_age,
+        )
     # numeric trouble in the input is unverifiable (NonFiniteError is a FloatingPointError);
     # anything else is a bug and reaches the CLI as an internal error (exit 4)
     except (NonRigidSegmentError, FloatingPointError, np.linalg.LinAlgError) as exc:
         return EngineOutcome(None, None, f"engine could not evaluate: {exc}", None)
-    return EngineOutcome(ev, ev_meas, None, tool)
-
-
-def _evaluate(task: CycleTask, qd: np.ndarray, humans: HumanPoints) -> CycleEvaluation:
-    k = task.constants
-    return evaluate_cycle(
-        task.state, qd, humans, k.stopping_time, k.d_min, cull=k.cull, rule=k.rule, cloud_age=task.cloud_age
-    )
+    return EngineOutcome(evs[0], evs[1] if len(evs) > 1 else None, None, tool)
 
 
 def evaluate_batch(tasks: Sequence[CycleTask]) -> list[EngineOutcome]:

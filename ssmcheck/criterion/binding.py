@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,6 +12,28 @@ from numpy.typing import NDArray
 from .rules import RuleParams
 from .terms import SegmentTerms
 from .types import BindingPair
+
+
+class SegmentRow(NamedTuple):
+    """One segment's rows of SegmentTerms: r_a, L, w_a, dw (3,) [m, m, m/s, m/s]; M_aa, M_s,
+    M_dd (3, 3) [1/kg], M(s) = M_aa + s (M_s + s M_dd)."""
+
+    r_a: NDArray[np.float64]
+    L: NDArray[np.float64]
+    w_a: NDArray[np.float64]
+    dw: NDArray[np.float64]
+    M_aa: NDArray[np.float64]
+    M_s: NDArray[np.float64]
+    M_dd: NDArray[np.float64]
+
+
+class PairPoint(NamedTuple):
+    """The human point of a pair: position p (3,) [m], C [sqrt(N m)] and m_H^-1 [1/kg] of its
+    region."""
+
+    p: NDArray[np.float64]
+    C: float
+    mh: float
 
 
 def binding_pair(
@@ -33,26 +56,48 @@ def binding_pair(
     row: the segment's index in seg when seg holds a subset (default: segment).
     """
     i = segment if row is None else row
-    r_s = seg.r_a[i] + s * seg.L[i]
-    w = seg.w_a[i] + s * seg.dw[i]
-    M = seg.M_aa[i] + s * (seg.M_s[i] + s * seg.M_dd[i])
-    e = p - r_s
-    d = float(np.linalg.norm(e))
+    terms = SegmentRow(seg.r_a[i], seg.L[i], seg.w_a[i], seg.dw[i], seg.M_aa[i], seg.M_s[i], seg.M_dd[i])
+    at = PairPoint(p, C, mh)
+    return row_binding_pair(terms, segment, point, at, s, close_range, rule, radius, cloud_age)
+
+
+def row_binding_pair(
+    seg: SegmentRow,
+    segment: int,
+    point: int,
+    at: PairPoint,
+    s: float,
+    close_range: bool,
+    rule: RuleParams,
+    radius: float,
+    cloud_age: float,
+    reported: tuple[float, float] | None = None,
+) -> BindingPair:
+    """binding_pair on one segment's rows. reported: the (approach, allowed) speeds [m/s] the
+    pair states instead of its own (the engine's, so that the cycle's flat fields and its pair
+    agree bit for bit); S_r and S_s stay those of the pair's own approach speed."""
+    r_s = seg.r_a + s * seg.L
+    w = seg.w_a + s * seg.dw
+    M = seg.M_aa + s * (seg.M_s + s * seg.M_dd)
+    e = at.p - r_s
+    d = math.sqrt(e.dot(e))  # np.linalg.norm of a vector, without its checks
     near = d <= rule.split_distance
     v_h = rule.human_speed_near if near else rule.human_speed_far
     d_eff = d - rule.budget(radius, cloud_age, near)
-    C_rule = C if rule.has_pfl else 0.0
+    C_rule = at.C if rule.has_pfl else 0.0
     if close_range:
-        speed = float(np.linalg.norm(w))
+        speed = math.sqrt(w.dot(w))
         u = w / speed if speed > 0 else np.zeros(3)
         mr_inv = float(u @ M @ u)
         v, ssm = speed, 0.0
     else:
-        n = e / d if d > 0 else _axis(seg.L[i])
+        n = e / d if d > 0 else _axis(seg.L)
         mr_inv = float(n @ M @ n)
         v = abs(float(n @ w)) if d == 0 else float(n @ w)
         ssm = max(d_eff, 0.0) / rule.ssm_time
-    pfl = C_rule * math.sqrt(max(mr_inv + mh, 0.0))
+    pfl = C_rule * math.sqrt(max(mr_inv + at.mh, 0.0))
+    approach, allowed = (v, ssm + pfl) if reported is None else reported
+    stopping_time = rule.stopping_time
     return BindingPair(
         segment=int(segment),
         point=int(point),
@@ -61,17 +106,17 @@ def binding_pair(
         distance=d,
         d_eff=d_eff,
         radius=float(radius),
-        approach_speed=v,
-        allowed_speed=ssm + pfl,
+        approach_speed=approach,
+        allowed_speed=allowed,
         ssm_term=ssm,
         pfl_term=pfl,
-        region_constant=float(C),
+        region_constant=float(at.C),
         mr_inv=mr_inv,
-        mh_inv=float(mh),
+        mh_inv=float(at.mh),
         human_speed=v_h,
-        S_h=v_h * (rule.reaction_time + rule.stopping_time),
+        S_h=v_h * (rule.reaction_time + stopping_time),
         S_r=v * rule.reaction_time,
-        S_s=rule.k * v * rule.stopping_time,
+        S_s=rule.k * v * stopping_time,
     )
 
 

@@ -30,6 +30,7 @@ from .ratio import maximize_pairs
 from .rounding import SAFETY_ROUNDING, delta_from_utilisation, round_up
 from .terms import (
     RIGIDITY_TOLERANCE,
+    CompiledTerms,
     NonRigidSegmentError,
     SegmentTerms,
     segment_terms,
@@ -47,17 +48,22 @@ def evaluate_paper(
     d_min: float,
     *,
     cull: bool = True,
+    compiled_terms: CompiledTerms | None = None,
 ) -> CycleEvaluation:
     """The paper's criterion (lucci2020, no budget) on one cycle: utilisation, exact delta,
     binding pair, SSM-alone and PFL-alone deltas. evaluate.evaluate_cycle is the public entry.
 
     stopping_time T_s [s] > 0; d_min [m] >= 0; qd (n,) the checked joint velocity [rad/s].
     With cull=False every approaching pair is maximised exactly (same result, slower).
+    compiled_terms: what _compiled_segment_terms(state, qd) returns, when the caller has it
+    (velocities.py shares a state's blocks between its velocities); used with the compiled kernel.
     """
     if not stopping_time > 0:
         raise ValueError("stopping_time must be > 0")
     compiled = _kernel.numba_kernel()
-    fast = _compiled_segment_terms(compiled, state, qd) if compiled is not None else None
+    fast = None
+    if compiled is not None:
+        fast = compiled_terms if compiled_terms is not None else _compiled_segment_terms(compiled, state, qd)
     seg = fast[0] if fast is not None else segment_terms(state, qd)
     S, P = seg.L.shape[0], humans.n_points
     if P == 0 or S == 0:
@@ -96,7 +102,7 @@ def evaluate_paper(
 
 def _compiled_segment_terms(
     kernel: ModuleType, state: RobotState, qd: NDArray[np.float64]
-) -> tuple[SegmentTerms, NDArray[np.float64]] | None:
+) -> CompiledTerms | None:
     """(SegmentTerms, M_s) through the compiled kernel, or None when the shapes do not fit (the
     numpy path then reports the problem). Raises NonRigidSegmentError like segment_terms."""
     c = np.ascontiguousarray
@@ -118,7 +124,7 @@ def _compiled_segment_terms(
     )
     if bad >= 0:
         raise NonRigidSegmentError(f"segment {int(bad)} is not rigid: (J_b - J_a)^T (r_b - r_a) != 0")
-    return SegmentTerms(r_a=r_a, L=L, w_a=w_a, dw=dw, M_aa=M_aa, M_ad=M_ad, M_dd=M_dd), M_s
+    return CompiledTerms(SegmentTerms(r_a=r_a, L=L, w_a=w_a, dw=dw, M_aa=M_aa, M_ad=M_ad, M_dd=M_dd), M_s)
 
 
 def _evaluate_compiled(

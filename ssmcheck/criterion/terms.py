@@ -14,6 +14,7 @@ The distance d cancels, so the ratio is finite everywhere except where d = 0.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -48,13 +49,25 @@ class SegmentTerms:
         return self.M_ad + np.swapaxes(self.M_ad, 1, 2)
 
 
-def segment_terms(state: RobotState, qd: np.ndarray) -> SegmentTerms:
-    """Build SegmentTerms for a configuration and a joint velocity qd (n,) [rad/s]."""
+class CompiledTerms(NamedTuple):
+    """The SegmentTerms of one (state, qd) from the compiled kernel, with its M_s (S, 3, 3) [1/kg]."""
+
+    seg: SegmentTerms
+    M_s: np.ndarray
+
+
+def segment_terms(state: RobotState, qd: np.ndarray, *, rigid: bool = False) -> SegmentTerms:
+    """Build SegmentTerms for a configuration and a joint velocity qd (n,) [rad/s].
+
+    rigid=True skips check_rigid, for a state whose rigidity the caller has already proven
+    (velocities.py: the compiled check, with a margin that rounding cannot cross).
+    """
     qd = np.asarray(qd, dtype=float)
     J_a = np.asarray(state.J_a, dtype=float)
     dJ = np.asarray(state.J_b, dtype=float) - J_a
     L = np.asarray(state.r_b, dtype=float) - np.asarray(state.r_a, dtype=float)
-    check_rigid(L, dJ)
+    if not rigid:
+        check_rigid(L, dJ)
     B_inv = np.asarray(state.B_inv, dtype=float)
     JaB = J_a @ B_inv
     dJB = dJ @ B_inv
