@@ -3,6 +3,8 @@
 - state_summary: one pass over a state for the checks evaluate_cycle repeats per velocity (all
   inputs finite, the reach of the far-point test, the largest |J| for the overflow bound) and
   a rigidity proof with a margin that no rounding of numpy's own check can cross.
+- pair_geometry: e, w and M at s* of the binding pair, binding.pair_at's elementwise numpy
+  operations (one rounding each, in the same order: equal to the bit) in one call.
 - velocity_arrays: w_a = J_a qd and dw = (J_b - J_a) qd of a further velocity of a state whose
   blocks _kernel_segments.segment_arrays already computed; the sums are segment_arrays' own,
   term by term in the same order (no fastmath: nothing is reassociated), equal to the bit.
@@ -111,9 +113,36 @@ def velocity_arrays(
     return w_a, dw
 
 
+@njit(**_OPT)
+def pair_geometry(
+    r_a: NDArray[np.float64],
+    L: NDArray[np.float64],
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    M_aa: NDArray[np.float64],
+    M_s: NDArray[np.float64],
+    M_dd: NDArray[np.float64],
+    p: NDArray[np.float64],
+    s: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """binding.pair_at: e = p - (r_a + s L), w = w_a + s dw (3,), M = M_aa + s (M_s + s M_dd)."""
+    e = np.empty(3)
+    w = np.empty(3)
+    M = np.empty((3, 3))
+    for i in range(3):
+        e[i] = p[i] - (r_a[i] + s * L[i])
+        w[i] = w_a[i] + s * dw[i]
+        for j in range(3):
+            M[i, j] = M_aa[i, j] + s * (M_s[i, j] + s * M_dd[i, j])
+    return e, w, M
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) on a tiny state, so a numba problem shows at load."""
     r = np.zeros((1, 3))
     J = np.zeros((1, 3, 2))
     state_summary(r, r.copy(), J, J.copy(), np.eye(2), 1e-6)
     velocity_arrays(J, J.copy(), np.ones(2))
+    v = np.zeros(3)
+    M = np.zeros((3, 3))
+    pair_geometry(v, v, v, v, M, M, M, v, 0.5)

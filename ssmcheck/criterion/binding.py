@@ -27,13 +27,26 @@ class SegmentRow(NamedTuple):
     M_dd: NDArray[np.float64]
 
 
-class PairPoint(NamedTuple):
-    """The human point of a pair: position p (3,) [m], C [sqrt(N m)] and m_H^-1 [1/kg] of its
-    region."""
+class PairKey(NamedTuple):
+    """Which pair, where, and its region: segment and point indices, s* in [0, 1], whether it is
+    checked at close range, C [sqrt(N m)] and m_H^-1 [1/kg] of the point's region."""
 
-    p: NDArray[np.float64]
+    segment: int
+    point: int
+    s: float
+    close_range: bool
     C: float
     mh: float
+
+
+class PairAt(NamedTuple):
+    """The pair at s*: e = p - r(s*) (3,) [m], w(s*) (3,) [m/s], M(s*) (3, 3) [1/kg], and the
+    segment's L (3,) [m] (its axis stands in for n where d = 0)."""
+
+    e: NDArray[np.float64]
+    w: NDArray[np.float64]
+    M: NDArray[np.float64]
+    L: NDArray[np.float64]
 
 
 def binding_pair(
@@ -57,52 +70,52 @@ def binding_pair(
     """
     i = segment if row is None else row
     terms = SegmentRow(seg.r_a[i], seg.L[i], seg.w_a[i], seg.dw[i], seg.M_aa[i], seg.M_s[i], seg.M_dd[i])
-    at = PairPoint(p, C, mh)
-    return row_binding_pair(terms, segment, point, at, s, close_range, rule, radius, cloud_age)
+    key = PairKey(segment, point, s, close_range, C, mh)
+    return pair_terms(pair_at(terms, p, s), key, rule, radius, cloud_age)
 
 
-def row_binding_pair(
-    seg: SegmentRow,
-    segment: int,
-    point: int,
-    at: PairPoint,
-    s: float,
-    close_range: bool,
+def pair_at(seg: SegmentRow, p: NDArray[np.float64], s: float) -> PairAt:
+    """e, w and M of a segment's rows at s for the point p (3,) [m]."""
+    r_s = seg.r_a + s * seg.L
+    return PairAt(p - r_s, seg.w_a + s * seg.dw, seg.M_aa + s * (seg.M_s + s * seg.M_dd), seg.L)
+
+
+def pair_terms(
+    at: PairAt,
+    key: PairKey,
     rule: RuleParams,
     radius: float,
     cloud_age: float,
     reported: tuple[float, float] | None = None,
 ) -> BindingPair:
-    """binding_pair on one segment's rows. reported: the (approach, allowed) speeds [m/s] the
-    pair states instead of its own (the engine's, so that the cycle's flat fields and its pair
-    agree bit for bit); S_r and S_s stay those of the pair's own approach speed."""
-    r_s = seg.r_a + s * seg.L
-    w = seg.w_a + s * seg.dw
-    M = seg.M_aa + s * (seg.M_s + s * seg.M_dd)
-    e = at.p - r_s
+    """The BindingPair of a pair at s* (radius [m] of the segment, cloud_age [s]). reported: the
+    (approach, allowed) speeds [m/s] the pair states instead of its own (the engine's, so that
+    the cycle's flat fields and its pair agree bit for bit); S_r and S_s stay those of the pair's
+    own approach speed."""
+    e, w, M = at.e, at.w, at.M
     d = math.sqrt(e.dot(e))  # np.linalg.norm of a vector, without its checks
     near = d <= rule.split_distance
     v_h = rule.human_speed_near if near else rule.human_speed_far
     d_eff = d - rule.budget(radius, cloud_age, near)
-    C_rule = at.C if rule.has_pfl else 0.0
-    if close_range:
+    C_rule = key.C if rule.has_pfl else 0.0
+    if key.close_range:
         speed = math.sqrt(w.dot(w))
         u = w / speed if speed > 0 else np.zeros(3)
         mr_inv = float(u @ M @ u)
         v, ssm = speed, 0.0
     else:
-        n = e / d if d > 0 else _axis(seg.L)
+        n = e / d if d > 0 else _axis(at.L)
         mr_inv = float(n @ M @ n)
         v = abs(float(n @ w)) if d == 0 else float(n @ w)
         ssm = max(d_eff, 0.0) / rule.ssm_time
-    pfl = C_rule * math.sqrt(max(mr_inv + at.mh, 0.0))
+    pfl = C_rule * math.sqrt(max(mr_inv + key.mh, 0.0))
     approach, allowed = (v, ssm + pfl) if reported is None else reported
     stopping_time = rule.stopping_time
     return BindingPair(
-        segment=int(segment),
-        point=int(point),
-        s_star=float(s),
-        kind="close-range" if close_range else "combined",
+        segment=int(key.segment),
+        point=int(key.point),
+        s_star=float(key.s),
+        kind="close-range" if key.close_range else "combined",
         distance=d,
         d_eff=d_eff,
         radius=float(radius),
@@ -110,9 +123,9 @@ def row_binding_pair(
         allowed_speed=allowed,
         ssm_term=ssm,
         pfl_term=pfl,
-        region_constant=float(at.C),
+        region_constant=float(key.C),
         mr_inv=mr_inv,
-        mh_inv=float(at.mh),
+        mh_inv=float(key.mh),
         human_speed=v_h,
         S_h=v_h * (rule.reaction_time + stopping_time),
         S_r=v * rule.reaction_time,

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _kernel
-from .binding import PairPoint, SegmentRow, row_binding_pair
+from .binding import PairAt, PairKey, SegmentRow, pair_terms
 from .engine import _compiled_segment_terms, evaluate_paper
 from .evaluate import FAR_DISTANCE, VELOCITY_LIMIT, evaluate_cycle
 from .rules import RuleParams, paper_rule
@@ -70,6 +70,7 @@ class SharedState:
         "humans",
         "stopping_time",
         "rule",
+        "compiled",
         "cloud_age",
         "n",
         "j_max",
@@ -80,9 +81,15 @@ class SharedState:
     )
 
     def __init__(
-        self, state: RobotState, humans: HumanPoints, stopping_time: float, rule: RuleParams
+        self,
+        state: RobotState,
+        humans: HumanPoints,
+        stopping_time: float,
+        rule: RuleParams,
+        compiled: ModuleType,
     ) -> None:
         self.state, self.humans, self.stopping_time, self.rule = state, humans, stopping_time, rule
+        self.compiled = compiled  # _kernel_shared
         self.cloud_age = 0.0
         self.n = int(state.B_inv.shape[0])
         self.j_max, self.rigid = 0.0, False
@@ -103,12 +110,12 @@ class SharedState:
         if _kernel.numba_kernel() is None or not _plain_scalars(stopping_time, cloud_age):
             return None
         resolved = _resolved_rule(rule, stopping_time)
-        shared_kernel = _shared_kernel()
-        if resolved is None or shared_kernel is None or not _plain_state(state) or not _plain_cloud(humans):
+        compiled = _shared_kernel()
+        if resolved is None or compiled is None or not _plain_state(state) or not _plain_cloud(humans):
             return None
-        out = cls(state, humans, stopping_time, resolved)
+        out = cls(state, humans, stopping_time, resolved, compiled)
         c = np.ascontiguousarray
-        finite, reach, out.j_max, out.rigid = shared_kernel.state_summary(
+        finite, reach, out.j_max, out.rigid = compiled.state_summary(
             c(state.r_a), c(state.r_b), out.J[0], out.J[1], c(state.B_inv), RIGIDITY_TOLERANCE
         )
         # evaluate.py raises on non-finite input and bounds far points: its own paths
@@ -142,13 +149,12 @@ class SharedState:
         (raising NonRigidSegmentError as there); the next ones only w_a and dw."""
         first = self.first
         kernel = _kernel.numba_kernel()
-        shared_kernel = _shared_kernel()
-        if kernel is None or shared_kernel is None:
+        if kernel is None:
             return None
         if first is None:
             self.first = _compiled_segment_terms(kernel, self.state, qd)
             return self.first
-        w_a, dw = shared_kernel.velocity_arrays(self.J[0], self.J[1], np.ascontiguousarray(qd))
+        w_a, dw = self.compiled.velocity_arrays(self.J[0], self.J[1], np.ascontiguousarray(qd))
         s = first.seg
         return CompiledTerms(SegmentTerms(s.r_a, s.L, w_a, dw, s.M_aa, s.M_ad, s.M_dd), first.M_s)
 
@@ -163,11 +169,10 @@ class SharedState:
         else:
             terms = row.with_velocity(qd)
         h, j = self.humans, ev.point
-        at = PairPoint(np.asarray(h.points, dtype=float)[j], float(h.C[j]), float(h.mh_inv[j]))
+        e, w, M = self.compiled.pair_geometry(*terms, h.arrays[0][j], ev.s_star)  # binding.pair_at
+        key = PairKey(k, j, ev.s_star, ev.close_range, float(h.C[j]), float(h.mh_inv[j]))
         speeds = (ev.approach_speed, ev.allowed_speed)
-        return row_binding_pair(
-            terms, k, j, at, ev.s_star, ev.close_range, self.rule, 0.0, self.cloud_age, speeds
-        )
+        return pair_terms(PairAt(e, w, M, terms.L), key, self.rule, 0.0, self.cloud_age, speeds)
 
 
 class _Row:
