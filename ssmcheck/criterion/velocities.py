@@ -202,7 +202,8 @@ class _Row:
 
     def with_velocity(self, qd: Array) -> SegmentRow:
         """The rows for another joint velocity (only w_a and dw depend on it)."""
-        return self.terms._replace(w_a=(self.J_a @ qd)[0], dw=(self.dJ @ qd)[0])
+        t = self.terms
+        return SegmentRow(t.r_a, t.L, (self.J_a @ qd)[0], (self.dJ @ qd)[0], t.M_aa, t.M_s, t.M_dd)
 
 
 def _plain_scalars(stopping_time: float, cloud_age: float) -> bool:
