@@ -232,7 +232,14 @@ def _plain_state(state: RobotState) -> bool:
     if not (S > 0 and n > 0 and shapes):
         return False
     radius = state.radius
-    return radius is None or (isinstance(radius, np.ndarray) and radius.size == S and not np.any(radius))
+    if radius is None:
+        return True
+    return (
+        isinstance(radius, np.ndarray)
+        and radius.dtype == np.float64
+        and radius.size == S
+        and not radius.any()
+    )
 
 
 def _plain_cloud(humans: HumanPoints) -> bool:
