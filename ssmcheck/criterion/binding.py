@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,6 +12,41 @@ from numpy.typing import NDArray
 from .rules import RuleParams
 from .terms import SegmentTerms
 from .types import BindingPair
+
+
+class SegmentRow(NamedTuple):
+    """One segment's rows of SegmentTerms: r_a, L, w_a, dw (3,) [m, m, m/s, m/s]; M_aa, M_s,
+    M_dd (3, 3) [1/kg], M(s) = M_aa + s (M_s + s M_dd)."""
+
+    r_a: NDArray[np.float64]
+    L: NDArray[np.float64]
+    w_a: NDArray[np.float64]
+    dw: NDArray[np.float64]
+    M_aa: NDArray[np.float64]
+    M_s: NDArray[np.float64]
+    M_dd: NDArray[np.float64]
+
+
+class PairKey(NamedTuple):
+    """Which pair, where, and its region: segment and point indices, s* in [0, 1], whether it is
+    checked at close range, C [sqrt(N m)] and m_H^-1 [1/kg] of the point's region."""
+
+    segment: int
+    point: int
+    s: float
+    close_range: bool
+    C: float
+    mh: float
+
+
+class PairAt(NamedTuple):
+    """The pair at s*: e = p - r(s*) (3,) [m], w(s*) (3,) [m/s], M(s*) (3, 3) [1/kg], and the
+    segment's L (3,) [m] (its axis stands in for n where d = 0)."""
+
+    e: NDArray[np.float64]
+    w: NDArray[np.float64]
+    M: NDArray[np.float64]
+    L: NDArray[np.float64]
 
 
 def binding_pair(
@@ -33,45 +69,67 @@ def binding_pair(
     row: the segment's index in seg when seg holds a subset (default: segment).
     """
     i = segment if row is None else row
-    r_s = seg.r_a[i] + s * seg.L[i]
-    w = seg.w_a[i] + s * seg.dw[i]
-    M = seg.M_aa[i] + s * (seg.M_s[i] + s * seg.M_dd[i])
-    e = p - r_s
-    d = float(np.linalg.norm(e))
+    terms = SegmentRow(seg.r_a[i], seg.L[i], seg.w_a[i], seg.dw[i], seg.M_aa[i], seg.M_s[i], seg.M_dd[i])
+    key = PairKey(segment, point, s, close_range, C, mh)
+    return pair_terms(pair_at(terms, p, s), key, rule, radius, cloud_age)
+
+
+def pair_at(seg: SegmentRow, p: NDArray[np.float64], s: float) -> PairAt:
+    """e, w and M of a segment's rows at s for the point p (3,) [m]."""
+    r_s = seg.r_a + s * seg.L
+    return PairAt(p - r_s, seg.w_a + s * seg.dw, seg.M_aa + s * (seg.M_s + s * seg.M_dd), seg.L)
+
+
+def pair_terms(
+    at: PairAt,
+    key: PairKey,
+    rule: RuleParams,
+    radius: float,
+    cloud_age: float,
+    reported: tuple[float, float] | None = None,
+) -> BindingPair:
+    """The BindingPair of a pair at s* (radius [m] of the segment, cloud_age [s]). reported: the
+    (approach, allowed) speeds [m/s] the pair states instead of its own (the engine's, so that
+    the cycle's flat fields and its pair agree bit for bit); S_r and S_s stay those of the pair's
+    own approach speed."""
+    e, w, M = at.e, at.w, at.M
+    d = math.sqrt(e.dot(e))  # np.linalg.norm of a vector, without its checks
     near = d <= rule.split_distance
     v_h = rule.human_speed_near if near else rule.human_speed_far
     d_eff = d - rule.budget(radius, cloud_age, near)
-    C_rule = C if rule.has_pfl else 0.0
-    if close_range:
-        speed = float(np.linalg.norm(w))
+    C_rule = key.C if rule.has_pfl else 0.0
+    if key.close_range:
+        speed = math.sqrt(w.dot(w))
         u = w / speed if speed > 0 else np.zeros(3)
         mr_inv = float(u @ M @ u)
         v, ssm = speed, 0.0
     else:
-        n = e / d if d > 0 else _axis(seg.L[i])
+        n = e / d if d > 0 else _axis(at.L)
         mr_inv = float(n @ M @ n)
         v = abs(float(n @ w)) if d == 0 else float(n @ w)
         ssm = max(d_eff, 0.0) / rule.ssm_time
-    pfl = C_rule * math.sqrt(max(mr_inv + mh, 0.0))
+    pfl = C_rule * math.sqrt(max(mr_inv + key.mh, 0.0))
+    approach, allowed = (v, ssm + pfl) if reported is None else reported
+    stopping_time = rule.stopping_time
     return BindingPair(
-        segment=int(segment),
-        point=int(point),
-        s_star=float(s),
-        kind="close-range" if close_range else "combined",
+        segment=int(key.segment),
+        point=int(key.point),
+        s_star=float(key.s),
+        kind="close-range" if key.close_range else "combined",
         distance=d,
         d_eff=d_eff,
         radius=float(radius),
-        approach_speed=v,
-        allowed_speed=ssm + pfl,
+        approach_speed=approach,
+        allowed_speed=allowed,
         ssm_term=ssm,
         pfl_term=pfl,
-        region_constant=float(C),
+        region_constant=float(key.C),
         mr_inv=mr_inv,
-        mh_inv=float(mh),
+        mh_inv=float(key.mh),
         human_speed=v_h,
-        S_h=v_h * (rule.reaction_time + rule.stopping_time),
+        S_h=v_h * (rule.reaction_time + stopping_time),
         S_r=v * rule.reaction_time,
-        S_s=rule.k * v * rule.stopping_time,
+        S_s=rule.k * v * stopping_time,
     )
 
 
