@@ -7,6 +7,9 @@ violation:
   FloatingPointError): the cycle is unverifiable, never ok;
 - a huge joint velocity is scaled by an exact power of two before the engine and the
   utilisation scaled back (the ratio is linear in qd), so 1e308 rad/s gives utilisation inf;
+- a Jacobian or inverse inertia so large that the inverse reflected mass could overflow
+  (bound 4 n^2 |J|^2 |B^-1| > MASS_LIMIT) is unverifiable: an infinite PFL term would make the
+  ratio 0 and hide the violation;
 - a point farther than FAR_DISTANCE from every segment cannot be squared safely; it is bounded
   instead: its ratio is at most |w|_max T / (d_far - b_max) (allowed >= d_eff / T, v <= |w|), a
   conservative value that can only raise the utilisation, and it still counts for PFL alone.
@@ -33,6 +36,10 @@ Array = NDArray[np.float64]
 FAR_DISTANCE = 1e6
 #: Joint velocities above this [rad/s or m/s] are scaled down by a power of two first.
 VELOCITY_LIMIT = 2.0**20
+#: Bound of the inverse reflected mass blocks [1/kg] above which the cycle is unverifiable:
+#: Q = e^T M e must stay finite for every point within FAR_DISTANCE (|e|^2 <= ~1e12). A robot's
+#: inverse masses are below about 1e3 1/kg.
+MASS_LIMIT = 1e280
 
 
 def evaluate_cycle(
@@ -67,6 +74,7 @@ def evaluate_cycle(
             w = np.asarray(J, dtype=float) @ qd_s
         if not np.all(np.isfinite(w)):
             raise NonFiniteError("non-finite segment velocity J qd (Jacobian or velocity too large)")
+    _require_evaluable_mass(state)
     radius = _radius(state)
     far = _far_points(state, humans)
     sub = humans if far is None else _subset(humans, far.near)
@@ -137,6 +145,29 @@ def _require_finite(state: RobotState, qd: Array, humans: HumanPoints) -> None:
         r = np.asarray(state.radius, dtype=float)
         if not (np.all(np.isfinite(r)) and np.all(r >= 0)):
             raise NonFiniteError("segment radius must be finite and >= 0")
+
+
+def mass_bound(n: int, j_max: float, b_max: float) -> float:
+    """An upper bound [1/kg] of every entry of the blocks of M(s) = J(s) B^-1 J(s)^T (M_aa, M_s,
+    M_dd; dJ = J_b - J_a is at most 2 j_max): 4 n^2 j_max^2 b_max, inf when it overflows."""
+    with np.errstate(over="ignore"):
+        return float(4.0 * n * n * np.float64(j_max) * j_max * b_max)
+
+
+def _require_evaluable_mass(state: RobotState) -> None:
+    """Raise NonFiniteError when the inverse reflected mass could overflow in Q = e^T M e (its
+    overflow to inf would make the PFL term infinite and the ratio 0: a violation hidden)."""
+    j_max = max(
+        float(np.max(np.abs(np.asarray(state.J_a, dtype=float)), initial=0.0)),
+        float(np.max(np.abs(np.asarray(state.J_b, dtype=float)), initial=0.0)),
+    )
+    B_inv = np.asarray(state.B_inv, dtype=float)
+    bound = mass_bound(int(B_inv.shape[0]), j_max, float(np.max(np.abs(B_inv), initial=0.0)))
+    if not bound <= MASS_LIMIT:
+        raise NonFiniteError(
+            f"reflected inverse mass out of range: 4 n^2 |J|^2 |B^-1| = {bound:.3g} 1/kg exceeds "
+            f"{MASS_LIMIT:g} 1/kg (a Jacobian or inverse inertia far outside any robot's)"
+        )
 
 
 def _velocity_exponent(qd: Array) -> int:

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from . import _kernel
 from .binding import PairAt, PairKey, SegmentRow, pair_terms
 from .engine import _compiled_segment_terms, evaluate_paper
-from .evaluate import FAR_DISTANCE, VELOCITY_LIMIT, evaluate_cycle
+from .evaluate import FAR_DISTANCE, MASS_LIMIT, VELOCITY_LIMIT, evaluate_cycle, mass_bound
 from .rules import RuleParams, paper_rule
 from .terms import RIGIDITY_TOLERANCE, CompiledTerms, SegmentTerms, segment_terms
 from .types import BindingPair, CycleEvaluation, HumanPoints, RobotState
@@ -118,8 +118,12 @@ class SharedState:
         finite, reach, out.j_max, out.rigid = compiled.state_summary(
             c(state.r_a), c(state.r_b), out.J[0], out.J[1], c(state.B_inv), RIGIDITY_TOLERANCE
         )
-        # evaluate.py raises on non-finite input and bounds far points: its own paths
+        # evaluate.py raises on non-finite input or a mass that could overflow, and bounds far
+        # points: its own paths
         if not finite or humans.largest_coordinate - reach > FAR_DISTANCE:
+            return None
+        b_max = float(np.max(np.abs(state.B_inv), initial=0.0))
+        if not mass_bound(out.n, out.j_max, b_max) <= MASS_LIMIT:
             return None
         out.cloud_age = cloud_age
         return out

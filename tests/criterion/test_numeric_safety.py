@@ -152,3 +152,31 @@ def test_random_robots_keep_their_violation_beside_extreme_points(kernel, seed, 
         assert not math.isnan(getattr(ev, name)), name
     assert ev.utilisation >= base.utilisation * (1 - 1e-12)
     assert ev.delta <= base.delta
+
+
+@pytest.mark.parametrize("scale", [1e290, 1e150])
+def test_overflowing_reflected_mass_is_unverifiable_not_compliant(kernel, scale):
+    # J qd finite (6e293 m/s toward the point) but J B^-1 J^T overflows: the PFL term became
+    # infinite and the ratio 0, utilisation 0 for a violation (found in review); now unverifiable,
+    # through evaluate_cycle and through the two-velocity path the audit takes
+    from ssmcheck.criterion.velocities import evaluate_velocities
+
+    J = np.zeros((1, 3, 2))
+    J[0, 1, 0] = scale
+    state = RobotState(np.zeros((1, 3)), np.array([[0.3, 0.0, 0.0]]), J, J.copy(), np.eye(2))
+    cloud = humans(np.array([[0.1, 0.5, 0.0]]))
+    qd = np.array([6e3 * 1e290 / scale, 0.0])
+    with pytest.raises(NonFiniteError, match="reflected inverse mass"):
+        evaluate_cycle(state, qd, cloud, T_S, 0.05)
+    with pytest.raises(NonFiniteError, match="reflected inverse mass"):
+        evaluate_velocities(state, [qd, qd], cloud, T_S, 0.05)
+
+
+def test_large_but_representable_mass_is_still_evaluated(kernel):
+    # the bound rejects only what could overflow: a Jacobian of 1e100 is evaluated (10 m/s
+    # toward the point: SSM alone violated; the reflected mass 1e-200 kg lets PFL allow it)
+    J = np.zeros((1, 3, 2))
+    J[0, 1, 0] = 1e100
+    state = RobotState(np.zeros((1, 3)), np.array([[0.3, 0.0, 0.0]]), J, J.copy(), np.eye(2))
+    ev = evaluate_cycle(state, np.array([1e-99, 0.0]), humans(np.array([[0.1, 0.5, 0.0]])), T_S, 0.05)
+    assert ev.utilisation_ssm > 1.0 and math.isfinite(ev.utilisation)
