@@ -160,7 +160,7 @@ def check_stdout_outputs(ctx: CaseContext) -> list[str]:
 _BROKEN = (
     "import sys, ssmcheck.audit.evaluate as a\n"
     "def broken(*args, **kw):\n    raise RuntimeError('injected fault')\n"
-    "a.evaluate_cycle = broken\nfrom ssmcheck.cli import main\n"
+    "a.evaluate_velocities = broken\nfrom ssmcheck.cli import main\n"
     "sys.argv = ['ssmcheck', *sys.argv[1:]]\nmain()\n"
 )
 

@@ -133,7 +133,7 @@ def test_a_fault_in_the_engine_is_exit_4_with_a_crash_file(logs, monkeypatch, tm
     def broken(*args, **kwargs):
         raise exc
 
-    monkeypatch.setattr(audit, "evaluate_cycle", broken)  # the engine as the audit calls it
+    monkeypatch.setattr(audit, "evaluate_velocities", broken)  # the engine as the audit calls it
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     code, out, err = verify(logs)
     assert code == 4, out + err
