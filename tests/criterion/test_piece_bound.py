@@ -53,18 +53,8 @@ def arrays(k, r_a, r_b, J_a, J_b, B_inv, qd):
 @given(seed=SEEDS)
 def test_piece_bound_is_above_the_exact_and_the_sampled_maximum(kernel, seed):
     k, kpair, kpfl, kpieces = kernel
-    r_a, r_b, J_a, J_b, B_inv, qd, p, C, mh, T = pair(seed)
-    L, w_a, dw, Maa, Ms, Mdd = arrays(k, r_a, r_b, J_a, J_b, B_inv, qd)
-    e = p - r_a
-    tab = kpfl._segment_table(L, Maa, Ms, Mdd)
+    (L, w_a, dw, tab, e, C, mh, T), top = exact_and_sampled(kernel, seed)
     bound = kpieces.piece_bound(0, L, w_a, dw, tab, e[0], e[1], e[2], C, mh, T)
-    work, chain = np.zeros(8), np.zeros((8, 8))
-    b1, b2, roots = np.zeros(24), np.zeros(24), np.zeros(48)
-    exact, _, _ = kpair._pair_max(
-        0, L, w_a, dw, Maa, Ms, Mdd, e[0], e[1], e[2], C, mh, T, work, chain, b1, b2, roots
-    )
-    sampled = pair_ratio(np.linspace(0.0, 1.0, 2001), r_a, r_b, J_a, J_b, B_inv, qd, p, C, mh, T)
-    top = max(float(np.max(sampled)), float(exact))
     if top > 0:
         assert bound >= top
     else:
