@@ -308,9 +308,9 @@ def cycle_cells(
     tab = _segment_table(L, Maa, Ms, Mdd)
     best = np.array([-np.inf, -np.inf, 0.0, nan, 0.0, 0.0, 0.0])
     held = np.array([-1, -1], dtype=np.int64)
-    # rough thresholds from the likeliest pairs of the few cells with the largest bound; then
-    # the cells that can still pass, their likeliest pairs for the thresholds, and every one of
-    # them solved in decreasing order of its bound, tested again with the thresholds of its turn
+    # thresholds from the likeliest pairs of the few cells with the largest bound; then every
+    # cell that can still pass, solved in decreasing order of its bound and tested again with
+    # the thresholds of its turn (they rise as pairs are solved)
     seeds = _seeds(T, A, Dlow, SEED_CELLS)
     _raise_thresholds(seeds, r_a, L, w_a, dw, sc, Maa, Ms, Mdd, pts, C, mh, T, order, starts, best)
     cand = np.empty(S * G, dtype=np.int64)
