@@ -14,7 +14,7 @@ Same definitions, same candidates, same guards as the numpy path:
   reach (1 - CULL_SLACK) of a true lower bound of the cycle maximum (the exact maximum of a few
   likely pairs, raised as pairs are solved). Q_min bounds the full quartic e^T M(s) e + m_H^-1 D
   from below (cubic and quartic terms, zero for a rigid segment, are subtracted in magnitude).
-  A pair that passes is then bounded piece by piece along s (_kernel_pieces.piece_bound)
+  A pair that passes is then bounded piece by piece along s (_kernel_pieces.refined_bound)
   before its exact maximum: a quarter of the exact maxima remain on a control-rate log.
 - with the points in cells (cells.py), the engine calls _kernel_cells.cycle_cells instead: the
   same results, with one bound per (segment, cell) before the pairs of the cell.

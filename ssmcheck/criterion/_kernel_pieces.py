@@ -126,18 +126,10 @@ def piece_bound(
     mh: float,
     T: float,
 ) -> float:
-    """An upper bound of the pair's combined ratio over s in [0, 1] (inf when a piece's
-    denominator bound is 0). tab: _kernel_pfl._segment_table of the cycle."""
-    cf = _pair_coefficients(k, L, w_a, dw, tab, e0x, e0y, e0z, mh)
-    best = 0.0
-    h = 1.0 / PIECES
-    for i in range(PIECES):
-        g = _piece(cf, i * h, h, C, T)
-        if g == np.inf:
-            return np.inf
-        if g > best:
-            best = g
-    return best * (1.0 + INFLATION)
+    """An upper bound of the pair's combined ratio over s in [0, 1] on the PIECES pieces alone
+    (refined_bound with no threshold: a piece is refined only while its bound is inf, i.e. its
+    denominator bound 0). tab: _kernel_pfl._segment_table of the cycle."""
+    return refined_bound(k, L, w_a, dw, tab, e0x, e0y, e0z, C, mh, T, np.inf)
 
 
 @njit(**_OPT)
@@ -156,7 +148,7 @@ def refined_bound(
     thr: float,
 ) -> float:
     """An upper bound of the pair's combined ratio, made tight where it matters: the PIECES
-    pieces of piece_bound, and each piece whose bound reaches thr cut in REFINE halves, down
+    pieces of s, and each piece whose bound reaches thr cut in halves, down
     to pieces of 1 / (PIECES 2^REFINE_LEVELS). Returns at the first finest piece that still
     reaches thr (the pair needs its exact maximum), else the largest bound of the pieces."""
     cf = _pair_coefficients(k, L, w_a, dw, tab, e0x, e0y, e0z, mh)
