@@ -184,8 +184,9 @@ def kernel_split(tasks: list, every: int = 10) -> None:
     outs_cells = [by_cells(call) for call in calls]
     ms_cells = 1e3 * (time.process_time() - start) / len(calls)
     assert all(a[:12] == b[:12] or str(a[:12]) == str(b[:12]) for a, b in zip(outs, outs_cells))
-    at_true = []
-    for (segs, pts, C, mh, _, _, k), out in zip(calls, outs):
+    at_true, examined = [], []
+    for call, out in zip(calls, outs):
+        segs, pts, C, mh, _, _, k = call
         S, P = segs[1].shape[0], pts.shape[0]
         D, amax, est = np.empty((S, P)), np.empty((S, P)), np.empty((S, P))
         _geometry(segs[0], segs[1], segs[2], segs[3], pts, D, amax, C, k.stopping_time, np.ones(S), est)
@@ -194,12 +195,31 @@ def kernel_split(tasks: list, every: int = 10) -> None:
         buffers = (np.zeros(8), np.zeros((8, 8)), np.zeros(24), np.zeros(24), np.zeros(48))
         res = _solve_pairs(*segs, pts, C, mh, k.stopping_time, D, amax, True, thr_c, thr_s, 1, *buffers)
         at_true.append(res[8])
+        examined.append(cells_examined(segs, cells[id(call)], k.stopping_time, min(thr_c, thr_s)))
     print(
         f"kernel alone, {len(calls)} calls (CPU time): pair by pair {ms:.3f} ms per call, exact pair "
         f"maxima per call {np.mean([o[13] for o in outs]):.1f} (thresholds set to the true maxima: "
         f"{np.mean(at_true):.1f}); by cells (what the engine runs) {ms_cells:.3f} ms per call, "
         f"{np.mean([o[13] for o in outs_cells]):.1f} exact maxima"
     )
+    n_cells, n_pairs, all_cells, all_pairs = np.mean(examined, axis=0)
+    print(
+        f"cells passing the first cull test at the true thresholds: {n_cells:.0f} of {all_cells:.0f} "
+        f"(segment, cell), holding {n_pairs:.0f} of {all_pairs:.0f} (segment, point) pairs"
+    )
+
+
+def cells_examined(segs: tuple, cells, T: float, thr: float) -> tuple[int, int, int, int]:
+    """(cells, pairs) that pass the cell test T A >= thr Dlow (or Dlow = 0) with the lower of the
+    two thresholds (a cell is examined when either SSM alone or combined may pass), and all of them."""
+    from ssmcheck.criterion._kernel_cell_bounds import _cell_bounds
+
+    S, G = segs[1].shape[0], cells.radii.size
+    Dlow, Dup, A = np.empty((S, G)), np.empty((S, G)), np.empty((S, G))
+    _cell_bounds(segs[0], segs[1], segs[2], segs[3], cells.centres, cells.radii, Dlow, Dup, A)
+    passes = (A > 0) & ((Dlow == 0) | (T * A >= thr * Dlow))
+    sizes = np.diff(cells.starts)[None, :]
+    return int(passes.sum()), int((passes * sizes).sum()), S * G, int(S * sizes.sum())
 
 
 def main() -> None:
