@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import math
 import multiprocessing
+import sys
 from collections.abc import Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -38,8 +39,11 @@ if TYPE_CHECKING:
 #: Default windows are at least this many margins of log time long.
 MIN_WINDOW_MARGINS = 4
 #: The last window, audited in this process (model and imports ready, no process start), is
-#: this much longer than the workers' (relative) so that all end together.
-MAIN_WINDOW_BONUS = 0.08
+#: this much longer than the workers' (relative) so that all end together, by how the workers
+#: start: a forked worker starts with this process's model and kernel, as early as this
+#: process starts its own window (measured: the same start, the same rate); a spawned one
+#: about 1.3 s later (interpreter, imports, model, kernel cache).
+MAIN_WINDOW_BONUS = {"fork": 0.0, "spawn": 0.08}
 #: A single-pass log shorter than this [s] of log time, when its summary has no message counts,
 #: is audited without an engine pool (pipeline.is_light).
 SHORT_LOG_S = 60.0
@@ -78,7 +82,7 @@ def plan_windows(rec: Recording, cfg: CellConfig, options: AuditOptions) -> list
         weights = [1.0] * k
     else:
         k = min(options.jobs, span // (MIN_WINDOW_MARGINS * window_margin_ns(cfg)))
-        weights = [1.0] * (k - 1) + [1.0 + MAIN_WINDOW_BONUS]
+        weights = [1.0] * (k - 1) + [1.0 + MAIN_WINDOW_BONUS[_start_method()]]
     if k < 2:
         return None
     total, edges, acc = sum(weights), [], 0.0
@@ -122,6 +126,7 @@ def audit_windows(
         pool = given if given is not None else stack.enter_context(window_pool(cfg.path, options.jobs))
         assert pool is not None
         local = _local_share(len(windows), options.jobs)
+        _share_with_workers(config_path, cfg, model)
         futures = [pool.submit(window_job, log, config_path, options, w) for w in windows[:-local]]
         rec.hash_files()  # while the workers read
         mine = [audit_window(log, cfg, model, options, w) for w in windows[-local:]]
@@ -175,18 +180,40 @@ def merge_outcomes(
     return recording_result(table, info, cfg, model, recording_name(paths))
 
 
-def _window_worker_init(config_path: str | None) -> None:
-    """Start of a window worker: load the config, model and kernel; skip teardown at the end.
+def _share_with_workers(config_path: str, cfg: CellConfig, model: RobotModel) -> None:
+    """Before the first task is submitted (the pool starts its workers then): when workers are
+    forked, give them this process's config, model and compiled kernel, so that a worker starts
+    in milliseconds instead of paying the interpreter, the imports, the model and the kernel
+    cache again (about 1.3 s, on the critical path of its window)."""
+    if _start_method() != "fork":
+        return
+    from ..criterion import _kernel
 
-    Skipping the interpreter's teardown (about 0.7 s per worker) is safe: a worker's results
-    are written synchronously to the pool's pipe before it exits, and it holds no open file.
+    _WORKER.loaded.setdefault(config_path, (cfg, model))
+    _kernel.numba_kernel()  # this process needs it for its own window anyway
+
+
+def _start_method() -> str:
+    """How window workers start: forked on Linux (they inherit the loaded modules, model and
+    kernel; no threads run in this process when they fork but the pool's own, which the
+    standard library starts after its workers), else spawned."""
+    return "fork" if sys.platform.startswith("linux") else "spawn"
+
+
+def _window_worker_init(config_path: str | None) -> None:
+    """Start of a window worker: load the config, model and kernel (inherited when forked);
+    skip teardown at the end.
+
+    Skipping the interpreter's teardown (about 0.7 s per spawned worker) is safe: a worker's
+    results are written synchronously to the pool's pipe before it exits, and it holds no open
+    file.
     """
     import atexit
     import os
 
     atexit.register(os._exit, 0)
     try:
-        if config_path is not None:
+        if config_path is not None and not _WORKER.loaded:
             _worker_model(config_path)
         from ..criterion import _kernel
 
@@ -248,7 +275,7 @@ def window_pool(config_path: Path | str | None, jobs: int) -> Iterator[Executor 
     if jobs <= 1:
         yield None
         return
-    ctx = multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context(_start_method())
     with ProcessPoolExecutor(
         max_workers=jobs - 1,
         mp_context=ctx,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import pytest
 from click.testing import CliRunner
 
@@ -156,3 +158,24 @@ def test_progress_gets_the_summarys_cycle_bound(tmp_path):
     totals = {total for _, total in seen}
     assert len(totals) == 1 and None not in totals
     assert len(result.cycles) <= totals.pop()
+
+
+def _loaded_models() -> dict[str, str]:
+    """In a window worker: the config paths it holds a model for, and the models' hashes."""
+    from ssmcheck.audit import windows
+
+    return {path: model.sha256 for path, (_, model) in windows._WORKER.loaded.items()}
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="window workers fork on Linux only")
+def test_forked_workers_start_with_this_process_model(rich_cell):
+    """A forked window worker holds the model handed over before its pool starts it: it does
+    not load the configuration and the model again (about 1.3 s with the kernel cache)."""
+    from ssmcheck.audit import window_pool, windows
+
+    _, cfg, model, _ = rich_cell
+    with window_pool(None, 2) as pool:
+        assert pool is not None
+        windows._share_with_workers(str(cfg.path), cfg, model)
+        held = pool.submit(_loaded_models).result()
+    assert held == {str(cfg.path): model.sha256}
