@@ -71,8 +71,13 @@ def _solve_cell(
     b2: NDArray[np.float64],
     roots: NDArray[np.float64],
 ) -> None:
-    """_solve_pairs' decision for every point of cell g and segment k. best holds (thr_c,
-    thr_s, best_c, s, best_s, n_fallback, n_exact), held the binding (segment, point)."""
+    """_solve_pairs' maxima for every point of cell g and segment k. best holds (thr_c,
+    thr_s, best_c, s, best_s, n_fallback, n_exact), held the binding (segment, point).
+
+    The tests run in another order than _solve_pairs' (the SSM line bound only for pairs that
+    can pass the SSM test; the combined ratio first bounded by a_max / (D_min / T + c), c the
+    pair's PFL floor), each an upper bound of the ratio compared with the same threshold, so
+    every pair that can reach a maximum or tie with it is still maximised exactly."""
     for j in range(starts[g], starts[g + 1]):
         p = order[j]
         D, a = _pair_geometry(k, r_a, L, w_a, sc, pts, p)
@@ -86,20 +91,24 @@ def _solve_cell(
         ex = pts[p, 0] - r_a[k, 0]
         ey = pts[p, 1] - r_a[k, 1]
         ez = pts[p, 2] - r_a[k, 2]
-        g0 = _line_bound(k, L, w_a, dw, ex, ey, ez, 0.0, T)
-        ok_s = ok_s and g0 >= best[1]
-        ok_c = ok_c and g0 >= best[0]
-        if ok_s:
-            u, s, fb = _pair_max(
-                k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T, work, chain, b1, b2, roots
-            )
-            best[5] += fb
-            best[6] += 1
-            if u > best[4]:
-                best[4] = u
-                best[1] = max(best[1], u * (1.0 - CULL_SLACK))
+        if ok_s:  # the SSM line bound, which also bounds the combined ratio (c = 0)
+            g0 = _line_bound(k, L, w_a, dw, ex, ey, ez, 0.0, T)
+            ok_c = ok_c and g0 >= best[0]
+            if g0 >= best[1]:
+                u, s, fb = _pair_max(
+                    k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T, work, chain, b1, b2, roots
+                )
+                best[5] += fb
+                best[6] += 1
+                if u > best[4]:
+                    best[4] = u
+                    best[1] = max(best[1], u * (1.0 - CULL_SLACK))
         if ok_c and ta >= best[0] * D:
             c = _pfl_floor_t(tab, k, L, ex, ey, ez, C[p], mh[p])
+            # ratio(s) <= a_max / (D_min / T + c) for every s: cheaper than the line bound,
+            # and it culls about 60 % of the pairs that reach it (the 20 s control-rate log)
+            if ta < best[0] * (D + T * c):
+                continue
             if _line_bound(k, L, w_a, dw, ex, ey, ez, c, T) < best[0]:
                 continue
             if refined_bound(k, L, w_a, dw, tab, ex, ey, ez, C[p], mh[p], T, best[0]) < best[0]:
