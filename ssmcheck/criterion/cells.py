@@ -40,12 +40,19 @@ class PointCells(NamedTuple):
     radii: NDArray[np.float64]
 
 
-def point_cells(points: NDArray[np.float64], size: float = CELL_SIZE) -> PointCells | None:
+def point_cells(
+    points: NDArray[np.float64], size: float = CELL_SIZE, points_finite: bool | None = None
+) -> PointCells | None:
     """The cells of points (P, 3) [m] on a grid of edge `size` [m]; None without points or
     when a coordinate is not finite (the kernel then works point by point). Compiled (a
-    counting sort, _kernel_grid) when the numba kernel is active, else sorted_cells."""
+    counting sort, _kernel_grid) when the numba kernel is active, else sorted_cells.
+    points_finite: whether every coordinate is finite, when the caller knows (else checked)."""
     pts = np.ascontiguousarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] == 0 or not np.all(np.isfinite(pts)):
+    if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] == 0:
+        return None
+    if points_finite is None:
+        points_finite = bool(np.all(np.isfinite(pts)))
+    if not points_finite:
         return None
     kernel = _kernel.numba_kernel()
     if kernel is not None:

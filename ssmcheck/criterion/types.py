@@ -125,7 +125,7 @@ class HumanPoints:
     @cached_property
     def cells(self) -> PointCells | None:
         """The points grouped in grid cells (cells.point_cells), None when they cannot be."""
-        return point_cells(self.arrays[0])
+        return point_cells(self.arrays[0], points_finite=self.nonfinite_field != "points")
 
     @cached_property
     def mh_groups(self) -> tuple[NDArray[np.float64], NDArray[np.int64]]:

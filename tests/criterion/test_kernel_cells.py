@@ -165,7 +165,12 @@ def test_no_cells_for_non_finite_points(bad):
     pts = np.zeros((4, 3))
     pts[2, 1] = bad
     assert point_cells(pts) is None
+    assert point_cells(pts, points_finite=False) is None
     assert point_cells(np.zeros((0, 3))) is None
+    # HumanPoints hands over its own finiteness check (nonfinite_field), once per cloud
+    region = np.zeros(4, dtype=int)
+    assert HumanPoints(pts, np.ones(4), np.zeros(4), region).cells is None
+    assert HumanPoints(np.zeros((4, 3)), np.full(4, bad), np.zeros(4), region).cells is not None
 
 
 @pytest.mark.parametrize("seed", range(12))
