@@ -2,7 +2,9 @@
 sort over the dense grid of the cloud's bounding box instead of a sort of 64-bit keys (about
 1 ms per cloud of 5,000 points in numpy). Five passes over the points: the bounding box, the
 grid cell of each point, the order with each cell's box, the radii; every cell's centre and
-radius come from min, max and one distance per point, so any pass order gives the same bits."""
+radius come from min, max and one distance per point, so any pass order gives the same bits.
+cloud_cells adds what HumanPoints needs once per cloud (finiteness, the largest coordinate) to
+the same bounding-box pass."""
 
 from __future__ import annotations
 
@@ -16,20 +18,99 @@ from ._kernel_pair import _OPT
 
 
 @njit(**_OPT)
+def _box(pts: NDArray[np.float64]) -> tuple[float, float, float, float, float, float, bool]:
+    """(lo_x, lo_y, lo_z, hi_x, hi_y, hi_z [m], finite) of points (P >= 1, 3): the bounding
+    box, and whether every coordinate is finite (x - x is 0 for a finite x, NaN otherwise; the
+    box means nothing when one is not)."""
+    # scalars, not 3-arrays: they stay in registers in the pass over the points
+    lo_x, lo_y, lo_z = pts[0, 0], pts[0, 1], pts[0, 2]
+    hi_x, hi_y, hi_z = lo_x, lo_y, lo_z
+    finite = True
+    for p in range(pts.shape[0]):
+        x, y, z = pts[p, 0], pts[p, 1], pts[p, 2]
+        lo_x, hi_x = min(lo_x, x), max(hi_x, x)
+        lo_y, hi_y = min(lo_y, y), max(hi_y, y)
+        lo_z, hi_z = min(lo_z, z), max(hi_z, z)
+        finite &= (x - x == 0.0) & (y - y == 0.0) & (z - z == 0.0)
+    return lo_x, lo_y, lo_z, hi_x, hi_y, hi_z, finite
+
+
+@njit(**_OPT)
 def grid_cells(
     pts: NDArray[np.float64], size: float, max_grid: int, inflation: float, floor: float
 ) -> tuple[bool, NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
-    """(ok, order, starts, centres, radii) of points (P, 3) on a grid of edge size [m], cells in
-    (x, y, z) index order, points ascending within a cell; ok=False when the bounding box
-    needs more than max_grid grid cells (the caller sorts keys instead)."""
+    """(ok, order, starts, centres, radii) of finite points (P >= 1, 3) on a grid of edge size
+    [m], cells in (x, y, z) index order, points ascending within a cell; ok=False when the
+    bounding box needs more than max_grid grid cells (the caller sorts keys instead)."""
+    lo_x, lo_y, lo_z, hi_x, hi_y, hi_z, _ = _box(pts)
+    return _grid(pts, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z, size, max_grid, inflation, floor)
+
+
+@njit(**_OPT)
+def cloud_cells(
+    pts: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    size: float,
+    max_grid: int,
+    inflation: float,
+    floor: float,
+) -> tuple[int, float, bool, NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+    """What a cloud needs once, in one call (HumanPoints): (the first of points (0), C (1),
+    mh (2) holding a non-finite value, -1 for none; the largest |coordinate| [m] as
+    np.max(np.abs(pts)) gives it: NaN with a NaN, inf with an inf, -inf without points; then
+    grid_cells' (ok, order, starts, centres, radii), ok=False also without points or with a
+    non-finite coordinate)."""
+    empty = np.zeros(0, dtype=np.int64)
+    first, largest, finite = -1, -np.inf, True
+    if pts.shape[0] > 0:
+        lo_x, lo_y, lo_z, hi_x, hi_y, hi_z, finite = _box(pts)
+        if finite:  # min and max are exact: the largest |x| is at an end of the box (+ 0.0:
+            # np.abs gives 0.0, never -0.0)
+            largest = max(-lo_x, hi_x, -lo_y, hi_y, -lo_z, hi_z) + 0.0
+        else:
+            first = 0
+            largest = np.inf
+            for x in pts.ravel():
+                if x != x:
+                    largest = np.nan
+                    break
+    if first < 0 and not _all_finite(C):
+        first = 1
+    if first < 0 and not _all_finite(mh):
+        first = 2
+    if pts.shape[0] == 0 or not finite:
+        return first, largest, False, empty, empty, np.zeros((0, 3)), np.zeros(0)
+    ok, order, starts, centres, radii = _grid(
+        pts, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z, size, max_grid, inflation, floor
+    )
+    return first, largest, ok, order, starts, centres, radii
+
+
+@njit(**_OPT)
+def _all_finite(values: NDArray[np.float64]) -> bool:
+    finite = True
+    for x in values:
+        finite &= x - x == 0.0
+    return finite
+
+
+@njit(**_OPT)
+def _grid(
+    pts: NDArray[np.float64],
+    lo_x: float,
+    lo_y: float,
+    lo_z: float,
+    hi_x: float,
+    hi_y: float,
+    hi_z: float,
+    size: float,
+    max_grid: int,
+    inflation: float,
+    floor: float,
+) -> tuple[bool, NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+    """grid_cells from the points' bounding box."""
     P = pts.shape[0]
-    # scalars, not 3-arrays: they stay in registers in the passes over the points
-    lo_x, lo_y, lo_z = pts[0, 0], pts[0, 1], pts[0, 2]
-    hi_x, hi_y, hi_z = lo_x, lo_y, lo_z
-    for p in range(P):
-        lo_x, hi_x = min(lo_x, pts[p, 0]), max(hi_x, pts[p, 0])
-        lo_y, hi_y = min(lo_y, pts[p, 1]), max(hi_y, pts[p, 1])
-        lo_z, hi_z = min(lo_z, pts[p, 2]), max(hi_z, pts[p, 2])
     empty = np.zeros(0, dtype=np.int64)
     # a product per coordinate, not a division (as sorted_cells); the offsets from the minimum
     # are >= 0, so truncation is the floor (no libm call per coordinate); (x - lo) * inv is

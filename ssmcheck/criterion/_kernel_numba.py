@@ -31,7 +31,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from ._kernel_cells import cycle_cells
-from ._kernel_grid import grid_cells
+from ._kernel_grid import cloud_cells, grid_cells
 from ._kernel_nearest import nearest_candidates
 from ._kernel_pair import _OPT, ratio_lower
 from ._kernel_segments import binding_speeds, segment_arrays
@@ -42,6 +42,7 @@ from .cells import sorted_cells
 __all__ = [
     "cycle",
     "cycle_cells",
+    "cloud_cells",
     "grid_cells",
     "segment_arrays",
     "binding_speeds",
@@ -289,6 +290,7 @@ def warm_up() -> None:
     cells = sorted_cells(pts)
     assert cells is not None
     grid_cells(pts, 0.06, 4096, 1e-9, 1e-12)
+    cloud_cells(pts, C, mh, 0.06, 4096, 1e-9, 1e-12)
     cycle_cells(
         r_a,
         L,

@@ -5,16 +5,35 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from . import _kernel
-from .cells import PointCells, point_cells
+from .cells import (
+    CELL_SIZE,
+    MAX_GRID_FLOOR,
+    MAX_GRID_PER_POINT,
+    RADIUS_FLOOR,
+    RADIUS_INFLATION,
+    PointCells,
+    point_cells,
+)
 
 #: Distinct m_H^-1 values the compiled kernel groups by itself (more: the engine sorts them).
 MAX_DISTINCT_MH = 64
+#: HumanPoints' arrays in the order nonfinite_field names them.
+_FIELDS = ("points", "C", "mh_inv")
+
+
+class CloudScan(NamedTuple):
+    """What a cloud needs once: nonfinite_field, largest_coordinate [m], and its cells when
+    the compiled pass made them (None: HumanPoints.cells asks point_cells)."""
+
+    nonfinite_field: str | None
+    largest_coordinate: float
+    cells: PointCells | None
 
 
 class NonFiniteError(FloatingPointError):
@@ -104,17 +123,13 @@ class HumanPoints:
     @cached_property
     def nonfinite_field(self) -> str | None:
         """The first of points, C, mh_inv holding a non-finite value, or None."""
-        for name in ("points", "C", "mh_inv"):
-            if not np.all(np.isfinite(np.asarray(getattr(self, name), dtype=float))):
-                return name
-        return None
+        return self._scan.nonfinite_field
 
     @cached_property
     def largest_coordinate(self) -> float:
-        """max |coordinate| over every point [m] (-inf without points): the far-point test's
-        bound |p - r|_2 >= |p|_inf - |r|_inf needs only this per cloud."""
-        pts = np.asarray(self.points, dtype=float)
-        return float(np.max(np.abs(pts))) if pts.size else -math.inf
+        """max |coordinate| over every point [m] (-inf without points, NaN with a NaN): the
+        far-point test's bound |p - r|_2 >= |p|_inf - |r|_inf needs only this per cloud."""
+        return self._scan.largest_coordinate
 
     @cached_property
     def arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -125,7 +140,30 @@ class HumanPoints:
     @cached_property
     def cells(self) -> PointCells | None:
         """The points grouped in grid cells (cells.point_cells), None when they cannot be."""
-        return point_cells(self.arrays[0], points_finite=self.nonfinite_field != "points")
+        scan = self._scan
+        if scan.cells is not None:
+            return scan.cells
+        return point_cells(self.arrays[0], points_finite=scan.nonfinite_field != "points")
+
+    @cached_property
+    def _scan(self) -> CloudScan:
+        """What the cloud needs once: one compiled pass (_kernel_grid.cloud_cells) when the numba
+        kernel is active and the arrays have their usual shapes, else numpy (scan_numpy)."""
+        pts, C, mh = self.arrays
+        kernel = _kernel.numba_kernel()
+        if kernel is None or pts.ndim != 2 or pts.shape[1] != 3 or C.ndim != 1 or mh.ndim != 1:
+            return scan_numpy(pts, C, mh)
+        first, largest, ok, *grid = kernel.cloud_cells(
+            pts,
+            C,
+            mh,
+            CELL_SIZE,
+            MAX_GRID_PER_POINT * pts.shape[0] + MAX_GRID_FLOOR,
+            RADIUS_INFLATION,
+            RADIUS_FLOOR,
+        )
+        field = None if first < 0 else _FIELDS[first]
+        return CloudScan(field, float(largest), PointCells(*grid) if ok else None)
 
     @cached_property
     def mh_groups(self) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -141,6 +179,14 @@ class HumanPoints:
             if ok:
                 return values, index
         return mh_groups_sorted(mh)
+
+
+def scan_numpy(pts: NDArray[np.float64], C: NDArray[np.float64], mh: NDArray[np.float64]) -> CloudScan:
+    """HumanPoints' once-per-cloud checks in numpy: the first of points, C, mh_inv with a
+    non-finite value, the largest |coordinate| [m] (-inf without points); no cells."""
+    field = next((name for name, a in zip(_FIELDS, (pts, C, mh)) if not np.all(np.isfinite(a))), None)
+    largest = float(np.max(np.abs(pts))) if pts.size else -math.inf
+    return CloudScan(field, largest, None)
 
 
 def mh_groups_sorted(mh: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:

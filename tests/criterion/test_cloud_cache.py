@@ -115,3 +115,39 @@ def test_cached_checks_per_cloud() -> None:
         HumanPoints(pts, np.ones(2), np.array([math.nan, 0]), np.zeros(2, dtype=int)).nonfinite_field
         == "mh_inv"
     )
+
+
+SPECIAL = st.sampled_from([math.nan, math.inf, -math.inf, -0.0, 0.0, 1e300, -1e300])
+ANY_FLOAT = st.one_of(FINITE, FINITE, FINITE, SPECIAL)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    pts=arrays(np.float64, st.tuples(st.integers(0, 40), st.just(3)), elements=ANY_FLOAT),
+    C=st.lists(ANY_FLOAT, min_size=0, max_size=40),
+    mh=st.lists(ANY_FLOAT, min_size=0, max_size=40),
+)
+def test_once_per_cloud_pass_is_the_numpy_definition(pts: np.ndarray, C: list, mh: list) -> None:
+    """The compiled pass (_kernel_grid.cloud_cells) gives what np.isfinite, np.max(np.abs) and
+    point_cells give: the first non-finite field in the order points, C, mh_inv; the largest
+    |coordinate| with NaN propagated, inf with an inf, -inf without points; the same cells."""
+    if _kernel.numba_kernel() is None:
+        pytest.skip("numba kernel unavailable")
+    from ssmcheck.criterion.cells import point_cells
+
+    c, m = np.asarray(C, dtype=float), np.asarray(mh, dtype=float)
+    h = HumanPoints(pts, c, m, np.zeros(len(pts), dtype=int))
+    fields = [n for n, a in (("points", pts), ("C", c), ("mh_inv", m)) if not np.isfinite(a).all()]
+    assert h.nonfinite_field == (fields[0] if fields else None)
+    want = float(np.max(np.abs(pts))) if pts.size else -math.inf
+    got = h.largest_coordinate
+    assert (math.isnan(got) and math.isnan(want)) or (
+        got == want and math.copysign(1, got) == math.copysign(1, want)
+    )
+    ref = point_cells(pts)
+    if ref is None:
+        assert h.cells is None
+    else:
+        assert h.cells is not None
+        for a, b in zip(h.cells, ref):
+            np.testing.assert_array_equal(a, b)
