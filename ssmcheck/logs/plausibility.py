@@ -176,6 +176,19 @@ class PositionVelocity:
         return central_difference(t0, q0, t1, q1, self.continuous)
 
 
+F64 = np.dtype(np.float64)
+
+
+class _Last(NamedTuple):
+    """The last state integrated: stamp [ns], q and qd as arrays and as float lists."""
+
+    t: int
+    q: np.ndarray
+    qd: np.ndarray
+    ql: list[float]
+    qdl: list[float]
+
+
 class MotionChecker:
     """The plausibility checks of one joint-state stream (see the module docstring)."""
 
@@ -193,8 +206,14 @@ class MotionChecker:
         self.continuous = np.asarray(continuous, dtype=bool)
         self.held, self.joint_map = dict(held), dict(joint_map)
         self.check_velocity = check_velocity
-        self._window: deque[tuple[int, np.ndarray, np.ndarray]] = deque()  # (t, U, I)
-        self._last: tuple[int, np.ndarray, np.ndarray] | None = None
+        # (t, U, I): cumulative position change and velocity integral per joint, Python floats
+        # (the same IEEE operations as numpy's element-wise ones, a few times faster on 7 joints)
+        self._window: deque[tuple[int, list[float], list[float]]] = deque()
+        self._last: _Last | None = None
+        self._any_continuous = bool(self.continuous.any())
+        bounds = None if limits is None else (limits.lower.tolist(), limits.upper.tolist())
+        # the limits as floats for the quick in-range test (None: NaN limits, numpy only)
+        self._bounds = None if bounds is None or any(map(math.isnan, bounds[0] + bounds[1])) else bounds
         self._first_ns: int | None = None
         self._excess: dict[int, tuple[float, float, float, int]] = {}  # joint -> excess, value, limit, t
 
@@ -246,6 +265,8 @@ class MotionChecker:
 
     # ------------------------------------------------------------------ checks
     def _check_limits(self, stamp_ns: int, q: np.ndarray, file: str | None) -> None:
+        if self._bounds is not None and _within(q.tolist(), *self._bounds):
+            return  # no excess at all (lower <= q <= upper): nothing below would act
         lim = self.limits
         assert lim is not None
         with np.errstate(invalid="ignore"):
@@ -283,28 +304,48 @@ class MotionChecker:
         )
 
     def _check_velocity(self, t: int, q: np.ndarray, qd: np.ndarray | None, file: str | None) -> None:
-        if qd is None or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            self._window.clear()  # nothing to integrate across: start over
-            self._last = None
+        if qd is None:
+            self._restart()
+            return
+        ql, qdl = q.tolist(), qd.tolist()
+        # a finite sum means every term finite; else (a NaN, an inf or an overflow) check each
+        if not math.isfinite(sum(ql) + sum(qdl)) and not all(map(math.isfinite, ql + qdl)):
+            self._restart()  # nothing to integrate across: start over
             return
         last = self._last
-        if last is not None and t == last[0]:
+        if last is not None and t == last.t:
             return  # a repeated stamp adds no time to integrate over
-        if last is None or t < last[0]:
+        if last is None or t < last.t:
             self._window.clear()
-            U, I = q.astype(float).copy(), np.zeros(q.shape)
+            U, I = q.astype(float).tolist(), [0.0] * len(ql)
         else:
-            t0, q0, qd0 = last
-            dq = np.where(self.continuous, wrap_angle(q - q0), q - q0)
-            U = self._window[-1][1] + dq
-            I = self._window[-1][2] + 0.5 * (qd0 + qd) * ((t - t0) / 1e9)
-        self._last = (t, q, qd)
+            U, I = self._step(_Last(t, q, qd, ql, qdl), last)
+        self._last = _Last(t, q, qd, ql, qdl)
         window = self._window
         window.append((t, U, I))
         while t - window[0][0] > WINDOW_NS:
             window.popleft()
-        if len(window) >= MIN_WINDOW_STATES:
-            self._compare(window[0], window[-1], file)
+        if len(window) >= MIN_WINDOW_STATES and _disagree(window[0], window[-1]):
+            a, b = window[0], window[-1]
+            self._compare(
+                (a[0], np.array(a[1]), np.array(a[2])), (b[0], np.array(b[1]), np.array(b[2])), file
+            )
+
+    def _restart(self) -> None:
+        self._window.clear()
+        self._last = None
+
+    def _step(self, now: _Last, last: _Last) -> tuple[list[float], list[float]]:
+        """The window's next (U, I): U + dq, I + the trapezoid of qd [rad or m]."""
+        prev_u, prev_i = self._window[-1][1], self._window[-1][2]
+        dt = (now.t - last.t) / 1e9
+        if self._any_continuous or now.q.dtype != F64 or now.qd.dtype != F64 or last.qd.dtype != F64:
+            dq = np.where(self.continuous, wrap_angle(now.q - last.q), now.q - last.q)
+            moved = np.array(prev_u) + dq
+            return moved.tolist(), (np.array(prev_i) + 0.5 * (last.qd + now.qd) * dt).tolist()
+        # float64 and no joint on the circle: numpy's element-wise operations, on floats
+        U = [u + (a - b) for u, a, b in zip(prev_u, now.ql, last.ql)]
+        return U, [i + 0.5 * (v0 + v) * dt for i, v0, v in zip(prev_i, last.qdl, now.qdl)]
 
     def _compare(
         self, a: tuple[int, np.ndarray, np.ndarray], b: tuple[int, np.ndarray, np.ndarray], file: str | None
@@ -333,3 +374,22 @@ class MotionChecker:
     def _when(self, stamp_ns: int) -> str:
         rel = (stamp_ns - (self._first_ns or stamp_ns)) / 1e9
         return f"t = {rel:.3f} s after the first joint state (stamp {stamp_ns / 1e9:.9f} s)"
+
+
+def _within(q: list[float], lower: list[float], upper: list[float]) -> bool:
+    """True when lower <= q <= upper for every joint (False for a NaN position)."""
+    for x, lo, hi in zip(q, lower, upper):
+        if not lo <= x <= hi:
+            return False
+    return True
+
+
+def _disagree(a: tuple[int, list[float], list[float]], b: tuple[int, list[float], list[float]]) -> bool:
+    """True when some joint's |integral - moved| exceeds max(ABS_TOL, REL_TOL |moved|) between
+    window entries a and b (MotionChecker._compare's test, on floats; NaN never exceeds)."""
+    for ua, ub, ia, ib in zip(a[1], b[1], a[2], b[2]):
+        moved = ub - ua
+        miss = abs((ib - ia) - moved)
+        if miss > ABS_TOL and miss > REL_TOL * abs(moved):
+            return True
+    return False

@@ -1,4 +1,4 @@
-"""MCAP files as message streams: LOG resolution, CRC-validated chunk reading, salvage.
+"""MCAP files as message streams: LOG resolution (log_paths), CRC-validated chunk reading, salvage.
 
 A LOG argument is one ``.mcap`` file or a ROS 2 bag directory (``metadata.yaml`` plus split
 ``.mcap`` files). Every file is read with CRC validation. Indexed files (summary with chunk
@@ -11,7 +11,6 @@ read is yielded, a description goes to ``damage`` and the affected log-time rang
 
 from __future__ import annotations
 
-import hashlib
 import heapq
 import io
 import struct
@@ -21,7 +20,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-import yaml
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
@@ -31,7 +29,9 @@ from mcap.stream_reader import MAGIC_SIZE, StreamReader
 from mcap.summary import Summary
 
 from ..errors import InputError
-from .chunks import check_declared_size, chunk_records
+from .chunks import check_declared_size, chunk_contents
+from .log_paths import resolve_log as resolve_log  # re-exported: the LOG argument's files
+from .log_paths import sha256_file as sha256_file
 
 MAGIC = bytes([137, 77, 67, 65, 80, 48, 13, 10])
 FOOTER_RECORD_SIZE = 1 + 8 + 8 + 8 + 4
@@ -58,62 +58,6 @@ class Damage:
 
 
 ChunkHook = Callable[[list[RawMessage]], None]  # sees a chunk's messages before they are yielded
-
-
-def resolve_log(paths: Sequence[Path]) -> tuple[str, list[Path]]:
-    """Files of one LOG argument in timeline order, and the recording's name.
-
-    A directory is a ROS 2 bag: its metadata.yaml lists the split files (without it, every
-    ``*.mcap`` in the directory, sorted by name).
-    """
-    if not paths:
-        raise InputError("no log file given")
-    files: list[Path] = []
-    for p in (Path(x) for x in paths):
-        if p.is_dir():
-            files.extend(_bag_files(p))
-        elif p.is_file():
-            files.append(p)
-        else:
-            raise InputError("no such file or directory", file=str(p))
-    first = Path(paths[0])
-    return first.name or str(first), files
-
-
-def _bag_files(directory: Path) -> list[Path]:
-    meta = directory / "metadata.yaml"
-    if not meta.is_file():
-        found = sorted(directory.glob("*.mcap"))
-        if not found:
-            raise InputError("directory holds neither metadata.yaml nor .mcap files", file=str(directory))
-        return found
-    try:
-        doc = yaml.safe_load(meta.read_text(encoding="utf-8"))
-        info = doc["rosbag2_bagfile_information"]
-        storage = info.get("storage_identifier", "mcap")
-        rel = info["relative_file_paths"]
-        if not isinstance(rel, list) or not all(isinstance(r, str) for r in rel) or not rel:
-            raise ValueError("relative_file_paths must be a non-empty list of strings")
-    except Exception as exc:  # yaml errors, missing keys, wrong types
-        raise InputError(f"invalid ROS 2 bag metadata: {exc}", file=str(meta)) from None
-    if storage != "mcap":
-        raise InputError(f"bag storage {storage!r} is not supported (only mcap)", file=str(meta))
-    out = []
-    for r in rel:
-        path = directory / Path(r).name if not (directory / r).is_file() else directory / r
-        if not path.is_file():
-            raise InputError(f"split file {r!r} listed in metadata.yaml is missing", file=str(meta))
-        out.append(path)
-    return out
-
-
-def sha256_file(path: Path) -> str:
-    """SHA-256 of a file's bytes, read in 1 MiB blocks."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 @dataclass
@@ -299,8 +243,24 @@ class McapFile:
     def _chunk_messages(self, chunk: Chunk, ids: set[int] | None) -> list[RawMessage]:
         if chunk.uncompressed_crc == 0:
             self.crc_missing = True
+        messages, records = chunk_contents(chunk)  # bounded inflation, CRC (chunks.py)
+        if messages is None:
+            return self._record_messages(records, ids)
         out = []
-        for rec in chunk_records(chunk):  # bounded inflation (chunks.py)
+        channels, schemas, index = self.channels, self.schemas, self.index
+        for channel_id, log_time, data in messages:  # all the chunk's records (chunks.message_table)
+            if ids is not None and channel_id not in ids:
+                continue
+            ch = channels.get(channel_id)
+            if ch is None:
+                raise McapError(f"message on unknown channel id {channel_id}")
+            out.append(RawMessage(log_time, ch, schemas.get(ch.schema_id), data, index))
+        return out
+
+    def _record_messages(self, records: Sequence[object], ids: set[int] | None) -> list[RawMessage]:
+        """The messages among a chunk's mcap records; its Schema and Channel records are learned."""
+        out = []
+        for rec in records:
             if isinstance(rec, Message):
                 if ids is not None and rec.channel_id not in ids:
                     continue
