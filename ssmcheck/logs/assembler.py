@@ -27,7 +27,7 @@ import numpy as np
 
 from ..config import SafetyConfig
 from .eye_in_hand import LinkPoses, place_held
-from .series import KEEP_NS, CloudBuffer, JointStates, PendingCloud, Sample, Series, interpolate
+from .series import KEEP_NS, CloudBuffer, JointStates, PendingCloud, Sample, Series, all_finite, interpolate
 from .types import Cycle, Interval
 
 __all__ = [
@@ -166,16 +166,19 @@ class CycleAssembler:
 
     def _prune(self) -> None:
         lows = self._lows()
-        buffers = [(g, self.max_state_age) for g in self.states.series()]
-        for series, age in buffers + [(self.commands, self.max_command_age), (self.scaling, 0)]:
+        low = min(lows) if lows else None
+        series_ages = [(g, self.max_state_age) for g in self.states.groups.values()]
+        for series, age in series_ages + [(self.commands, self.max_command_age), (self.scaling, 0)]:
             if series.max_stamp is None:
                 continue
             cutoff = series.max_stamp - KEEP_NS
-            if lows:
-                cutoff = max(cutoff, min(lows) - age - 1) if age else max(cutoff, min(lows) - 1)
-            series.prune(cutoff)
-        if lows:
-            self.clouds.prune(min(lows))
+            if low is not None:
+                cutoff = max(cutoff, low - age - 1) if age else max(cutoff, low - 1)
+            if series.prunable(cutoff):  # the common case, nothing to drop, costs no call
+                series.prune(cutoff)
+        keys = self.clouds.keys
+        if low is not None and len(keys) > 1 and keys[1][0] < low:  # CloudBuffer.prune drops some
+            self.clouds.prune(low)
 
     # ------------------------------------------------------------------ output
 
@@ -268,7 +271,7 @@ class CycleAssembler:
             ]
         if cmd.velocity is None:
             return None, [f"joint command on {topic} has no velocities"]
-        if not np.all(np.isfinite(cmd.velocity)):
+        if not all_finite(cmd.velocity):
             return None, [f"non-finite commanded joint velocity on {topic}"]
         return cmd.velocity, []
 

@@ -106,6 +106,11 @@ class Series:
         i = bisect.bisect_right(self.stamps, t)
         return self.samples[i] if i < len(self.samples) else None
 
+    def prunable(self, cutoff: int) -> bool:
+        """Whether prune(cutoff) would change anything (a sample or a suspect stretch to drop)."""
+        stamps, suspect = self.stamps, self.suspect
+        return (len(stamps) > 1 and stamps[1] < cutoff) or bool(suspect and suspect[0][1] < cutoff - KEEP_NS)
+
     def prune(self, cutoff: int) -> None:
         """Drop samples stamped before `cutoff`, keeping the last one before it."""
         i = bisect.bisect_left(self.stamps, cutoff) - 1
@@ -114,6 +119,15 @@ class Series:
             del self.samples[:i]
         if self.suspect and self.suspect[0][1] < cutoff - KEEP_NS:
             self.suspect = [x for x in self.suspect if x[1] >= cutoff - KEEP_NS]
+
+
+def all_finite(values: np.ndarray) -> bool:
+    """np.all(np.isfinite(values)) of a 1-D array, about ten times faster for a few joints: a
+    finite float sum means every term is finite; a non-finite one (NaN, inf, or an overflow of
+    finite terms) is decided by numpy."""
+    if values.ndim == 1 and math.isfinite(sum(values.tolist())):
+        return True
+    return bool(np.all(np.isfinite(values)))
 
 
 def interpolate(a: np.ndarray, b: np.ndarray, w: float, continuous: np.ndarray) -> np.ndarray:
@@ -209,9 +223,9 @@ class JointStates:
         """st, or why its positions / velocities are not finite."""
         if st.q is None:
             return st
-        if not np.all(np.isfinite(st.q)):
+        if not all_finite(st.q):
             return StateAt(None, None, (f"non-finite joint position on {self.topic}",))
-        if st.qd is not None and not np.all(np.isfinite(st.qd)):
+        if st.qd is not None and not all_finite(st.qd):
             return StateAt(st.q, None, (f"non-finite measured joint velocity on {self.topic}",))
         return st
 
