@@ -53,6 +53,10 @@ def event_name(flags: int) -> str:
     return "+".join(name for bit, name in EVENT_NAMES if flags & bit)
 
 
+#: event_name of every combination of the bits (one lookup per cycle)
+EVENTS = tuple(event_name(flags) for flags in range((CLOUD | COMMAND | STATE) + 1))
+
+
 class CycleAssembler:
     """Turns mapped samples and decoded clouds into Cycles in stamp order.
 
@@ -152,7 +156,8 @@ class CycleAssembler:
     def _is_ready(self, s: int, now_log: int) -> bool:
         if now_log - self.pending[s][1] >= REORDER_WINDOW_NS:
             return True
-        if self.clouds.max_stamp is None or self.clouds.max_stamp < s:
+        keys = self.clouds.keys  # its max_stamp: the last key's stamp
+        if not keys or keys[-1][0] < s:
             return False  # a late cloud stamped at or before s may still come
         newest_state = self.states.max_stamp
         if newest_state is None or newest_state < s + self.max_state_age:
@@ -165,17 +170,13 @@ class CycleAssembler:
         return [x for x in (self._heap[0] if self._heap else None, self.last_cycle) if x is not None]
 
     def _prune(self) -> None:
-        lows = self._lows()
-        low = min(lows) if lows else None
-        series_ages = [(g, self.max_state_age) for g in self.states.groups.values()]
-        for series, age in series_ages + [(self.commands, self.max_command_age), (self.scaling, 0)]:
-            if series.max_stamp is None:
-                continue
-            cutoff = series.max_stamp - KEEP_NS
-            if low is not None:
-                cutoff = max(cutoff, low - age - 1) if age else max(cutoff, low - 1)
-            if series.prunable(cutoff):  # the common case, nothing to drop, costs no call
-                series.prune(cutoff)
+        heap, low = self._heap, self.last_cycle  # low: min(_lows()), None when there is none
+        if heap and (low is None or heap[0] < low):
+            low = heap[0]
+        for g in self.states.groups.values():
+            _prune_series(g, self.max_state_age, low)
+        _prune_series(self.commands, self.max_command_age, low)
+        _prune_series(self.scaling, 0, low)
         keys = self.clouds.keys
         if low is not None and len(keys) > 1 and keys[1][0] < low:  # CloudBuffer.prune drops some
             self.clouds.prune(low)
@@ -216,7 +217,7 @@ class CycleAssembler:
             delta_applied=float(scaling.values[0]) if scaling is not None else None,
             reason="; ".join(reasons) if reasons else None,
             frame_id=cloud.frame_id,
-            event=event_name(flags),
+            event=EVENTS[flags],
             cloud_stamp_ns=cloud.stamp_ns,
             cloud_age=(s - cloud.stamp_ns) / 1e9,
         )
@@ -313,6 +314,21 @@ class CycleAssembler:
         """
         lows = self._lows()
         return min(lows) - REORDER_WINDOW_NS if lows else None
+
+
+def _prune_series(series: Series, age: int, low: int | None) -> None:
+    """Drop what no pending or later cycle needs: behind the newest sample by KEEP_NS, behind
+    `low` (the oldest pending or last emitted cycle stamp [ns]) by `age` [ns] (see prune)."""
+    newest = series.max_stamp
+    if newest is None:
+        return
+    cutoff = newest - KEEP_NS
+    if low is not None:
+        need = low - age - 1 if age else low - 1
+        if need > cutoff:
+            cutoff = need
+    if series.prunable(cutoff):  # the common case, nothing to drop, costs no prune call
+        series.prune(cutoff)
 
 
 def _hash_cloud(h: hashlib.blake2b, c: PendingCloud) -> None:

@@ -227,24 +227,32 @@ class MessagePass:
 
     def _stat(self, msg: RawMessage, stamp: int) -> None:
         info = self.info
-        info.first_ns = stamp if info.first_ns is None else min(info.first_ns, stamp)
-        info.last_ns = stamp if info.last_ns is None else max(info.last_ns, stamp)
+        # min / max spelled out: the same values (an equal stamp keeps the one held), no calls
+        if info.first_ns is None or stamp < info.first_ns:
+            info.first_ns = stamp
+        if info.last_ns is None or stamp > info.last_ns:
+            info.last_ns = stamp
         off = stamp - msg.log_time
-        self.off_min = off if self.off_min is None else min(self.off_min, off)
-        self.off_max = off if self.off_max is None else max(self.off_max, off)
-        st = info.topics.setdefault(
-            msg.channel.topic,
-            {
-                "role": self.roles[msg.channel.topic],
+        if self.off_min is None or off < self.off_min:
+            self.off_min = off
+        if self.off_max is None or off > self.off_max:
+            self.off_max = off
+        topic = msg.channel.topic
+        st = info.topics.get(topic)
+        if st is None:
+            st = info.topics[topic] = {
+                "role": self.roles[topic],
                 "schema": msg.schema.name if msg.schema else "",
                 "encoding": msg.channel.message_encoding,
                 "count": 0,
                 "first_ns": stamp,
                 "last_ns": stamp,
-            },
-        )
+            }
         st["count"] += 1
-        st["first_ns"], st["last_ns"] = min(st["first_ns"], stamp), max(st["last_ns"], stamp)
+        if stamp < st["first_ns"]:
+            st["first_ns"] = stamp
+        if stamp > st["last_ns"]:
+            st["last_ns"] = stamp
 
     def _finish(self, tree: FrameTree) -> None:
         info = self.info

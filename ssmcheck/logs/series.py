@@ -170,6 +170,9 @@ class JointStates:
     @property
     def max_stamp(self) -> int | None:
         """The newest stamp [ns] every group has reached (None before any state)."""
+        if len(self.groups) == 1:  # one group: its newest stamp
+            for g in self.groups.values():
+                return g.max_stamp
         stamps = [g.max_stamp for g in self.groups.values()]
         return None if not stamps or None in stamps else min(stamps)  # type: ignore[type-var]
 

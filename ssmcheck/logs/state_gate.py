@@ -62,7 +62,10 @@ class StateGate:
         `joints`: the model joints the message carries, None for all)."""
         group = self._group(joints)
         group.checker.check_held(stamp_ns, log[0], log[1], file)
-        group.checker.add(stamp_ns, q[group.index], None if qd is None else qd[group.index], file)
+        if group.whole:  # every joint in model order: the arrays as they are (the checks only read)
+            group.checker.add(stamp_ns, q, qd, file)
+        else:
+            group.checker.add(stamp_ns, q[group.index], None if qd is None else qd[group.index], file)
         if group.from_positions is None:
             return [GroupState(StateWithVelocity(stamp_ns, q, qd), joints)]
         return [GroupState(st, joints) for st in group.from_positions.add(stamp_ns, q)]
@@ -94,7 +97,8 @@ class StateGate:
                 check_velocity=not self.velocity_from_positions,
             )
             pv = PositionVelocity(self.continuous) if self.velocity_from_positions else None
-            group = self._groups[joints] = _GroupGate(index, checker, pv)
+            whole = index.tolist() == list(range(len(self.names)))
+            group = self._groups[joints] = _GroupGate(index, checker, pv, whole)
         return group
 
 
@@ -107,8 +111,10 @@ class GroupState(NamedTuple):
 
 @dataclass
 class _GroupGate:
-    """The checks of one joint group: its joint indices, checker and velocity swap."""
+    """The checks of one joint group: its joint indices, checker and velocity swap; whole:
+    the group is every model joint in model order (index is 0..n-1)."""
 
     index: np.ndarray
     checker: MotionChecker
     from_positions: PositionVelocity | None
+    whole: bool = False
