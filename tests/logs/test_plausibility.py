@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 import pytest
@@ -11,10 +12,17 @@ from hypothesis import strategies as st
 
 from ssmcheck.errors import InputError
 from ssmcheck.logs.plausibility import (
+    GROSS_EXCESS_M,
+    GROSS_EXCESS_RAD,
+    MIN_WINDOW_STATES,
+    NEGLIGIBLE,
+    WINDOW_NS,
     JointLimits,
     MotionChecker,
     PositionVelocity,
+    _disagree,
     central_difference,
+    wrap_angle,
 )
 from ssmcheck.logs.state_gate import StateGate
 
@@ -295,3 +303,181 @@ def test_gate_checks_each_joint_group_of_partial_messages_on_its_own():
         for k in range(200):
             q2 = np.array([0.0, 0.3 + 2.0 * k / 1000])
             gate.add(T0 + 10**9 + k * 1_000_000, q2, np.zeros(2), ([NAMES[1]], q2[1:]), joints=(1,))
+
+
+# ---------------------------------------------------------------- the float path vs numpy
+
+
+class NumpyChecker(MotionChecker):
+    """MotionChecker with its limit and velocity checks as written before the float path
+    (numpy on every sample, 0ff892a): the reference the float path must match exactly."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._ref_window = deque()
+        self._ref_last = None
+
+    def _check_limits(self, stamp_ns, q, file):
+        lim = self.limits
+        with np.errstate(invalid="ignore"):
+            below, above = lim.lower - q, q - lim.upper
+        excess = np.where(np.isfinite(q), np.fmax(np.fmax(below, above), 0.0), 0.0)
+        for k in np.nonzero(excess > NEGLIGIBLE)[0]:
+            limit = float(lim.lower[k] if below[k] > 0 else lim.upper[k])
+            gross = GROSS_EXCESS_M if lim.prismatic[k] else GROSS_EXCESS_RAD
+            if excess[k] > gross:
+                raise self._gross(int(k), stamp_ns, q, limit, file)
+            best = self._excess.get(int(k))
+            if best is None or excess[k] > best[0]:
+                self._excess[int(k)] = (float(excess[k]), float(q[k]), limit, stamp_ns)
+
+    def _check_velocity(self, t, q, qd, file):
+        if qd is None or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            self._ref_window.clear()
+            self._ref_last = None
+            return
+        last = self._ref_last
+        if last is not None and t == last[0]:
+            return
+        if last is None or t < last[0]:
+            self._ref_window.clear()
+            U, I = q.astype(float).copy(), np.zeros(q.shape)
+        else:
+            t0, q0, qd0 = last
+            dq = np.where(self.continuous, wrap_angle(q - q0), q - q0)
+            U = self._ref_window[-1][1] + dq
+            I = self._ref_window[-1][2] + 0.5 * (qd0 + qd) * ((t - t0) / 1e9)
+        self._ref_last = (t, q, qd)
+        window = self._ref_window
+        window.append((t, U, I))
+        while t - window[0][0] > WINDOW_NS:
+            window.popleft()
+        if len(window) >= MIN_WINDOW_STATES:
+            self._compare(window[0], window[-1], file)
+
+
+def _bits(values):
+    return np.asarray(values, dtype=np.float64).tobytes()
+
+
+def _window_state(c):
+    """The velocity window (stamps, U and I bit for bit) and the last stamp integrated."""
+    if isinstance(c, NumpyChecker):
+        window, last = c._ref_window, None if c._ref_last is None else c._ref_last[0]
+    else:
+        window, last = c._window, None if c._last is None else c._last.t
+    return [(t, _bits(u), _bits(i)) for t, u, i in window], last
+
+
+def _outcome(c, samples):
+    """Per sample the window state, up to the first sample c rejects; that sample's index and
+    error text (None, None: all pass), and what c.excesses() then holds."""
+    states = []
+    for i, (t, q, qd) in enumerate(samples):
+        try:
+            c.add(t, q, qd, file="run.mcap")
+        except InputError as exc:
+            return states, i, exc.one_line(), c.excesses()
+        states.append(_window_state(c))
+    return states, None, None, c.excesses()
+
+
+SPECIAL = st.sampled_from([math.nan, math.inf, -math.inf, 1e308, -1e308, 1.5e308, 1e-300, -0.0, math.pi])
+
+
+@st.composite
+def joint_streams(draw):
+    """A stream of joint states: a random walk with velocities that are right, zero, scaled or
+    noise, stamps that step, repeat, go back or jump a window; sometimes a special value, an
+    excess, float32 or int arrays; continuous joints and limits (finite, none, NaN) at random."""
+    n = draw(st.integers(1, 4))
+    continuous = tuple(draw(st.lists(st.booleans(), min_size=n, max_size=n)))
+    bound = st.one_of(st.floats(0.1, 4.0), st.just(math.inf), st.just(math.nan))
+    upper = np.array(draw(st.lists(bound, min_size=n, max_size=n)))
+    lower = -np.array(draw(st.lists(bound, min_size=n, max_size=n)))
+    prismatic = tuple(draw(st.lists(st.booleans(), min_size=n, max_size=n)))
+    limits = draw(
+        st.sampled_from([None, JointLimits(tuple(f"j{i}" for i in range(n)), lower, upper, prismatic)])
+    )
+    scale = draw(st.sampled_from([1.0, 0.0, 1.15, 1.3, -1.0]))
+    t, q = T0, np.array(draw(st.lists(st.floats(-2.0, 2.0), min_size=n, max_size=n)))
+    samples = []
+    for _ in range(draw(st.integers(1, 40))):
+        step = draw(st.sampled_from([1_000_000, 5_000_000, 10_000_000, 0, -3_000_000, 150_000_000]))
+        dq = np.array(draw(st.lists(st.floats(-0.2, 0.2), min_size=n, max_size=n)))
+        t, q = t + step, q + dq
+        qd = dq / (step / 1e9) * scale if step > 0 else np.zeros(n)
+        qd = qd + np.array(draw(st.lists(st.floats(-0.05, 0.05), min_size=n, max_size=n)))
+        pos, vel = q.copy(), qd.copy()
+        for values in (pos, vel):  # a special value now and then, sometimes two (a sum overflows)
+            for _ in range(draw(st.sampled_from([0] * 6 + [1, 2]))):
+                values[draw(st.integers(0, n - 1))] = draw(SPECIAL)
+        kind = draw(st.sampled_from(["f64"] * 8 + ["f32", "int", "none"]))
+        with np.errstate(all="ignore"):  # special values do not fit float32 or int64
+            if kind == "f32":
+                pos, vel = pos.astype(np.float32), vel.astype(np.float32)
+            elif kind == "int":
+                pos, vel = (np.round(np.nan_to_num(a)).astype(np.int64) for a in (pos, vel))
+        samples.append((t, pos, None if kind == "none" else vel))
+    return n, continuous, limits, samples
+
+
+@settings(max_examples=400, deadline=None)
+@given(joint_streams())
+def test_the_float_path_rejects_and_lists_exactly_what_numpy_did(stream):
+    """The same window (bit for bit) after every sample, the same first rejected sample and
+    error text, the same excesses: on floats, numpy's element-wise operations (float64, no
+    continuous joint) give the same bits."""
+    n, continuous, limits, samples = stream
+    names = tuple(f"j{i}" for i in range(n))
+    with np.errstate(all="ignore"):
+        got = _outcome(MotionChecker(names, limits, continuous, {}, {}, "/js"), samples)
+        want = _outcome(NumpyChecker(names, limits, continuous, {}, {}, "/js"), samples)
+    assert got == want
+
+
+def test_the_reference_comparison_sees_a_wrong_integral_and_an_overflowing_sum():
+    """The comparison above can fail: a velocity 30 % high is rejected by both paths at the
+    same sample with the same text (a float path that missed it would differ), and finite
+    positions whose float sum overflows are integrated (not taken as non-finite) by both."""
+    samples = [(T0 + k * 10_000_000, np.array([0.01 * k]), np.array([1.3])) for k in range(11)]
+    got = _outcome(MotionChecker(("j0",), None, (False,), {}, {}, "/js"), samples)
+    want = _outcome(NumpyChecker(("j0",), None, (False,), {}, {}, "/js"), samples)
+    assert got == want and got[1] is not None
+    assert _outcome(MotionChecker(("j0",), None, (False,), {}, {}, "/js"), samples[:2]) != want
+    huge = [(T0 + k * 10_000_000, np.array([1e308, 1e308]), np.zeros(2)) for k in range(4)]
+    got = _outcome(MotionChecker(NAMES, None, (False, False), {}, {}, "/js"), huge)
+    assert got == _outcome(NumpyChecker(NAMES, None, (False, False), {}, {}, "/js"), huge)
+    assert len(got[0][-1][0]) == 4  # all four in the window
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.one_of(st.floats(-4, 4), st.floats()),
+            st.one_of(st.floats(-4, 4), st.floats()),
+            st.floats(-1, 1),
+            st.sampled_from([0.0, 0.5, 0.8, 1.0, 1.2, 1.25, 2.0]),
+        ),
+        min_size=1,
+        max_size=5,
+    ),
+    st.sampled_from([0.0, 0.005, -0.005, 0.004999999, 0.005000001, math.nan]),
+)
+def test_the_float_window_test_is_numpys(values, near):
+    """_disagree(a, b) is True exactly when MotionChecker._compare (numpy) finds a joint out
+    of tolerance: random entries, and entries within an ulp of either tolerance (the integral
+    moved * f + near, f around 1 + REL_TOL, near around ABS_TOL)."""
+    ua, ia = [v[0] for v in values], [v[1] for v in values]
+    ub = [u + v[2] for u, v in zip(ua, values)]
+    ib = [i + v[2] * v[3] + near for i, v in zip(ia, values)]
+    a, b = (0, ua, ia), (10_000_000, ub, ib)
+    c = MotionChecker(tuple(f"j{k}" for k in range(len(ua))), None, (False,) * len(ua), {}, {}, "/js")
+    with np.errstate(all="ignore"):
+        try:
+            c._compare((0, np.array(ua), np.array(ia)), (10_000_000, np.array(ub), np.array(ib)), None)
+            numpy_bad = False
+        except InputError:
+            numpy_bad = True
+    assert _disagree(a, b) == numpy_bad
