@@ -110,11 +110,13 @@ class JointMapper:
 
     def map(self, s: JointSample, file: str) -> Sample:
         """The sample's positions and velocities in model order (fixed joints: value, speed 0)."""
+        whole = self._whole.get(s.names)
+        if whole is not None:  # every model joint in the message (layout known): one gather each
+            joints = self._joints[s.names] if self.partial else None
+            q = s.position[whole] if len(s.position) else self._cache[s.names][1].copy()
+            return Sample(s.stamp_ns, q, None if s.velocity is None else s.velocity[whole], joints)
         idx, fixed, mask = self.layout(s.names, file)
         joints = self._joints[s.names] if self.partial else None
-        if idx is self._whole.get(s.names):  # every model joint in the message: one gather each
-            q = s.position[idx] if len(s.position) else fixed.copy()
-            return Sample(s.stamp_ns, q, None if s.velocity is None else s.velocity[idx], joints)
         safe = np.where(mask, 0, idx)
         q = np.where(mask, fixed, s.position[safe]) if len(s.position) else fixed.copy()
         v = None

@@ -318,9 +318,10 @@ class MotionChecker:
         if last is None or t < last.t:
             self._window.clear()
             U, I = q.astype(float).tolist(), [0.0] * len(ql)
+            self._last = _Last(t, q, qd, ql, qdl)
         else:
-            U, I = self._step(_Last(t, q, qd, ql, qdl), last)
-        self._last = _Last(t, q, qd, ql, qdl)
+            self._last = now = _Last(t, q, qd, ql, qdl)
+            U, I = self._step(now, last)
         window = self._window
         window.append((t, U, I))
         while t - window[0][0] > WINDOW_NS:

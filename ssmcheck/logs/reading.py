@@ -211,7 +211,8 @@ class MessagePass:
             if js is None:
                 js = self.dec.joint(msg, command=role == "command")
             stamp = js.stamp_ns
-            self._behind_floor(stamp, self.asm.max_state_age + self.asm.max_command_age)
+            if self.floor is not None:  # reading a window (see _behind_floor)
+                self._behind_floor(stamp, self.asm.max_state_age + self.asm.max_command_age)
             if role == "joint":
                 s = self.states.map(js, file)
                 self.info.has_measured_velocity |= self.counting and s.velocity is not None
