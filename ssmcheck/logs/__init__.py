@@ -1,7 +1,8 @@
 """Log reading: MCAP files and ROS 2 bags -> verified cycles (CONTRACT §3), and inspection.
 
-Owns: files and damage (source; a LOG argument's files: log_paths; chunk records: chunks), message decoding (decode, fastcdr, pointcloud; joint states
-and commands of a chunk in bulk: bulkcdr, joint_blocks),
+Owns: files and damage (source; a LOG argument's files: log_paths; chunk records: chunks),
+message decoding (decode, fastcdr, pointcloud; joint states and commands of a chunk in bulk:
+bulkcdr, joint_blocks),
 normalisation into the model's joints and the base frame (normalise, frames), cycle assembly
 (assembler), one pass (reading), open_recording / Recording (recording), log-time windows
 (windowing), and the `inspect` report (inspect).

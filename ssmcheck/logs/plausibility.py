@@ -340,11 +340,12 @@ class MotionChecker:
         """The window's next (U, I): U + dq, I + the trapezoid of qd [rad or m]."""
         prev_u, prev_i = self._window[-1][1], self._window[-1][2]
         dt = (now.t - last.t) / 1e9
-        if self._any_continuous or now.q.dtype != F64 or now.qd.dtype != F64 or last.qd.dtype != F64:
+        numpy = self._any_continuous or now.q.dtype != F64 or now.qd.dtype != F64 or last.qd.dtype != F64
+        if numpy or not len(now.ql) == len(last.ql) == len(now.qdl) == len(last.qdl) == len(prev_u):
             dq = np.where(self.continuous, wrap_angle(now.q - last.q), now.q - last.q)
             moved = np.array(prev_u) + dq
             return moved.tolist(), (np.array(prev_i) + 0.5 * (last.qd + now.qd) * dt).tolist()
-        # float64 and no joint on the circle: numpy's element-wise operations, on floats
+        # float64, no joint on the circle, one shape: numpy's element-wise operations, on floats
         U = [u + (a - b) for u, a, b in zip(prev_u, now.ql, last.ql)]
         return U, [i + 0.5 * (v0 + v) * dt for i, v0, v in zip(prev_i, last.qdl, now.qdl)]
 
@@ -378,7 +379,10 @@ class MotionChecker:
 
 
 def _within(q: list[float], lower: list[float], upper: list[float]) -> bool:
-    """True when lower <= q <= upper for every joint (False for a NaN position)."""
+    """True when lower <= q <= upper for every joint (False for a NaN position, or when the
+    lengths differ: numpy decides then)."""
+    if len(q) != len(lower):
+        return False
     for x, lo, hi in zip(q, lower, upper):
         if not lo <= x <= hi:
             return False
