@@ -27,6 +27,7 @@ from ssmcheck.logs.plausibility import (
 from ssmcheck.logs.state_gate import StateGate
 
 T0 = 1_700_000_000_000_000_000
+MS = 1_000_000  # [ns]
 NAMES = ("j1", "j2")
 LIMITS = JointLimits(NAMES, np.array([-2.0, -1.0]), np.array([2.0, 1.0]), (False, False))
 
@@ -481,3 +482,21 @@ def test_the_float_window_test_is_numpys(values, near):
         except InputError:
             numpy_bad = True
     assert _disagree(a, b) == numpy_bad
+
+
+def test_a_sample_of_another_length_fails_as_numpy_did():
+    """Not a log's case (the gate gives every sample the group's length), but the float path
+    must not zip over it: the same numpy broadcasting error as before."""
+
+    def error(cls, limits, second):
+        c = cls(NAMES, limits, (False, False), {}, {}, "/js")
+        try:
+            for k, q in enumerate([np.zeros(2), np.zeros(2), second]):
+                c.add(T0 + k * MS, q, q * 0.0)
+        except ValueError as exc:
+            return str(exc)
+        return None
+
+    for limits in (None, LIMITS):
+        want = error(NumpyChecker, limits, np.zeros(3))
+        assert want is not None and error(MotionChecker, limits, np.zeros(3)) == want
