@@ -69,9 +69,13 @@ def binding_geometry(
     return BindingGeometry(link, point, distance, pfl)
 
 
+#: Every column NaN: the start of each row (copied, in CYCLE_COLUMNS order).
+_NAN_ROW: Row = {col: math.nan for col in CYCLE_COLUMNS}
+
+
 def empty_row(name: str, c: Cycle, first_ns: int) -> Row:
     """A row with every column, NaN / empty where not (yet) known."""
-    row: Row = {col: math.nan for col in CYCLE_COLUMNS}
+    row: Row = _NAN_ROW.copy()
     row.update(
         log=name,
         cycle=c.index,
@@ -244,7 +248,7 @@ def spill_error(exc: OSError) -> OutputError:
 def rows_frame(rows: Sequence[Row]) -> pd.DataFrame:
     """Rows as an (untyped) DataFrame with CYCLE_COLUMNS then EXTRA_COLUMNS."""
     columns = list(CYCLE_COLUMNS) + list(EXTRA_COLUMNS)
-    return pd.DataFrame([{k: r.get(k) for k in columns} for r in rows], columns=columns)
+    return pd.DataFrame([dict(zip(columns, map(r.get, columns))) for r in rows], columns=columns)
 
 
 def cycles_frame(rows: Sequence[Row] | pd.DataFrame, first_ns: int) -> pd.DataFrame:

@@ -85,7 +85,7 @@ def open_timeline(
 
 
 def _finite(v: np.ndarray | None) -> np.ndarray | None:
-    return v if v is not None and np.all(np.isfinite(v)) else None
+    return v if v is not None and np.isfinite(v).all() else None
 
 
 class Timeline:
@@ -103,12 +103,13 @@ class Timeline:
         return [self._input(c, states.get(id(c)), tools.get(id(c))) for c in batch]
 
     def _robot(self, batch: Sequence[Cycle]) -> tuple[dict[int, RobotState], dict[int, ToolPose]]:
-        checkable = [c for c in batch if c.reason is None and c.q is not None and np.all(np.isfinite(c.q))]
+        checkable = [c for c in batch if c.reason is None and c.q is not None and np.isfinite(c.q).all()]
         states: dict[int, RobotState] = {}
         tools: dict[int, ToolPose] = {}
         if checkable:
             Q = np.stack([c.q for c in checkable])  # type: ignore[misc]
-            for c, st, tp, tj in zip(checkable, self.model.states(Q), *self.model.tools(Q)):
+            robot, (positions, jacobians) = self.model.states_and_tools(Q)  # one kinematics pass
+            for c, st, tp, tj in zip(checkable, robot, positions, jacobians):
                 states[id(c)] = st
                 tools[id(c)] = ToolPose(tp, tj)
         return states, tools

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from types import ModuleType
 from typing import NamedTuple
 
 import numpy as np
@@ -130,6 +131,88 @@ def pair_terms(
         S_h=v_h * (rule.reaction_time + stopping_time),
         S_r=v * rule.reaction_time,
         S_s=rule.k * v * stopping_time,
+    )
+
+
+class PairRule(NamedTuple):
+    """What pair_terms takes from a rule, for the compiled pair (compiled_pair): split distance
+    [m], SSM time [s], v_h [m/s] and S_h = v_h (T_r + T_s) [m] on each side of the split, T_r
+    [s], the stopping factor k, T_s [s], whether the rule has a PFL part."""
+
+    split: float
+    ssm_time: float
+    v_near: float
+    v_far: float
+    S_h_near: float
+    S_h_far: float
+    reaction_time: float
+    k: float
+    stopping_time: float
+    has_pfl: bool
+
+
+def pair_rule(rule: RuleParams) -> PairRule | None:
+    """The rule's PairRule, computed as pair_terms computes each term; None when one is not a
+    plain float (pair_terms then keeps the types it makes, e.g. numpy floats of a numpy T_s)."""
+    T, T_r = rule.stopping_time, rule.reaction_time
+    out = PairRule(
+        rule.split_distance,
+        rule.ssm_time,
+        rule.human_speed_near,
+        rule.human_speed_far,
+        rule.human_speed_near * (T_r + T),
+        rule.human_speed_far * (T_r + T),
+        T_r,
+        rule.k,
+        T,
+        rule.has_pfl,
+    )
+    return out if all(type(x) is float for x in out[:-1]) else None
+
+
+def budgets(rule: RuleParams, cloud_age: float) -> tuple[float, float] | None:
+    """rule.budget(0, cloud_age, near) [m] for near and far pairs (radius 0), or None when one
+    is not a plain float (pair_terms then keeps the type it makes)."""
+    near, far = rule.budget(0.0, cloud_age, True), rule.budget(0.0, cloud_age, False)
+    return (near, far) if type(near) is float and type(far) is float else None
+
+
+def compiled_pair(
+    kernel: ModuleType,
+    seg: SegmentRow,
+    p: NDArray[np.float64],
+    key: PairKey,
+    rule: PairRule,
+    budget: tuple[float, float],
+    reported: tuple[float, float],
+) -> BindingPair:
+    """pair_terms(pair_at(seg, p, key.s), key, rule, 0.0, cloud_age, reported) bit for bit, its
+    floats computed by the compiled _kernel_binding.pair_floats (kernel) in one call; budget:
+    budgets(rule, cloud_age) [m]; radius 0 [m]."""
+    C_rule = key.C if rule.has_pfl else 0.0
+    d, near, d_eff, v, mr_inv, ssm, pfl = kernel.pair_floats(
+        *seg, p, key.s, key.close_range, C_rule, key.mh, rule.split, budget[0], budget[1], rule.ssm_time
+    )
+    v_h, S_h = (rule.v_near, rule.S_h_near) if near else (rule.v_far, rule.S_h_far)
+    return BindingPair(
+        int(key.segment),
+        int(key.point),
+        float(key.s),
+        "close-range" if key.close_range else "combined",
+        d,
+        d_eff,
+        0.0,
+        reported[0],
+        reported[1],
+        ssm,
+        pfl,
+        float(key.C),
+        mr_inv,
+        float(key.mh),
+        v_h,
+        S_h,
+        v * rule.reaction_time,
+        rule.k * v * rule.stopping_time,
     )
 
 

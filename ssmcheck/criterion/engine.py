@@ -16,8 +16,8 @@ on a segment, non-finite inputs).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from types import ModuleType
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -84,20 +84,12 @@ def evaluate_paper(
     u_comb, kind, binding = comb
     if close_u > u_comb:
         u_comb, kind, binding = close_u, "pfl", close_binding
-    return _assemble(
-        seg,
-        pts,
-        C,
-        mh,
-        stopping_time,
-        float(pairs.dist.min()),
-        u_comb,
-        kind,
-        binding,
-        ssm[0],
-        u_pfl,
-        fallbacks + nfb,
-    )
+    speeds = None
+    if binding is not None and u_comb > 0:
+        si, pj, s = binding
+        speeds = binding_speeds(seg, si, pts[pj], C[pj], mh[pj], stopping_time, s, kind)
+    fields = _assemble(float(pairs.dist.min()), u_comb, kind, binding, ssm[0], u_pfl, fallbacks + nfb, speeds)
+    return CycleEvaluation(*fields)
 
 
 def _compiled_segment_terms(
@@ -119,12 +111,48 @@ def _compiled_segment_terms(
         or B_inv.shape != (qd.shape[0], qd.shape[0])
     ):
         return None
+    return compiled_terms_of(kernel, r_a, r_b, J_a, J_b, B_inv, qd)
+
+
+def compiled_terms_of(
+    kernel: ModuleType,
+    r_a: NDArray[np.float64],
+    r_b: NDArray[np.float64],
+    J_a: NDArray[np.float64],
+    J_b: NDArray[np.float64],
+    B_inv: NDArray[np.float64],
+    qd: NDArray[np.float64],
+) -> CompiledTerms:
+    """_compiled_segment_terms of C-contiguous float64 arrays of the kernel's shapes (r_a, r_b
+    (S, 3) [m], J_a, J_b (S, 3, n), B_inv (n, n) [1/kg], qd (n,) [rad/s]); raises
+    NonRigidSegmentError like segment_terms."""
     L, w_a, dw, M_aa, M_ad, M_s, M_dd, bad = kernel.segment_arrays(
         r_a, r_b, J_a, J_b, B_inv, qd, RIGIDITY_TOLERANCE
     )
     if bad >= 0:
         raise NonRigidSegmentError(f"segment {int(bad)} is not rigid: (J_b - J_a)^T (r_b - r_a) != 0")
     return CompiledTerms(SegmentTerms(r_a=r_a, L=L, w_a=w_a, dw=dw, M_aa=M_aa, M_ad=M_ad, M_dd=M_dd), M_s)
+
+
+class CycleFields(NamedTuple):
+    """CycleEvaluation's fields up to n_fallback, in its order (CycleEvaluation(*fields,
+    binding) adds the binding pair without building the evaluation twice)."""
+
+    utilisation: float
+    delta: float
+    margin: float
+    segment: int
+    point: int
+    s_star: float
+    approach_speed: float
+    allowed_speed: float
+    min_distance: float
+    utilisation_ssm: float
+    delta_ssm: float
+    utilisation_pfl: float
+    delta_pfl: float
+    close_range: bool
+    n_fallback: int
 
 
 def _evaluate_compiled(
@@ -137,30 +165,34 @@ def _evaluate_compiled(
     cull: bool,
 ) -> CycleEvaluation | None:
     """The cycle through the compiled kernel (_kernel_numba.cycle); None: use the numpy path
-    (a point exactly on a segment). The points' arrays and m_H^-1 groups come cached with
-    humans (once per cloud, not once per cycle)."""
+    (a point exactly on a segment)."""
+    fields = compiled_fields(kernel, seg, M_s, humans, T, d_min, cull)
+    return None if fields is None else CycleEvaluation(*fields)
+
+
+def compiled_fields(
+    kernel: ModuleType,
+    seg: SegmentTerms,
+    M_s: NDArray[np.float64],
+    humans: HumanPoints,
+    T: float,
+    d_min: float,
+    cull: bool,
+) -> CycleFields | None:
+    """_evaluate_compiled's fields (T [s], d_min [m] floats), None for the numpy path. The
+    points' arrays and m_H^-1 groups come cached with humans (once per cloud, not per cycle)."""
     c = np.ascontiguousarray
     pts, C, mh = humans.arrays
-    args = (
-        c(seg.r_a),
-        c(seg.L),
-        c(seg.w_a),
-        c(seg.dw),
-        c(seg.M_aa),
-        M_s,
-        c(seg.M_dd),
-        pts,
-        C,
-        mh,
-        T,
-        d_min,
-        bool(cull),
-    )
+    r_a, L, w_a, dw, M_aa, M_dd = c(seg.r_a), c(seg.L), c(seg.w_a), c(seg.dw), c(seg.M_aa), c(seg.M_dd)
     cells = humans.cells if cull else None
     if cells is not None:  # a bound per (segment, cell) first: the same results, fewer pairs
-        out = kernel.cycle_cells(*args[:-1], *humans.mh_groups, *cells)
+        out = kernel.cycle_cells(
+            r_a, L, w_a, dw, M_aa, M_s, M_dd, pts, C, mh, T, d_min, *humans.mh_groups, *cells
+        )
     else:
-        out = kernel.cycle(*args, *humans.mh_groups)
+        out = kernel.cycle(
+            r_a, L, w_a, dw, M_aa, M_s, M_dd, pts, C, mh, T, d_min, bool(cull), *humans.mh_groups
+        )
     status, min_d, u_c, ck, cp, cs, u_s, u_p, close_u, lk, lp, ls, n_fb, _n_exact = out
     if status != 0:
         return None
@@ -168,16 +200,17 @@ def _evaluate_compiled(
     binding = (int(ck), int(cp), float(cs)) if ck >= 0 else None
     if close_u > u_comb:
         u_comb, kind, binding = float(close_u), "pfl", (int(lk), int(lp), float(ls))
-
-    def speeds(si: int, pj: int, s: float, kind: str) -> tuple[float, float]:
-        return kernel.binding_speeds(
-            args[0],
-            args[1],
-            args[2],
-            args[3],
-            args[4],
+    speeds = None
+    if binding is not None and u_comb > 0:
+        si, pj, s = binding
+        speeds = kernel.binding_speeds(
+            r_a,
+            L,
+            w_a,
+            dw,
+            M_aa,
             M_s,
-            args[6],
+            M_dd,
             si,
             pts[pj, 0],
             pts[pj, 1],
@@ -188,10 +221,7 @@ def _evaluate_compiled(
             s,
             kind == "pfl",
         )
-
-    return _assemble(
-        seg, pts, C, mh, T, float(min_d), u_comb, kind, binding, float(u_s), float(u_p), int(n_fb), speeds
-    )
+    return _assemble(float(min_d), u_comb, kind, binding, float(u_s), float(u_p), int(n_fb), speeds)
 
 
 def _pfl_values(
@@ -307,11 +337,6 @@ def _pairs_max(
 
 
 def _assemble(
-    seg: SegmentTerms,
-    pts: NDArray[np.float64],
-    C: NDArray[np.float64],
-    mh: NDArray[np.float64],
-    T: float,
     min_distance: float,
     u: float,
     kind: str,
@@ -319,20 +344,22 @@ def _assemble(
     u_ssm: float,
     u_pfl: float,
     fallbacks: int,
-    speeds: Callable[[int, int, float, str], tuple[float, float]] | None = None,
-) -> CycleEvaluation:
+    speeds: tuple[float, float] | None,
+) -> CycleFields:
+    """The cycle's fields from its maxima; speeds: (v, allowed) [m/s] at the binding pair
+    (binding_speeds), given whenever binding is not None and u > 0."""
     u_r, u_ssm_r, u_pfl_r = round_up(u), round_up(u_ssm), round_up(u_pfl)
-    if binding is None or not u > 0:
-        base = _nothing(min_distance)
-        return CycleEvaluation(
+    if binding is None or not u > 0 or speeds is None:
+        nan = math.nan
+        return CycleFields(
             0.0,
             1.0,
-            base.margin,
+            nan,
             -1,
             -1,
-            base.s_star,
-            base.approach_speed,
-            base.allowed_speed,
+            nan,
+            nan,
+            nan,
             min_distance,
             u_ssm_r,
             delta_from_utilisation(u_ssm_r),
@@ -342,27 +369,23 @@ def _assemble(
             fallbacks,
         )
     si, pj, s = binding
-    if speeds is None:
-        v, allowed = binding_speeds(seg, si, pts[pj], C[pj], mh[pj], T, s, kind)
-    else:
-        v, allowed = speeds(si, pj, s, kind)
-    v, allowed = float(v), float(allowed)
-    return CycleEvaluation(
-        utilisation=u_r,
-        delta=delta_from_utilisation(u_r),
-        margin=allowed - v,
-        segment=si,
-        point=pj,
-        s_star=s,
-        approach_speed=v,
-        allowed_speed=allowed,
-        min_distance=min_distance,
-        utilisation_ssm=u_ssm_r,
-        delta_ssm=delta_from_utilisation(u_ssm_r),
-        utilisation_pfl=u_pfl_r,
-        delta_pfl=delta_from_utilisation(u_pfl_r),
-        close_range=(kind == "pfl"),
-        n_fallback=fallbacks,
+    v, allowed = float(speeds[0]), float(speeds[1])
+    return CycleFields(
+        u_r,
+        delta_from_utilisation(u_r),
+        allowed - v,
+        si,
+        pj,
+        s,
+        v,
+        allowed,
+        min_distance,
+        u_ssm_r,
+        delta_from_utilisation(u_ssm_r),
+        u_pfl_r,
+        delta_from_utilisation(u_pfl_r),
+        kind == "pfl",
+        fallbacks,
     )
 
 

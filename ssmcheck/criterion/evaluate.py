@@ -150,8 +150,9 @@ def _require_finite(state: RobotState, qd: Array, humans: HumanPoints) -> None:
 def mass_bound(n: int, j_max: float, b_max: float) -> float:
     """An upper bound [1/kg] of every entry of the blocks of M(s) = J(s) B^-1 J(s)^T (M_aa, M_s,
     M_dd; dJ = J_b - J_a is at most 2 j_max): 4 n^2 j_max^2 b_max, inf when it overflows."""
-    with np.errstate(over="ignore"):
-        return float(4.0 * n * n * np.float64(j_max) * j_max * b_max)
+    # Python floats: the same roundings as numpy's, and an overflow is inf without a warning
+    m, j, b = float(n), float(j_max), float(b_max)
+    return 4.0 * m * m * j * j * b
 
 
 def _require_evaluable_mass(state: RobotState) -> None:

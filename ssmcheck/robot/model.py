@@ -147,7 +147,14 @@ class RobotModel:
     # ------------------------------------------------------------------ per configuration
     def states(self, Q: np.ndarray) -> list[RobotState]:
         """RobotState for every row of Q (N, n) [rad or m] in joint_names order (batch path)."""
+        return self._states(*self._eval.evaluate(self._check_q(Q, 2)))
+
+    def states_and_tools(self, Q: np.ndarray) -> tuple[list[RobotState], tuple[np.ndarray, np.ndarray]]:
+        """(states(Q), tools(Q)) from one kinematics pass (the audit's batch: the same values)."""
         P, J, Binv = self._eval.evaluate(self._check_q(Q, 2))
+        return self._states(P, J, Binv), (P[:, self._it], J[:, self._it])
+
+    def _states(self, P: np.ndarray, J: np.ndarray, Binv: np.ndarray) -> list[RobotState]:
         ra, rb, Ja, Jb = P[:, self._ia], P[:, self._ib], J[:, self._ia], J[:, self._ib]
         radius = self.segment_radii if np.any(self.segment_radii > 0) else None  # None: beams, the fast path
         return [
