@@ -1,9 +1,10 @@
 """The criterion (CONTRACT §4): rules, the distance budget, the exact engine; pure numpy/numba.
 
 Owns: the rule sets (rules.py), the evaluation of one cycle (evaluate.py -> engine.py for the
-paper's criterion, budget_cycle.py for budgets and the iso15066 rules; velocities.py for the
-velocities of one state, sharing what depends on the state alone), the allowed-speed curves
-(limits.py), the ISO/TS 15066 body-region table (regions.py) and the nearest human point to a
+paper's criterion, its numpy path's pair maxima in numpy_pairs.py; budget_cycle.py for budgets
+and the iso15066 rules; velocities.py for the velocities of one state, sharing what depends on
+the state alone, with its compiled helpers _kernel_shared.py and _kernel_binding.py), the
+allowed-speed curves (limits.py), the ISO/TS 15066 body-region table (regions.py) and the nearest human point to a
 robot point (nearest.py, the tool metric). What depends on a cloud alone is cached on its
 HumanPoints (types.py), so the cycles that share one cloud compute it once; among it the points
 grouped in grid cells (cells.py), which the compiled kernel bounds cell by cell (_kernel_cells.py). May import numpy, numba and
