@@ -61,9 +61,7 @@ def binding_geometry(
 
     One place for this recomputation, so that it can be swapped for the criterion's own terms.
     """
-    r_a, L = state.r_a[ref.segment], state.r_b[ref.segment] - state.r_a[ref.segment]
-    link = r_a + ref.s_star * L
-    point = np.array(points[ref.point], dtype=float)  # a copy: a view would pin the cloud
+    link, point = binding_points(state, points, ref)
     distance = float(np.linalg.norm(point - link))
     pfl = ref.allowed_speed if ref.close_range else ref.allowed_speed - distance / stopping_time
     return BindingGeometry(link, point, distance, pfl)
@@ -71,6 +69,15 @@ def binding_geometry(
 
 #: Every column NaN: the start of each row (copied, in CYCLE_COLUMNS order).
 _NAN_ROW: Row = {col: math.nan for col in CYCLE_COLUMNS}
+
+
+def binding_points(
+    state: RobotState, points: np.ndarray, ref: CycleEvaluation
+) -> tuple[np.ndarray, np.ndarray]:
+    """The binding pair's link point r_a + s* L and human point (3,) [m] (the sinks' 3-vectors)."""
+    r_a, L = state.r_a[ref.segment], state.r_b[ref.segment] - state.r_a[ref.segment]
+    point = np.array(points[ref.point], dtype=float)  # a copy: a view would pin the cloud
+    return r_a + ref.s_star * L, point
 
 
 def empty_row(name: str, c: Cycle, first_ns: int) -> Row:
@@ -136,12 +143,15 @@ def fill_row(row: Row, inp: CycleInput, outcome: EngineOutcome, labels: RowLabel
     )
     _fill_scaling(row, inp.cycle, u)
     if ref.segment >= 0:
-        geo = binding_geometry(inp.state, inp.humans.points, ref, labels.stopping_time)
-        row["binding_link_xyz"], row["binding_point_xyz"] = geo.link_xyz, geo.point_xyz
         b = ref.binding
         if b is None:  # no pair the criterion could describe (a point beyond 1e6 m binds)
+            geo = binding_geometry(inp.state, inp.humans.points, ref, labels.stopping_time)
+            row["binding_link_xyz"], row["binding_point_xyz"] = geo.link_xyz, geo.point_xyz
             row["binding_distance"], row["pfl_speed"] = geo.distance, geo.pfl_speed
         else:  # the terms as the criterion computed them (CONTRACT §4, §5)
+            row["binding_link_xyz"], row["binding_point_xyz"] = binding_points(
+                inp.state, inp.humans.points, ref
+            )
             row.update(
                 binding_distance=b.distance,
                 d_eff=b.d_eff,

@@ -20,14 +20,14 @@ def nearest_point(points: NDArray[np.float64], position: NDArray[np.float64]) ->
         raise ValueError("nearest_point needs at least one point")
     x = np.asarray(position, dtype=float)
     compiled = _kernel.numba_kernel()
-    if compiled is not None and pts.ndim == 2 and pts.shape[1] == 3 and np.all(np.isfinite(x)):
+    if compiled is not None and pts.ndim == 2 and pts.shape[1] == 3 and np.isfinite(x).all():
         candidates = compiled.nearest_candidates(pts, float(x[0]), float(x[1]), float(x[2]))
         if candidates.size:
             dist = _distances(pts[candidates], x)
-            i = int(np.argmin(dist))  # candidates ascend: the first minimum, as below
+            i = int(dist.argmin())  # candidates ascend: the first minimum, as below
             return int(candidates[i]), float(dist[i])
     dist = _distances(pts, x)
-    i = int(np.argmin(dist))
+    i = int(dist.argmin())
     return i, float(dist[i])
 
 
