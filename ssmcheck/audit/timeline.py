@@ -9,6 +9,7 @@ be checked.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,7 +86,15 @@ def open_timeline(
 
 
 def _finite(v: np.ndarray | None) -> np.ndarray | None:
-    return v if v is not None and np.isfinite(v).all() else None
+    return v if v is not None and all_finite(v) else None
+
+
+def all_finite(v: np.ndarray) -> bool:
+    """np.all(np.isfinite(v)); a float64 vector through math.isfinite on its values (the same
+    test on the same doubles, without numpy's reduction machinery for a handful of joints)."""
+    if type(v) is np.ndarray and v.ndim == 1 and v.dtype == np.float64:
+        return all(map(math.isfinite, v.tolist()))
+    return bool(np.all(np.isfinite(v)))
 
 
 class Timeline:
@@ -103,7 +112,7 @@ class Timeline:
         return [self._input(c, states.get(id(c)), tools.get(id(c))) for c in batch]
 
     def _robot(self, batch: Sequence[Cycle]) -> tuple[dict[int, RobotState], dict[int, ToolPose]]:
-        checkable = [c for c in batch if c.reason is None and c.q is not None and np.isfinite(c.q).all()]
+        checkable = [c for c in batch if c.reason is None and c.q is not None and all_finite(c.q)]
         states: dict[int, RobotState] = {}
         tools: dict[int, ToolPose] = {}
         if checkable:

@@ -3,6 +3,8 @@ compiled kernel when it is active, else numpy; both give the same index and dist
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -20,7 +22,7 @@ def nearest_point(points: NDArray[np.float64], position: NDArray[np.float64]) ->
         raise ValueError("nearest_point needs at least one point")
     x = np.asarray(position, dtype=float)
     compiled = _kernel.numba_kernel()
-    if compiled is not None and pts.ndim == 2 and pts.shape[1] == 3 and np.isfinite(x).all():
+    if compiled is not None and pts.ndim == 2 and pts.shape[1] == 3 and _finite3(x):
         candidates = compiled.nearest_candidates(pts, float(x[0]), float(x[1]), float(x[2]))
         if candidates.size:
             dist = _distances(pts[candidates], x)
@@ -29,6 +31,13 @@ def nearest_point(points: NDArray[np.float64], position: NDArray[np.float64]) ->
     dist = _distances(pts, x)
     i = int(dist.argmin())
     return i, float(dist[i])
+
+
+def _finite3(x: NDArray[np.float64]) -> bool:
+    """np.all(np.isfinite(x)), for a 3-vector through math.isfinite on its values."""
+    if x.shape == (3,) and x.dtype == np.float64:
+        return all(map(math.isfinite, x.tolist()))
+    return bool(np.all(np.isfinite(x)))
 
 
 def _distances(pts: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
