@@ -16,8 +16,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ..criterion import HumanPoints, RuleParams
-from ..criterion.nearest import nearest_point
 from ..criterion.terms import NonRigidSegmentError
+from ..criterion.tool_nearest import held_nearest
 from ..criterion.types import CycleEvaluation, RobotState
 from ..criterion.velocities import evaluate_velocities
 from .timeline import CycleInput
@@ -106,7 +106,7 @@ def tool_metric(
     """d_tool [m] and n . v_tool [m/s] to the human point nearest the tool (CONTRACT §4, r)."""
     if tool_position is None or tool_velocity is None or len(points) == 0:
         return None
-    i, d_tool = nearest_point(points, tool_position)
+    i, d_tool = held_nearest(points, tool_position)  # nearest_point's, the cloud held per thread
     if not d_tool > 0:
         return ToolMetric(d_tool, math.nan)
     diff = np.asarray(points[i], dtype=float) - tool_position

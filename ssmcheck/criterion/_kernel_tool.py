@@ -1,0 +1,96 @@
+"""Compiled helpers of tool_nearest.py (numba): the tool metric's nearest-point search limited to
+the points that can still be nearest since an anchor position of the tool.
+
+Distances are _kernel_nearest.nearest_candidates' own (the same expression, so the same
+doubles), and the candidates within TIE_BAND of the smallest come back in the same ascending
+order: over a subset that holds every such point, subset_candidates returns exactly what
+nearest_candidates returns over the whole cloud.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from ._kernel_nearest import TIE_BAND
+from ._kernel_poly import _OPT
+
+
+@njit(**_OPT)
+def anchor_subset(
+    pts: NDArray[np.float64], x: float, y: float, z: float, reach: float
+) -> tuple[NDArray[np.int64], float, float]:
+    """(indices (ascending) of the points within reach [m] of the smallest distance to (x, y,
+    z), that smallest and the largest distance [m]); (empty, nan, nan) when a distance is not
+    finite."""
+    P = pts.shape[0]
+    d = np.empty(P)
+    best = math.inf
+    worst = 0.0
+    for p in range(P):
+        dx = pts[p, 0] - x
+        dy = pts[p, 1] - y
+        dz = pts[p, 2] - z
+        d[p] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if not math.isfinite(d[p]):
+            return np.zeros(0, dtype=np.int64), np.nan, np.nan
+        if d[p] < best:
+            best = d[p]
+        if d[p] > worst:
+            worst = d[p]
+    limit = best + reach
+    n = 0
+    for p in range(P):
+        if d[p] <= limit:
+            n += 1
+    out = np.empty(n, dtype=np.int64)
+    n = 0
+    for p in range(P):
+        if d[p] <= limit:
+            out[n] = p
+            n += 1
+    return out, best, worst
+
+
+@njit(**_OPT)
+def subset_candidates(
+    pts: NDArray[np.float64], subset: NDArray[np.int64], x: float, y: float, z: float
+) -> NDArray[np.int64]:
+    """nearest_candidates(pts, x, y, z) over the points subset (ascending indices into pts):
+    those within TIE_BAND of the smallest distance in the subset, ascending; empty when a
+    distance is not finite."""
+    m = subset.shape[0]
+    d = np.empty(m)
+    best = math.inf
+    for i in range(m):
+        p = subset[i]
+        dx = pts[p, 0] - x
+        dy = pts[p, 1] - y
+        dz = pts[p, 2] - z
+        d[i] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if not math.isfinite(d[i]):
+            return np.zeros(0, dtype=np.int64)
+        if d[i] < best:
+            best = d[i]
+    limit = best * (1.0 + TIE_BAND) + 1e-300
+    n = 0
+    for i in range(m):
+        if d[i] <= limit:
+            n += 1
+    out = np.empty(n, dtype=np.int64)
+    n = 0
+    for i in range(m):
+        if d[i] <= limit:
+            out[n] = subset[i]
+            n += 1
+    return out
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) on a tiny cloud, so a numba problem shows at load."""
+    pts = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    subset, _, _ = anchor_subset(pts, 0.0, 0.0, 0.0, 0.05)
+    subset_candidates(pts, subset, 0.0, 0.0, 0.0)
