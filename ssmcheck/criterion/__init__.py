@@ -5,7 +5,8 @@ paper's criterion, its numpy path's pair maxima in numpy_pairs.py; budget_cycle.
 and the iso15066 rules; velocities.py for the velocities of one state, sharing what depends on
 the state alone, with its compiled helpers _kernel_shared.py and _kernel_binding.py), the
 allowed-speed curves (limits.py), the ISO/TS 15066 body-region table (regions.py) and the nearest human point to a
-robot point (nearest.py, the tool metric). What depends on a cloud alone is cached on its
+robot point (nearest.py, the tool metric; tool_nearest.py along the cycles that hold one
+cloud). What depends on a cloud alone is cached on its
 HumanPoints (types.py), so the cycles that share one cloud compute it once; among it the points
 grouped in grid cells (cells.py), which the compiled kernel bounds cell by cell (_kernel_cells.py). May import numpy, numba and
 ssmcheck.errors and ssmcheck.status only: no pinocchio, nothing from audit, logs, robot, report or cli.

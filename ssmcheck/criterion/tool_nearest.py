@@ -10,7 +10,9 @@ inequality), and so is the anchor's nearest point, so every candidate has c_k(x0
 + TIE_BAND (m0 + D), plus roundings of a few 1e-16 of the distances; while that bound (with a
 relative 1e-9 and an absolute 1e-12 m to spare) stays within REACH, the kept points hold every
 candidate, their distances are the same doubles, and subset_candidates returns the same
-candidates in the same order. Beyond it the tool is anchored again.
+candidates in the same order. Beyond it the tool is anchored again. A cloud is one array
+object, never modified while held (logs.types.Cycle: the cycles that hold it share it), so
+the anchor is kept per thread for the array it was taken on.
 """
 
 from __future__ import annotations
