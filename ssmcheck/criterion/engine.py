@@ -9,24 +9,24 @@ rounded up (delta down) by SAFETY_ROUNDING relative.
 
 Two kernels compute this (_kernel.py selects; SSMCHECK_KERNEL=auto|numba|numpy): the compiled
 one (_kernel_numba.py, same mathematics fused into loops, docs/performance.md) and the numpy
-path below, which also serves the rare cycles the compiled kernel hands back (a point exactly
-on a segment, non-finite inputs).
+path below (its maxima over pairs in numpy_pairs.py), which also serves the rare cycles the
+compiled kernel hands back (a point exactly on a segment, non-finite inputs).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from types import ModuleType
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from . import _kernel
-from .cull import CULL_SLACK, _cull
-from .pairs import PairGeometry, _on_segment_limits
+from .cull import CULL_SLACK
+from .numpy_pairs import _pairs_max, binding_speeds
+from .pairs import PairGeometry
 from .pfl import maximize_pfl
-from .ratio import maximize_pairs
 from .rounding import SAFETY_ROUNDING, delta_from_utilisation, round_up
 from .terms import (
     RIGIDITY_TOLERANCE,
@@ -84,20 +84,12 @@ def evaluate_paper(
     u_comb, kind, binding = comb
     if close_u > u_comb:
         u_comb, kind, binding = close_u, "pfl", close_binding
-    return _assemble(
-        seg,
-        pts,
-        C,
-        mh,
-        stopping_time,
-        float(pairs.dist.min()),
-        u_comb,
-        kind,
-        binding,
-        ssm[0],
-        u_pfl,
-        fallbacks + nfb,
-    )
+    speeds = None
+    if binding is not None and u_comb > 0:
+        si, pj, s = binding
+        speeds = binding_speeds(seg, si, pts[pj], C[pj], mh[pj], stopping_time, s, kind)
+    fields = _assemble(float(pairs.dist.min()), u_comb, kind, binding, ssm[0], u_pfl, fallbacks + nfb, speeds)
+    return CycleEvaluation(*fields)
 
 
 def _compiled_segment_terms(
@@ -119,12 +111,48 @@ def _compiled_segment_terms(
         or B_inv.shape != (qd.shape[0], qd.shape[0])
     ):
         return None
+    return compiled_terms_of(kernel, r_a, r_b, J_a, J_b, B_inv, qd)
+
+
+def compiled_terms_of(
+    kernel: ModuleType,
+    r_a: NDArray[np.float64],
+    r_b: NDArray[np.float64],
+    J_a: NDArray[np.float64],
+    J_b: NDArray[np.float64],
+    B_inv: NDArray[np.float64],
+    qd: NDArray[np.float64],
+) -> CompiledTerms:
+    """_compiled_segment_terms of C-contiguous float64 arrays of the kernel's shapes (r_a, r_b
+    (S, 3) [m], J_a, J_b (S, 3, n), B_inv (n, n) [1/kg], qd (n,) [rad/s]); raises
+    NonRigidSegmentError like segment_terms."""
     L, w_a, dw, M_aa, M_ad, M_s, M_dd, bad = kernel.segment_arrays(
         r_a, r_b, J_a, J_b, B_inv, qd, RIGIDITY_TOLERANCE
     )
     if bad >= 0:
         raise NonRigidSegmentError(f"segment {int(bad)} is not rigid: (J_b - J_a)^T (r_b - r_a) != 0")
     return CompiledTerms(SegmentTerms(r_a=r_a, L=L, w_a=w_a, dw=dw, M_aa=M_aa, M_ad=M_ad, M_dd=M_dd), M_s)
+
+
+class CycleFields(NamedTuple):
+    """CycleEvaluation's fields up to n_fallback, in its order (CycleEvaluation(*fields,
+    binding) adds the binding pair without building the evaluation twice)."""
+
+    utilisation: float
+    delta: float
+    margin: float
+    segment: int
+    point: int
+    s_star: float
+    approach_speed: float
+    allowed_speed: float
+    min_distance: float
+    utilisation_ssm: float
+    delta_ssm: float
+    utilisation_pfl: float
+    delta_pfl: float
+    close_range: bool
+    n_fallback: int
 
 
 def _evaluate_compiled(
@@ -137,30 +165,34 @@ def _evaluate_compiled(
     cull: bool,
 ) -> CycleEvaluation | None:
     """The cycle through the compiled kernel (_kernel_numba.cycle); None: use the numpy path
-    (a point exactly on a segment). The points' arrays and m_H^-1 groups come cached with
-    humans (once per cloud, not once per cycle)."""
+    (a point exactly on a segment)."""
+    fields = compiled_fields(kernel, seg, M_s, humans, T, d_min, cull)
+    return None if fields is None else CycleEvaluation(*fields)
+
+
+def compiled_fields(
+    kernel: ModuleType,
+    seg: SegmentTerms,
+    M_s: NDArray[np.float64],
+    humans: HumanPoints,
+    T: float,
+    d_min: float,
+    cull: bool,
+) -> CycleFields | None:
+    """_evaluate_compiled's fields (T [s], d_min [m] floats), None for the numpy path. The
+    points' arrays and m_H^-1 groups come cached with humans (once per cloud, not per cycle)."""
     c = np.ascontiguousarray
     pts, C, mh = humans.arrays
-    args = (
-        c(seg.r_a),
-        c(seg.L),
-        c(seg.w_a),
-        c(seg.dw),
-        c(seg.M_aa),
-        M_s,
-        c(seg.M_dd),
-        pts,
-        C,
-        mh,
-        T,
-        d_min,
-        bool(cull),
-    )
+    r_a, L, w_a, dw, M_aa, M_dd = c(seg.r_a), c(seg.L), c(seg.w_a), c(seg.dw), c(seg.M_aa), c(seg.M_dd)
     cells = humans.cells if cull else None
     if cells is not None:  # a bound per (segment, cell) first: the same results, fewer pairs
-        out = kernel.cycle_cells(*args[:-1], *humans.mh_groups, *cells)
+        out = kernel.cycle_cells(
+            r_a, L, w_a, dw, M_aa, M_s, M_dd, pts, C, mh, T, d_min, *humans.mh_groups, *cells
+        )
     else:
-        out = kernel.cycle(*args, *humans.mh_groups)
+        out = kernel.cycle(
+            r_a, L, w_a, dw, M_aa, M_s, M_dd, pts, C, mh, T, d_min, bool(cull), *humans.mh_groups
+        )
     status, min_d, u_c, ck, cp, cs, u_s, u_p, close_u, lk, lp, ls, n_fb, _n_exact = out
     if status != 0:
         return None
@@ -168,16 +200,17 @@ def _evaluate_compiled(
     binding = (int(ck), int(cp), float(cs)) if ck >= 0 else None
     if close_u > u_comb:
         u_comb, kind, binding = float(close_u), "pfl", (int(lk), int(lp), float(ls))
-
-    def speeds(si: int, pj: int, s: float, kind: str) -> tuple[float, float]:
-        return kernel.binding_speeds(
-            args[0],
-            args[1],
-            args[2],
-            args[3],
-            args[4],
+    speeds = None
+    if binding is not None and u_comb > 0:
+        si, pj, s = binding
+        speeds = kernel.binding_speeds(
+            r_a,
+            L,
+            w_a,
+            dw,
+            M_aa,
             M_s,
-            args[6],
+            M_dd,
             si,
             pts[pj, 0],
             pts[pj, 1],
@@ -188,10 +221,7 @@ def _evaluate_compiled(
             s,
             kind == "pfl",
         )
-
-    return _assemble(
-        seg, pts, C, mh, T, float(min_d), u_comb, kind, binding, float(u_s), float(u_p), int(n_fb), speeds
-    )
+    return _assemble(float(min_d), u_comb, kind, binding, float(u_s), float(u_p), int(n_fb), speeds)
 
 
 def _pfl_values(
@@ -245,73 +275,7 @@ def _pfl_table(
     return u.reshape(S, M), s_star.reshape(S, M), rows.reshape(-1), nfb
 
 
-def _pairs_max(
-    seg: SegmentTerms,
-    pairs: PairGeometry,
-    C: NDArray[np.float64],
-    mh: NDArray[np.float64],
-    T: float,
-    cull: bool,
-) -> tuple[
-    tuple[float, str, tuple[int, int, float] | None], tuple[float, str, tuple[int, int, float] | None], int
-]:
-    """Combined and SSM-alone maxima over all pairs, culled, solved in one exact batch.
-
-    Returns ((u, "combined", binding), (u_ssm, "ssm", binding_ssm), n_fallback); binding is
-    (segment, point, s) or None when nothing approaches.
-    """
-    zeros = np.zeros_like(C)
-    limits: list[tuple[float, tuple[int, int, float] | None]] = [(-np.inf, None), (-np.inf, None)]
-    if np.any(pairs.on_segment):
-        limits = [
-            _on_segment_limits(seg, pairs, C, mh, False),
-            _on_segment_limits(seg, pairs, zeros, zeros, True),
-        ]
-    approaching = pairs.a_max > 0
-    if not np.any(approaching):
-        return (
-            (max(0.0, limits[0][0]), "combined", limits[0][1] if limits[0][0] > 0 else None),
-            (max(0.0, limits[1][0]), "ssm", limits[1][1] if limits[1][0] > 0 else None),
-            0,
-        )
-    cand = approaching & ~pairs.on_segment
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ub1 = np.where(cand, T * pairs.a_max / pairs.D_min, -np.inf)
-    if cull:
-        si_c, pj_c = _cull(seg, pairs, C, mh, T, cand, ub1, False)
-        si_s, pj_s = _cull(seg, pairs, zeros, zeros, T, cand, ub1, True)
-    else:
-        si_c, pj_c = np.nonzero(cand)
-        si_s, pj_s = si_c, pj_c
-    si = np.concatenate([si_c, si_s])
-    pj = np.concatenate([pj_c, pj_s])
-    C_k = np.concatenate([C[pj_c], np.zeros(pj_s.size)])
-    mh_k = np.concatenate([mh[pj_c], np.zeros(pj_s.size)])
-    u, s_star, nfb = maximize_pairs(seg, si, pairs.e0(si, pj), C_k, mh_k, T)
-    out = []
-    for part, kind, (limit_u, limit_b) in (
-        (slice(0, si_c.size), "combined", limits[0]),
-        (slice(si_c.size, si.size), "ssm", limits[1]),
-    ):
-        best_u, binding = 0.0, None
-        uu = u[part]
-        if uu.size:
-            i = int(np.argmax(uu))
-            if uu[i] > 0:
-                best_u = float(uu[i])
-                binding = (int(si[part][i]), int(pj[part][i]), float(s_star[part][i]))
-        if limit_u > best_u:
-            best_u, binding = float(limit_u), limit_b
-        out.append((best_u, kind, binding))
-    return out[0], out[1], nfb
-
-
 def _assemble(
-    seg: SegmentTerms,
-    pts: NDArray[np.float64],
-    C: NDArray[np.float64],
-    mh: NDArray[np.float64],
-    T: float,
     min_distance: float,
     u: float,
     kind: str,
@@ -319,20 +283,22 @@ def _assemble(
     u_ssm: float,
     u_pfl: float,
     fallbacks: int,
-    speeds: Callable[[int, int, float, str], tuple[float, float]] | None = None,
-) -> CycleEvaluation:
+    speeds: tuple[float, float] | None,
+) -> CycleFields:
+    """The cycle's fields from its maxima; speeds: (v, allowed) [m/s] at the binding pair
+    (binding_speeds), given whenever binding is not None and u > 0."""
     u_r, u_ssm_r, u_pfl_r = round_up(u), round_up(u_ssm), round_up(u_pfl)
-    if binding is None or not u > 0:
-        base = _nothing(min_distance)
-        return CycleEvaluation(
+    if binding is None or not u > 0 or speeds is None:
+        nan = math.nan
+        return CycleFields(
             0.0,
             1.0,
-            base.margin,
+            nan,
             -1,
             -1,
-            base.s_star,
-            base.approach_speed,
-            base.allowed_speed,
+            nan,
+            nan,
+            nan,
             min_distance,
             u_ssm_r,
             delta_from_utilisation(u_ssm_r),
@@ -342,52 +308,24 @@ def _assemble(
             fallbacks,
         )
     si, pj, s = binding
-    if speeds is None:
-        v, allowed = binding_speeds(seg, si, pts[pj], C[pj], mh[pj], T, s, kind)
-    else:
-        v, allowed = speeds(si, pj, s, kind)
-    v, allowed = float(v), float(allowed)
-    return CycleEvaluation(
-        utilisation=u_r,
-        delta=delta_from_utilisation(u_r),
-        margin=allowed - v,
-        segment=si,
-        point=pj,
-        s_star=s,
-        approach_speed=v,
-        allowed_speed=allowed,
-        min_distance=min_distance,
-        utilisation_ssm=u_ssm_r,
-        delta_ssm=delta_from_utilisation(u_ssm_r),
-        utilisation_pfl=u_pfl_r,
-        delta_pfl=delta_from_utilisation(u_pfl_r),
-        close_range=(kind == "pfl"),
-        n_fallback=fallbacks,
+    v, allowed = float(speeds[0]), float(speeds[1])
+    return CycleFields(
+        u_r,
+        delta_from_utilisation(u_r),
+        allowed - v,
+        si,
+        pj,
+        s,
+        v,
+        allowed,
+        min_distance,
+        u_ssm_r,
+        delta_from_utilisation(u_ssm_r),
+        u_pfl_r,
+        delta_from_utilisation(u_pfl_r),
+        kind == "pfl",
+        fallbacks,
     )
-
-
-def binding_speeds(
-    seg: SegmentTerms, si: int, p: NDArray[np.float64], C: float, mh: float, T: float, s: float, kind: str
-) -> tuple[float, float]:
-    """(v, allowed) [m/s] at the binding pair: approach speed and combined bound, or PFL speeds."""
-    e = p - (seg.r_a[si] + s * seg.L[si])
-    w = seg.w_a[si] + s * seg.dw[si]
-    M = seg.M_aa[si] + s * (seg.M_s[si] + s * seg.M_dd[si])
-    if kind == "pfl":
-        speed = float(np.linalg.norm(w))
-        if speed == 0:
-            return 0.0, math.nan
-        u = w / speed
-        return speed, float(C * math.sqrt(max(float(u @ M @ u) + mh, 0.0)))
-    d = float(np.linalg.norm(e))
-    if d == 0:
-        L = seg.L[si]
-        n = L / np.linalg.norm(L) if np.linalg.norm(L) > 0 else np.zeros(3)
-        v = abs(float(n @ w))
-        return v, float(C * math.sqrt(max(float(n @ M @ n) + mh, 0.0)))
-    n = e / d
-    v = float(n @ w)
-    return v, float(d / T + C * math.sqrt(max(float(n @ M @ n) + mh, 0.0)))
 
 
 __all__ = ["CULL_SLACK", "PairGeometry", "delta_from_utilisation", "evaluate_paper", "round_up"]
