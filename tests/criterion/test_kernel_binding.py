@@ -306,3 +306,20 @@ def test_real_cycles_equal_evaluate_cycle_to_the_bit(log: str, every: int) -> No
             assert strict_differences(ev, evaluate_cycle(state, qd, humans, T, d_min, **kw)) == []
             compared += ev.binding is not None
     assert compared > 50
+
+
+def test_cycle_fields_are_the_evaluations_fields_in_order() -> None:
+    """CycleEvaluation(*fields, binding) relies on CycleFields naming CycleEvaluation's fields
+    up to n_fallback, in its order, with the same types: a field added to one and not the other
+    would shift every later value silently."""
+    import dataclasses
+    import typing
+
+    from ssmcheck.criterion.engine import CycleFields
+    from ssmcheck.criterion.types import CycleEvaluation
+
+    names = [f.name for f in dataclasses.fields(CycleEvaluation)]
+    fields = names[: names.index("binding")]
+    assert CycleFields._fields == tuple(fields)
+    hints = typing.get_type_hints(CycleEvaluation)
+    assert typing.get_type_hints(CycleFields) == {name: hints[name] for name in fields}
