@@ -189,7 +189,10 @@ def _share_with_workers(config_path: str, cfg: CellConfig, model: RobotModel) ->
         return
     from ..criterion import _kernel
 
-    _WORKER.loaded.setdefault(config_path, (cfg, model))
+    # exactly this audit's: an earlier audit in this process may have handed over another
+    # config under the same path (the file edited in between), which must not be kept
+    _WORKER.loaded.clear()
+    _WORKER.loaded[config_path] = (cfg, model)
     _kernel.numba_kernel()  # this process needs it for its own window anyway
 
 

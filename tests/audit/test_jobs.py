@@ -55,6 +55,7 @@ def test_jobs_2_is_byte_identical_to_jobs_1(tmp_path):
 # ----------------------------------------------------------------------------- windows
 # One log over several workers, window by window (issue 8): results must be those of one pass.
 
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from logs.test_window import write_rich_cell, write_rich_log  # noqa: E402
 
@@ -179,3 +180,29 @@ def test_forked_workers_start_with_this_process_model(rich_cell):
         windows._share_with_workers(str(cfg.path), cfg, model)
         held = pool.submit(_loaded_models).result()
     assert held == {str(cfg.path): model.sha256}
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="window workers fork on Linux only")
+def test_a_config_edited_at_the_same_path_reaches_the_workers(tmp_path, rich_cell):
+    """Two windowed audits in one process, the cell file rewritten at the same path in between
+    (a longer stopping time): the second audit's forked workers use the second config, so its
+    windows give the one-pass outputs of that config (a worker that kept the first config
+    would audit its window with the old stopping time)."""
+    log = rich_cell[0]
+    folder = tmp_path / "cell"
+    folder.mkdir()
+    outputs = []
+    for stopping_time in (0.25, 2.0):
+        cell = write_rich_cell(folder, stopping_time=stopping_time)  # the same path both times
+        cfg = load_config(cell)
+        model = RobotModel.from_config(cfg)
+        opts = AuditOptions(jobs=2, window_s=1.3)
+        rec = open_recording([log], cfg, model.joint_names, model.continuous, hash_files=False)
+        windowed = audit_windows([log], rec, cfg, model, opts, None)
+        assert windowed is not None
+        one = audit_recording(log, cfg, model)
+        assert _outputs(tmp_path, f"w{stopping_time}", windowed) == _outputs(
+            tmp_path, f"one{stopping_time}", one
+        )
+        outputs.append(one.cycles["utilisation"].to_numpy())
+    assert not np.array_equal(outputs[0], outputs[1])  # the two configs do audit differently
