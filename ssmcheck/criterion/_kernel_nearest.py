@@ -18,6 +18,22 @@ TIE_BAND = 1e-12
 
 
 @njit(**_OPT)
+def point_distance(pts: NDArray[np.float64], p: int, x: float, y: float, z: float) -> float:
+    """|pts[p] - (x, y, z)| [m], the compiled search's own expression (every search over a
+    cloud uses this one, so the same point gives the same double)."""
+    dx = pts[p, 0] - x
+    dy = pts[p, 1] - y
+    dz = pts[p, 2] - z
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@njit(**_OPT)
+def band_limit(best: float) -> float:
+    """The largest distance [m] within TIE_BAND of the smallest, best [m]."""
+    return best * (1.0 + TIE_BAND) + 1e-300
+
+
+@njit(**_OPT)
 def nearest_candidates(pts: NDArray[np.float64], x: float, y: float, z: float) -> NDArray[np.int64]:
     """Indices (ascending) of the points whose distance to (x, y, z) is within TIE_BAND of the
     smallest; empty without points or when a distance is not finite (numpy decides then).
@@ -29,15 +45,12 @@ def nearest_candidates(pts: NDArray[np.float64], x: float, y: float, z: float) -
     d = np.empty(P)
     best = math.inf
     for p in range(P):
-        dx = pts[p, 0] - x
-        dy = pts[p, 1] - y
-        dz = pts[p, 2] - z
-        d[p] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        d[p] = point_distance(pts, p, x, y, z)
         if not math.isfinite(d[p]):
             return np.zeros(0, dtype=np.int64)
         if d[p] < best:
             best = d[p]
-    limit = best * (1.0 + TIE_BAND) + 1e-300
+    limit = band_limit(best)
     n = 0
     for p in range(P):
         if d[p] <= limit:

@@ -1,7 +1,7 @@
 """Compiled helpers of tool_nearest.py (numba): the tool metric's nearest-point search limited to
 the points that can still be nearest since an anchor position of the tool.
 
-Distances are _kernel_nearest.nearest_candidates' own (the same expression, so the same
+Distances come from _kernel_nearest.point_distance, nearest_candidates' own expression (so the same
 doubles), and the candidates within TIE_BAND of the smallest come back in the same ascending
 order: over a subset that holds every such point, subset_candidates returns exactly what
 nearest_candidates returns over the whole cloud.
@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from ._kernel_nearest import TIE_BAND
+from ._kernel_nearest import band_limit, point_distance
 from ._kernel_poly import _OPT
 
 
@@ -31,10 +31,7 @@ def anchor_subset(
     best = math.inf
     worst = 0.0
     for p in range(P):
-        dx = pts[p, 0] - x
-        dy = pts[p, 1] - y
-        dz = pts[p, 2] - z
-        d[p] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        d[p] = point_distance(pts, p, x, y, z)
         if not math.isfinite(d[p]):
             return np.zeros(0, dtype=np.int64), np.nan, np.nan
         if d[p] < best:
@@ -66,16 +63,12 @@ def subset_candidates(
     d = np.empty(m)
     best = math.inf
     for i in range(m):
-        p = subset[i]
-        dx = pts[p, 0] - x
-        dy = pts[p, 1] - y
-        dz = pts[p, 2] - z
-        d[i] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        d[i] = point_distance(pts, subset[i], x, y, z)
         if not math.isfinite(d[i]):
             return np.zeros(0, dtype=np.int64)
         if d[i] < best:
             best = d[i]
-    limit = best * (1.0 + TIE_BAND) + 1e-300
+    limit = band_limit(best)
     n = 0
     for i in range(m):
         if d[i] <= limit:
