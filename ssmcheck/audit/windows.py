@@ -51,14 +51,21 @@ SHORT_LOG_S = 60.0
 
 @dataclass(frozen=True)
 class WindowOutcome:
-    """One audited window: its rows, the reader's WindowReport, the model hash and the engine
-    kernel used; or the one-line error that stopped it (then the rest is empty)."""
+    """One audited window: its rows, the reader's WindowReport, the model and config hashes
+    and the engine kernel used; or the one-line error that stopped it (then the rest is
+    empty)."""
 
     rows: list[Row] = field(default_factory=list)
     report: WindowReport | None = None
     model_sha256: str = ""
     kernel: str = ""
     error: str | None = None
+    config_sha256: str = ""
+
+    def ran_with(self, cfg: CellConfig, model: RobotModel) -> bool:
+        """True when the window was audited, without error, with this config and model (a
+        worker that loaded its own may have read an edited file)."""
+        return self.error is None and self.model_sha256 == model.sha256 and self.config_sha256 == cfg.sha256()
 
 
 @dataclass
@@ -131,13 +138,13 @@ def audit_windows(
         rec.hash_files()  # while the workers read
         mine = [audit_window(log, cfg, model, options, w) for w in windows[-local:]]
         outs = [f.result() for f in futures] + mine
-        if any(o.error or o.model_sha256 != model.sha256 for o in outs):
+        if not all(o.ran_with(cfg, model) for o in outs):
             return None
         longer = longer_margin_ns(cfg)
         for k in range(1, len(outs)):
             if not edges_agree(outs[k - 1], outs[k]):
                 outs[k] = pool.submit(window_job, log, config_path, options, windows[k], longer).result()
-                if outs[k].error or not edges_agree(outs[k - 1], outs[k]):
+                if not outs[k].ran_with(cfg, model) or not edges_agree(outs[k - 1], outs[k]):
                     return None
     return merge_outcomes(paths, rec, cfg, model, outs, progress)
 
@@ -265,7 +272,9 @@ def audit_window(
         rows = [drop_sink_only(audited.row) for audited in auditor.run(rec.cycles())]
     except SsmcheckError as exc:  # the one-pass audit reports it exactly
         return WindowOutcome(error=exc.one_line())
-    return WindowOutcome(rows, rec.window_report, model.sha256, _kernel.active_kernel())
+    return WindowOutcome(
+        rows, rec.window_report, model.sha256, _kernel.active_kernel(), config_sha256=cfg.sha256()
+    )
 
 
 @contextlib.contextmanager

@@ -97,7 +97,7 @@ def windows_result(
     window's end digest is re-read here with a longer margin. None when a window failed, saw
     damage or ran with another model, or the digests still differ: audit in one pass then.
     """
-    if any(o.error or o.model_sha256 != model.sha256 for o in outs):
+    if not all(o.ran_with(cfg, model) for o in outs):
         return None
     longer = longer_margin_ns(cfg)
     for k in range(1, len(outs)):

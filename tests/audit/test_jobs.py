@@ -206,3 +206,22 @@ def test_a_config_edited_at_the_same_path_reaches_the_workers(tmp_path, rich_cel
         )
         outputs.append(one.cycles["utilisation"].to_numpy())
     assert not np.array_equal(outputs[0], outputs[1])  # the two configs do audit differently
+
+
+def test_a_window_audited_with_another_config_is_not_merged(tmp_path, rich_cell, monkeypatch):
+    """A worker that audited its window with another config than this process's (a spawned
+    worker reads the file itself; it may have been edited since) is caught by the config hash
+    of its outcome: the log is then audited in one pass (None here), never merged."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ssmcheck.audit import windows
+
+    log, cfg, model, _ = rich_cell
+    stale = load_config(write_rich_cell(tmp_path, stopping_time=0.25))  # another stopping time
+    assert stale.sha256() != cfg.sha256()
+    monkeypatch.setattr(windows, "_share_with_workers", lambda *args: None)
+    monkeypatch.setattr(windows._WORKER, "loaded", {str(cfg.path): (stale, model)})
+    opts = AuditOptions(jobs=2, window_s=1.3)
+    rec = open_recording([log], cfg, model.joint_names, model.continuous, hash_files=False)
+    with ThreadPoolExecutor(1) as pool:  # window_job in this process: it finds the stale config
+        assert audit_windows([log], rec, cfg, model, opts, None, given=pool) is None
