@@ -38,12 +38,13 @@ if TYPE_CHECKING:
 
 #: Default windows are at least this many margins of log time long.
 MIN_WINDOW_MARGINS = 4
-#: The last window, audited in this process (model and imports ready, no process start), is
-#: this much longer than the workers' (relative) so that all end together, by how the workers
-#: start: a forked worker starts with this process's model and kernel, as early as this
-#: process starts its own window (measured: the same start, the same rate); a spawned one
-#: about 1.3 s later (interpreter, imports, model, kernel cache).
-MAIN_WINDOW_BONUS = {"fork": 0.0, "spawn": 0.08}
+#: The last window, audited in this process, is this much longer than the workers' (relative)
+#: so that all end together, by how the workers start (window_pool starts them with the pool):
+#: a forked worker loads the model and kernel alongside this process and starts its window
+#: first, since this process loads its kernel inside its window and hashes the log (measured
+#: on the 60 s control-rate log: 0.2-0.3 s later at equal windows); a spawned one pays the
+#: interpreter and the imports too.
+MAIN_WINDOW_BONUS = {"fork": -0.05, "spawn": 0.08}
 #: A single-pass log shorter than this [s] of log time, when its summary has no message counts,
 #: is audited without an engine pool (pipeline.is_light).
 SHORT_LOG_S = 60.0
@@ -133,7 +134,6 @@ def audit_windows(
         pool = given if given is not None else stack.enter_context(window_pool(cfg.path, options.jobs))
         assert pool is not None
         local = _local_share(len(windows), options.jobs)
-        _share_with_workers(config_path, cfg, model)
         futures = [pool.submit(window_job, log, config_path, options, w) for w in windows[:-local]]
         rec.hash_files()  # while the workers read
         mine = [audit_window(log, cfg, model, options, w) for w in windows[-local:]]
@@ -187,32 +187,19 @@ def merge_outcomes(
     return recording_result(table, info, cfg, model, recording_name(paths))
 
 
-def _share_with_workers(config_path: str, cfg: CellConfig, model: RobotModel) -> None:
-    """Before the first task is submitted (the pool starts its workers then): when workers are
-    forked, give them this process's config, model and compiled kernel, so that a worker starts
-    in milliseconds instead of paying the interpreter, the imports, the model and the kernel
-    cache again (about 1.3 s, on the critical path of its window)."""
-    if _start_method() != "fork":
-        return
-    from ..criterion import _kernel
-
-    # exactly this audit's: an earlier audit in this process may have handed over another
-    # config under the same path (the file edited in between), which must not be kept
-    _WORKER.loaded.clear()
-    _WORKER.loaded[config_path] = (cfg, model)
-    _kernel.numba_kernel()  # this process needs it for its own window anyway
-
-
 def _start_method() -> str:
-    """How window workers start: forked on Linux (they inherit the loaded modules, model and
-    kernel; no threads run in this process when they fork but the pool's own, which the
-    standard library starts after its workers), else spawned."""
+    """How window workers start: forked on Linux (they inherit the imported modules; window_pool
+    forks them as the pool is made, before this process starts any thread of its own, such as
+    a progress bar's), else spawned."""
     return "fork" if sys.platform.startswith("linux") else "spawn"
 
 
+def _started() -> None:
+    """A task that does nothing: submitted as the pool is made, so that its workers start then."""
+
+
 def _window_worker_init(config_path: str | None) -> None:
-    """Start of a window worker: load the config, model and kernel (inherited when forked);
-    skip teardown at the end.
+    """Start of a window worker: load the config, model and kernel; skip teardown at the end.
 
     Skipping the interpreter's teardown (about 0.7 s per spawned worker) is safe: a worker's
     results are written synchronously to the pool's pipe before it exits, and it holds no open
@@ -222,8 +209,9 @@ def _window_worker_init(config_path: str | None) -> None:
     import os
 
     atexit.register(os._exit, 0)
+    _WORKER.loaded.clear()  # a forked worker loads its own, never what its parent held
     try:
-        if config_path is not None and not _WORKER.loaded:
+        if config_path is not None:
             _worker_model(config_path)
         from ..criterion import _kernel
 
@@ -294,4 +282,7 @@ def window_pool(config_path: Path | str | None, jobs: int) -> Iterator[Executor 
         initializer=_window_worker_init,
         initargs=(None if config_path is None else str(config_path),),
     ) as pool:
+        # the pool would start its workers at the first task; start them now, while they can
+        # load the model alongside this process (and, forked, before it runs other threads)
+        pool.submit(_started)
         yield pool

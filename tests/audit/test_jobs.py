@@ -168,16 +168,17 @@ def _loaded_models() -> dict[str, str]:
     return {path: model.sha256 for path, (_, model) in windows._WORKER.loaded.items()}
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="window workers fork on Linux only")
-def test_forked_workers_start_with_this_process_model(rich_cell):
-    """A forked window worker holds the model handed over before its pool starts it: it does
-    not load the configuration and the model again (about 1.3 s with the kernel cache)."""
+def test_workers_load_their_own_model_as_the_pool_starts(rich_cell, monkeypatch):
+    """A window worker starts as its pool is made and loads the config and model itself: it
+    holds the pool's config only, never an entry its parent held (a forked worker inherits the
+    parent's memory; here the parent holds a stale one under another path)."""
     from ssmcheck.audit import window_pool, windows
 
     _, cfg, model, _ = rich_cell
-    with window_pool(None, 2) as pool:
+    monkeypatch.setattr(windows._WORKER, "loaded", {"/elsewhere/cell.toml": (cfg, model)})
+    with window_pool(cfg.path, 2) as pool:
         assert pool is not None
-        windows._share_with_workers(str(cfg.path), cfg, model)
+        assert len(pool._processes) == 1  # started with the pool, not at the first window
         held = pool.submit(_loaded_models).result()
     assert held == {str(cfg.path): model.sha256}
 
@@ -219,7 +220,6 @@ def test_a_window_audited_with_another_config_is_not_merged(tmp_path, rich_cell,
     log, cfg, model, _ = rich_cell
     stale = load_config(write_rich_cell(tmp_path, stopping_time=0.25))  # another stopping time
     assert stale.sha256() != cfg.sha256()
-    monkeypatch.setattr(windows, "_share_with_workers", lambda *args: None)
     monkeypatch.setattr(windows._WORKER, "loaded", {str(cfg.path): (stale, model)})
     opts = AuditOptions(jobs=2, window_s=1.3)
     rec = open_recording([log], cfg, model.joint_names, model.continuous, hash_files=False)
