@@ -26,6 +26,7 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 
 from ..config import SafetyConfig
+from .digest import hash_cloud, hash_series
 from .eye_in_hand import LinkPoses, place_held
 from .series import KEEP_NS, CloudBuffer, JointStates, PendingCloud, Sample, Series, all_finite, interpolate
 from .types import Cycle, Interval
@@ -296,11 +297,11 @@ class CycleAssembler:
         floor = self.forget_floor()
         for key in sorted(self.states.groups):
             h.update(repr(key).encode())
-            _hash_series(h, self.states.groups[key], floor)
+            hash_series(h, self.states.groups[key], floor)
         for series in (self.commands, self.scaling):
-            _hash_series(h, series, floor)
+            hash_series(h, series, floor)
         for c in self.clouds.clouds:  # (stamp, arrival) order; seq itself is relative
-            _hash_cloud(h, c)
+            hash_cloud(h, c)
         h.update(repr(sorted((s, f, t) for s, (f, t) in self.pending.items())).encode())
         h.update(repr((self.last_emitted, self.last_cycle, self.max_cloud_stamp)).encode())
         return h.hexdigest()
@@ -329,49 +330,6 @@ def _prune_series(series: Series, age: int, low: int | None) -> None:
             cutoff = need
     if series.prunable(cutoff):  # the common case, nothing to drop, costs no prune call
         series.prune(cutoff)
-
-
-def _hash_cloud(h: hashlib.blake2b, c: PendingCloud) -> None:
-    h.update(
-        repr(
-            (
-                c.stamp_ns,
-                c.log_time,
-                c.frame_id,
-                c.n_dropped,
-                c.n_nonfinite,
-                c.n_raw,
-                c.stamp_problem,
-                None if c.link is None else c.link.link,
-                c.place_problem,
-                c.points.dtype.str,
-                c.points.shape,
-                c.region.dtype.str,
-            )
-        ).encode()
-    )
-    h.update(np.ascontiguousarray(c.points).tobytes())
-    h.update(np.ascontiguousarray(c.region).tobytes())
-
-
-def _hash_series(h: hashlib.blake2b, series: Series, floor: int | None) -> None:
-    suspect = [x for x in series.suspect if floor is None or x[1] >= floor]
-    h.update(repr((len(series.stamps), series.max_stamp, suspect)).encode())
-    h.update(np.asarray(series.stamps, dtype=np.int64).tobytes())
-    for s in series.samples:
-        h.update(
-            repr(
-                (
-                    s.stamp_ns,
-                    s.values.dtype.str,
-                    s.values.shape,
-                    None if s.velocity is None else (s.velocity.dtype.str, s.velocity.shape),
-                )
-            ).encode()
-        )
-        h.update(np.ascontiguousarray(s.values).tobytes())
-        if s.velocity is not None:
-            h.update(np.ascontiguousarray(s.velocity).tobytes())
 
 
 def edge_gaps(
