@@ -34,6 +34,21 @@ def band_limit(best: float) -> float:
 
 
 @njit(**_OPT)
+def indices_within(d: NDArray[np.float64], limit: float) -> NDArray[np.int64]:
+    """The positions i (ascending) with d[i] <= limit [m]."""
+    n = 0
+    for i in range(d.shape[0]):
+        n += d[i] <= limit
+    out = np.empty(n, dtype=np.int64)
+    n = 0
+    for i in range(d.shape[0]):
+        if d[i] <= limit:
+            out[n] = i
+            n += 1
+    return out
+
+
+@njit(**_OPT)
 def nearest_candidates(pts: NDArray[np.float64], x: float, y: float, z: float) -> NDArray[np.int64]:
     """Indices (ascending) of the points whose distance to (x, y, z) is within TIE_BAND of the
     smallest; empty without points or when a distance is not finite (numpy decides then).
@@ -50,15 +65,4 @@ def nearest_candidates(pts: NDArray[np.float64], x: float, y: float, z: float) -
             return np.zeros(0, dtype=np.int64)
         if d[p] < best:
             best = d[p]
-    limit = band_limit(best)
-    n = 0
-    for p in range(P):
-        if d[p] <= limit:
-            n += 1
-    out = np.empty(n, dtype=np.int64)
-    n = 0
-    for p in range(P):
-        if d[p] <= limit:
-            out[n] = p
-            n += 1
-    return out
+    return indices_within(d, band_limit(best))

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from ._kernel_nearest import band_limit, point_distance
+from ._kernel_nearest import band_limit, indices_within, point_distance
 from ._kernel_poly import _OPT
 
 
@@ -38,18 +38,7 @@ def anchor_subset(
             best = d[p]
         if d[p] > worst:
             worst = d[p]
-    limit = best + reach
-    n = 0
-    for p in range(P):
-        if d[p] <= limit:
-            n += 1
-    out = np.empty(n, dtype=np.int64)
-    n = 0
-    for p in range(P):
-        if d[p] <= limit:
-            out[n] = p
-            n += 1
-    return out, best, worst
+    return indices_within(d, best + reach), best, worst
 
 
 @njit(**_OPT)
@@ -68,18 +57,7 @@ def subset_candidates(
             return np.zeros(0, dtype=np.int64)
         if d[i] < best:
             best = d[i]
-    limit = band_limit(best)
-    n = 0
-    for i in range(m):
-        if d[i] <= limit:
-            n += 1
-    out = np.empty(n, dtype=np.int64)
-    n = 0
-    for i in range(m):
-        if d[i] <= limit:
-            out[n] = subset[i]
-            n += 1
-    return out
+    return subset[indices_within(d, band_limit(best))]
 
 
 def warm_up() -> None:
