@@ -93,16 +93,9 @@ def pair_floats(
     (SegmentRow, each (3,) or (3, 3)): (d [m], near, d_eff [m], v [m/s], m_R^-1 [1/kg], ssm
     [m/s], pfl [m/s]). C: the rule's region constant (0 without PFL); budget_near/far: the
     rule's budget [m] on each side of split [m]; ssm_time [s]."""
-    e0 = p[0] - (r_a[0] + s * L[0])
-    e1 = p[1] - (r_a[1] + s * L[1])
-    e2 = p[2] - (r_a[2] + s * L[2])
-    w0 = w_a[0] + s * dw[0]
-    w1 = w_a[1] + s * dw[1]
-    w2 = w_a[2] + s * dw[2]
-    M = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            M[i, j] = M_aa[i, j] + s * (M_s[i, j] + s * M_dd[i, j])
+    e, w, M = pair_geometry(r_a, L, w_a, dw, M_aa, M_s, M_dd, p, s)  # binding.pair_at
+    e0, e1, e2 = e[0], e[1], e[2]
+    w0, w1, w2 = w[0], w[1], w[2]
     d = math.sqrt(_dot3(e0, e1, e2, e0, e1, e2))
     near = d <= split
     d_eff = d - (budget_near if near else budget_far)
