@@ -167,11 +167,16 @@ def kernel_split(tasks: list, every: int = 10) -> None:
         return kernel.cycle(*segs, pts, C, mh, k.stopping_time, k.d_min, True, values, index)
 
     cells = {id(call): point_cells(call[1]) for call in calls}
+    regions = {
+        id(call): kernel.cell_regions(call[2], call[3], call[5], call[4].shape[0], cell.order, cell.starts)
+        for call in calls
+        for cell in (cells[id(call)],)
+    }
 
     def by_cells(call):
         segs, pts, C, mh, values, index, k = call
         return kernel.cycle_cells(
-            *segs, pts, C, mh, k.stopping_time, k.d_min, values, index, *cells[id(call)]
+            *segs, pts, C, mh, k.stopping_time, k.d_min, values, index, *cells[id(call)], *regions[id(call)]
         )
 
     for call in calls[:5]:
@@ -195,7 +200,9 @@ def kernel_split(tasks: list, every: int = 10) -> None:
         buffers = (np.zeros(8), np.zeros((8, 8)), np.zeros(24), np.zeros(24), np.zeros(48))
         res = _solve_pairs(*segs, pts, C, mh, k.stopping_time, D, amax, True, thr_c, thr_s, 1, *buffers)
         at_true.append(res[8])
-        examined.append(cells_examined(segs, cells[id(call)], k.stopping_time, min(thr_c, thr_s)))
+        examined.append(
+            cells_examined(segs, cells[id(call)], regions[id(call)][1], k.stopping_time, thr_c, thr_s)
+        )
     print(
         f"kernel alone, {len(calls)} calls (CPU time): pair by pair {ms:.3f} ms per call, exact pair "
         f"maxima per call {np.mean([o[13] for o in outs]):.1f} (thresholds set to the true maxima: "
@@ -209,15 +216,20 @@ def kernel_split(tasks: list, every: int = 10) -> None:
     )
 
 
-def cells_examined(segs: tuple, cells, T: float, thr: float) -> tuple[int, int, int, int]:
-    """(cells, pairs) that pass the cell test T A >= thr Dlow (or Dlow = 0) with the lower of the
-    two thresholds (a cell is examined when either SSM alone or combined may pass), and all of them."""
+def cells_examined(
+    segs: tuple, cells, minima: np.ndarray, T: float, thr_c: float, thr_s: float
+) -> tuple[int, int, int, int]:
+    """(cells, pairs) that pass the kernel's cell test at the given thresholds (SSM alone:
+    T A >= thr_s Dlow; combined: T A >= thr_c (Dlow + T C_min sqrt((lam + m_min) Dlow)), or
+    Dlow = 0), and all of them."""
     from ssmcheck.criterion._kernel_cell_bounds import _cell_bounds
+    from ssmcheck.criterion._kernel_mass_floor import combined_cell_low, segment_mass_floors
 
     S, G = segs[1].shape[0], cells.radii.size
     Dlow, Dup, A = np.empty((S, G)), np.empty((S, G)), np.empty((S, G))
     _cell_bounds(segs[0], segs[1], segs[2], segs[3], cells.centres, cells.radii, Dlow, Dup, A)
-    passes = (A > 0) & ((Dlow == 0) | (T * A >= thr * Dlow))
+    low_c = combined_cell_low(Dlow, segment_mass_floors(segs[4], segs[5], segs[6]), minima, T)
+    passes = (A > 0) & ((Dlow == 0) | (T * A >= thr_s * Dlow) | (T * A >= thr_c * low_c))
     sizes = np.diff(cells.starts)[None, :]
     return int(passes.sum()), int((passes * sizes).sum()), S * G, int(S * sizes.sum())
 

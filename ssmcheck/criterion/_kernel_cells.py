@@ -27,11 +27,12 @@ from numba import njit
 from numpy.typing import NDArray
 
 from ._kernel_cell_bounds import _cell_bounds, _pair_geometry, _segment_constants
+from ._kernel_mass_floor import cell_regions, combined_cell_low, combined_pair_low, segment_mass_floors
 from ._kernel_pair import _OPT, _line_bound, _pair_max, ratio_lower
 from ._kernel_pfl import _pfl_floor_t, _segment_table
 from ._kernel_pieces import refined_bound
 from ._kernel_solve import CULL_SLACK
-from ._kernel_table import _distinct, _finite_inputs, _pfl_ratio, _pfl_table
+from ._kernel_table import _distinct, _finite_segments, _pfl_ratio, _pfl_table_grouped
 
 #: Cells solved first, by their bound T A / Dlow, to raise the thresholds early.
 SEED_CELLS = 8
@@ -63,6 +64,7 @@ def _solve_cell(
     order: NDArray[np.int64],
     starts: NDArray[np.int64],
     tab: NDArray[np.float64],
+    lam: NDArray[np.float64],
     best: NDArray[np.float64],
     held: NDArray[np.int64],
     work: NDArray[np.float64],
@@ -104,6 +106,8 @@ def _solve_cell(
                     best[4] = u
                     best[1] = max(best[1], u * (1.0 - CULL_SLACK))
         if ok_c and ta >= best[0] * D:
+            if ta < best[0] * combined_pair_low(D, lam[k], C[p], mh[p], T):
+                continue  # the segment's mass floor, cheaper than the pair's own PFL floor
             c = _pfl_floor_t(tab, k, L, ex, ey, ez, C[p], mh[p])
             # ratio(s) <= a_max / (D_min / T + c) for every s: cheaper than the line bound,
             # and it culls about 60 % of the pairs that reach it (the 20 s control-rate log)
@@ -124,10 +128,11 @@ def _solve_cell(
 
 
 @njit(**_OPT)
-def _cell_passes(ta: float, low: float, best: NDArray[np.float64]) -> bool:
-    """True when a pair of the cell may pass the first cull test, T a_max >= thr D, for SSM
-    alone or combined (ta = T A; low = Dlow: 0 means no bound, and -inf * 0 would be NaN)."""
-    return not low > 0 or ta >= best[1] * low or ta >= best[0] * low
+def _cell_passes(ta: float, low: float, low_c: float, best: NDArray[np.float64]) -> bool:
+    """True when a pair of the cell may reach a threshold: T a_max >= thr_s D for SSM alone, or
+    T a_max >= thr_c (D + T c) combined (ta = T A; low = Dlow, low_c its combined floor,
+    _kernel_mass_floor.combined_cell_low: 0 means no bound, and -inf * 0 would be NaN)."""
+    return not low > 0 or ta >= best[1] * low or ta >= best[0] * low_c
 
 
 @njit(**_OPT)
@@ -283,30 +288,40 @@ def cycle_cells(
     starts: NDArray[np.int64],
     centres: NDArray[np.float64],
     radii: NDArray[np.float64],
+    regions_finite: bool,
+    minima: NDArray[np.float64],
+    group_c_min: NDArray[np.float64],
 ) -> tuple[int, float, float, int, int, float, float, float, float, int, int, float, int, int]:
     """_kernel_numba.cycle with culling (the same 14 results; n_fallback and n_exact count
     the pairs this kernel maximised), with the cells (order, starts, centres, radii) of
-    cells.point_cells(pts)."""
+    cells.point_cells(pts), which exist only for finite points, and their regions
+    (regions_finite, minima, group_c_min) of _kernel_mass_floor.cell_regions for the groups
+    (mh_vals, mh_idx); empty mh_vals: the kernel groups m_H^-1 and finds the regions itself."""
     P = pts.shape[0]
     nan = np.nan
-    if not _finite_inputs(r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh):
-        return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
     if mh_vals.shape[0] == 0:
         mh_idx = np.empty(P, dtype=np.int64)
         mh_vals, ok = _distinct(mh, mh_idx)
         if not ok:
             return 2, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
+        regions_finite, minima, group_c_min = cell_regions(C, mh, mh_idx, mh_vals.shape[0], order, starts)
+    if not (regions_finite and _finite_segments(r_a, L, w_a, dw, Maa, Ms, Mdd)):
+        return 1, nan, nan, -1, -1, nan, nan, nan, nan, -1, -1, nan, 0, 0
     work = np.zeros(8)
     chain = np.zeros((8, 8))
     b1 = np.zeros(_BUF)
     b2 = np.zeros(_BUF)
     roots = np.zeros(2 * _BUF)
-    U, Us, u_pfl, n_fb = _pfl_table(w_a, dw, Maa, Ms, Mdd, C, mh_vals, mh_idx, work, chain, b1, b2, roots)
+    U, Us, u_pfl, n_fb = _pfl_table_grouped(
+        w_a, dw, Maa, Ms, Mdd, group_c_min, mh_vals, work, chain, b1, b2, roots
+    )
     S, G = L.shape[0], radii.shape[0]
     Dlow = np.empty((S, G))
     Dup = np.empty((S, G))
     A = np.empty((S, G))
     _cell_bounds(r_a, L, w_a, dw, centres, radii, Dlow, Dup, A)
+    lam = segment_mass_floors(Maa, Ms, Mdd)
+    low_c = combined_cell_low(Dlow, lam, minima, T)
     sc = _segment_constants(L, w_a, dw)
     on_segment, min_D, close_u, cl_k, cl_p, cl_s = _distances(
         r_a, L, w_a, dw, sc, pts, C, order, starts, Dlow, Dup, U, Us, mh_idx, d_min
@@ -327,16 +342,16 @@ def cycle_cells(
     n = 0
     for k in range(S):
         for g in range(G):
-            if A[k, g] > 0 and _cell_passes(T * A[k, g], Dlow[k, g], best):
+            if A[k, g] > 0 and _cell_passes(T * A[k, g], Dlow[k, g], low_c[k, g], best):
                 cand[n] = k * G + g
                 key[n] = -(T * A[k, g] / Dlow[k, g]) if Dlow[k, g] > 0 else -np.inf
                 n += 1
     cand = cand[:n][np.argsort(key[:n])]
     for i in cand:
         k, g = i // G, i % G
-        if _cell_passes(T * A[k, g], Dlow[k, g], best):
+        if _cell_passes(T * A[k, g], Dlow[k, g], low_c[k, g], best):
             _solve_cell(
-                k, g, r_a, L, w_a, dw, sc, Maa, Ms, Mdd, pts, C, mh, T, order, starts, tab, best, held,
+                k, g, r_a, L, w_a, dw, sc, Maa, Ms, Mdd, pts, C, mh, T, order, starts, tab, lam, best, held,
                 work, chain, b1, b2, roots,
             )  # fmt: skip
     n_fb += int(best[5])

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from ._kernel_cells import cycle_cells
 from ._kernel_grid import cloud_cells, grid_cells
+from ._kernel_mass_floor import cell_regions
 from ._kernel_nearest import nearest_candidates
 from ._kernel_pair import _OPT, ratio_lower
 from ._kernel_segments import binding_speeds, segment_arrays
@@ -43,6 +44,7 @@ __all__ = [
     "cycle",
     "cycle_cells",
     "cloud_cells",
+    "cell_regions",
     "grid_cells",
     "segment_arrays",
     "binding_speeds",
@@ -307,6 +309,9 @@ def warm_up() -> None:
         np.zeros(0),
         np.zeros(0, dtype=np.int64),
         *cells,
+        True,
+        np.zeros((0, 2)),
+        np.zeros(0),
     )
     binding_speeds(r_a, L, w_a, dw, Maa, Ms, Mdd, 0, 0.05, 0.5, 0.0, 1.0, 0.0, 0.25, 0.5, False)
     nearest_candidates(pts, 0.0, 0.0, 0.0)

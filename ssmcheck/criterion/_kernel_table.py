@@ -70,6 +70,21 @@ def _finite_inputs(
             and np.isfinite(mh[p])
         ):
             return False
+    return _finite_segments(r_a, L, w_a, dw, Maa, Ms, Mdd)
+
+
+@njit(**_OPT)
+def _finite_segments(
+    r_a: NDArray[np.float64],
+    L: NDArray[np.float64],
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    Maa: NDArray[np.float64],
+    Ms: NDArray[np.float64],
+    Mdd: NDArray[np.float64],
+) -> bool:
+    """True when every segment input of the cycle is finite (the points' part is known once per
+    cloud: _kernel_mass_floor.cell_regions)."""
     for k in range(L.shape[0]):
         for i in range(3):
             if not (
@@ -102,6 +117,54 @@ def _pfl_table(
     roots: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], float, int]:
     """Pure PFL per (segment, distinct m_H^-1): (U_max, s_star, PFL-alone utilisation, n_fb)."""
+    U, Us, umax, n_fb = _pfl_segments(w_a, dw, Maa, Ms, Mdd, mh_vals, work, chain, b1, b2, roots)
+    u_pfl = -np.inf
+    for p in range(C.shape[0]):
+        u_pfl = max(u_pfl, _pfl_ratio(umax[mh_idx[p]], C[p]))
+    return U, Us, u_pfl, n_fb
+
+
+@njit(**_OPT)
+def _pfl_table_grouped(
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    Maa: NDArray[np.float64],
+    Ms: NDArray[np.float64],
+    Mdd: NDArray[np.float64],
+    group_c_min: NDArray[np.float64],
+    mh_vals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    chain: NDArray[np.float64],
+    b1: NDArray[np.float64],
+    b2: NDArray[np.float64],
+    roots: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float, int]:
+    """_pfl_table with the smallest C of each m_H^-1 group known (once per cloud): the same
+    PFL-alone utilisation, since u / C is largest at the smallest C (u >= 0; C <= 0 gives inf
+    or 0 either way), without a pass over the points."""
+    U, Us, umax, n_fb = _pfl_segments(w_a, dw, Maa, Ms, Mdd, mh_vals, work, chain, b1, b2, roots)
+    u_pfl = -np.inf
+    for m in range(mh_vals.shape[0]):
+        u_pfl = max(u_pfl, _pfl_ratio(umax[m], group_c_min[m]))
+    return U, Us, u_pfl, n_fb
+
+
+@njit(**_OPT)
+def _pfl_segments(
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    Maa: NDArray[np.float64],
+    Ms: NDArray[np.float64],
+    Mdd: NDArray[np.float64],
+    mh_vals: NDArray[np.float64],
+    work: NDArray[np.float64],
+    chain: NDArray[np.float64],
+    b1: NDArray[np.float64],
+    b2: NDArray[np.float64],
+    roots: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int]:
+    """Pure PFL per (segment, distinct m_H^-1): (U_max, s_star, the largest U_max of each
+    m_H^-1, n_fb)."""
     S = w_a.shape[0]
     M = mh_vals.shape[0]
     U = np.empty((S, M))
@@ -115,7 +178,4 @@ def _pfl_table(
             Us[k, m] = s
             n_fb += fb
             umax[m] = max(umax[m], u)
-    u_pfl = -np.inf
-    for p in range(C.shape[0]):
-        u_pfl = max(u_pfl, _pfl_ratio(umax[mh_idx[p]], C[p]))
-    return U, Us, u_pfl, n_fb
+    return U, Us, umax, n_fb

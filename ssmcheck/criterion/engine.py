@@ -185,9 +185,11 @@ def compiled_fields(
     pts, C, mh = humans.arrays
     r_a, L, w_a, dw, M_aa, M_dd = c(seg.r_a), c(seg.L), c(seg.w_a), c(seg.dw), c(seg.M_aa), c(seg.M_dd)
     cells = humans.cells if cull else None
-    if cells is not None:  # a bound per (segment, cell) first: the same results, fewer pairs
+    regions = humans.cell_regions if cells is not None else None
+    if cells is not None and regions is not None:  # a bound per (segment, cell) first: the
+        # same results, fewer pairs
         out = kernel.cycle_cells(
-            r_a, L, w_a, dw, M_aa, M_s, M_dd, pts, C, mh, T, d_min, *humans.mh_groups, *cells
+            r_a, L, w_a, dw, M_aa, M_s, M_dd, pts, C, mh, T, d_min, *humans.mh_groups, *cells, *regions
         )
     else:
         out = kernel.cycle(

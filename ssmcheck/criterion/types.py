@@ -146,6 +146,21 @@ class HumanPoints:
         return point_cells(self.arrays[0], points_finite=scan.nonfinite_field != "points")
 
     @cached_property
+    def cell_regions(self) -> tuple[bool, NDArray[np.float64], NDArray[np.float64]] | None:
+        """What the cell kernel needs of the cells' regions (_kernel_mass_floor.cell_regions:
+        C and m_H^-1 all finite, per cell their smallest C and m_H^-1, per m_H^-1 group its
+        smallest C), None without cells or the compiled kernel."""
+        cells, kernel = self.cells, _kernel.numba_kernel()
+        if cells is None or kernel is None:
+            return None
+        values, index = self.mh_groups
+        _, C, mh = self.arrays
+        finite, minima, group_c_min = kernel.cell_regions(
+            C, mh, index, values.shape[0], cells.order, cells.starts
+        )
+        return bool(finite), minima, group_c_min
+
+    @cached_property
     def _scan(self) -> CloudScan:
         """What the cloud needs once: one compiled pass (_kernel_grid.cloud_cells) when the numba
         kernel is active and the arrays have their usual shapes, else numpy (scan_numpy)."""

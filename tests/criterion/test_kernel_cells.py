@@ -72,7 +72,8 @@ def both(kernel, r_a, r_b, J_a, J_b, B_inv, qd, pts, C, mh, T, d_min):
     old = kernel.cycle(*seg, pts, C, mh, T, d_min, True, *groups)
     cells = point_cells(pts)
     assert cells is not None
-    new = kernel.cycle_cells(*seg, pts, C, mh, T, d_min, *groups, *cells)
+    regions = kernel.cell_regions(C, mh, groups[1], groups[0].shape[0], cells.order, cells.starts)
+    new = kernel.cycle_cells(*seg, pts, C, mh, T, d_min, *groups, *cells, *regions)
     return old, new
 
 
