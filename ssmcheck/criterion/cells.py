@@ -18,9 +18,10 @@ from numpy.typing import NDArray
 from . import _kernel
 
 #: Edge of a grid cell [m]: small enough that a cell's bound is close to its points' (a human
-#: is about 0.5 x 0.5 x 1.8 m; 5,000 points make a few hundred cells), large enough that the
-#: cells are far fewer than the points.
-CELL_SIZE = 0.06
+#: is about 0.5 x 0.5 x 1.8 m; 5,000 points make about 200 cells), large enough that the
+#: cells are far fewer than the points. With the PFL floor in the cell test, 0.08-0.12 m
+#: are equally fast and 0.06 m about 6 % slower per kernel call (docs/performance.md).
+CELL_SIZE = 0.08
 #: Relative and absolute [m] inflation of a cell's radius: far above the rounding of |p - c|.
 RADIUS_INFLATION = 1e-9
 RADIUS_FLOOR = 1e-12
