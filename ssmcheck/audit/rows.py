@@ -22,7 +22,7 @@ from ..errors import OutputError
 from ..logs.types import Cycle
 from .evaluate import EngineOutcome, ToolMetric, is_violation
 from .result import CYCLE_COLUMNS
-from .spill import CycleSpill, type_frame
+from .spill import FRAME_BOOL_COLUMNS, FRAME_INT_COLUMNS, FRAME_TEXT_COLUMNS, CycleSpill, type_frame
 from .timeline import CycleInput
 
 #: r is only defined for cycles with the tool within this distance of the human [m].
@@ -204,6 +204,8 @@ class RowStore:
     def __init__(self, block_rows: int | None = None) -> None:
         self.block_rows = int(block_rows or self.ROW_BLOCK)
         self.pending: list[Row] = []
+        #: the pending rows' numbers when some were added with their own (else empty)
+        self.cycles: list[int] = []
         self.spill: CycleSpill | None = None
         self.n = 0
         #: the first row's stamp [ns] (t counts from it when the reader knows no first stamp)
@@ -212,10 +214,17 @@ class RowStore:
     def __len__(self) -> int:
         return self.n
 
-    def add(self, row: Row) -> None:
+    def add(self, row: Row, cycle: int | None = None) -> None:
+        """Store one row; cycle: its number in this table when it differs from row["cycle"]
+        (a window's row in the merged table), kept beside the row so that the row itself is
+        neither copied nor changed (the fleet's executor may hand it to several merges)."""
         if self.first_stamp_ns is None:
             self.first_stamp_ns = int(row["stamp_ns"])
         self.pending.append(drop_sink_only(row))
+        if cycle is not None or self.cycles:
+            if not self.cycles:
+                self.cycles = [int(r["cycle"]) for r in self.pending[:-1]]
+            self.cycles.append(int(row["cycle"]) if cycle is None else cycle)
         self.n += 1
         if len(self.pending) >= self.block_rows:
             self._spill_pending()
@@ -224,17 +233,21 @@ class RowStore:
         try:
             if self.spill is None:
                 self.spill = CycleSpill()
-            self.spill.append(type_frame(rows_frame(self.pending)))
+            self.spill.append(spill_block(self.pending, self.cycles or None))
         except OSError as exc:  # no room or no right in the temporary folder: say so, exit 2
             raise spill_error(exc) from None
         self.pending = []
+        self.cycles = []
 
     def finish(self, first_ns: int) -> CycleSpill | pd.DataFrame:
         """No more rows: the spill (closed; t counts from first_ns [ns]) or, when nothing was
         spilled, the typed table itself (cycles_frame)."""
         if self.spill is None:
-            table = cycles_frame(self.pending, first_ns)
-            self.pending = []
+            rows = self.pending
+            if self.cycles:  # a short merged table: its rows renumbered, as copies
+                rows = [{**row, "cycle": cycle} for row, cycle in zip(rows, self.cycles)]
+            table = cycles_frame(rows, first_ns)
+            self.pending, self.cycles = [], []
             return table
         if self.pending:
             self._spill_pending()
@@ -253,6 +266,30 @@ def spill_error(exc: OSError) -> OutputError:
         "folder with room)",
         file=str(folder),
     )
+
+
+def spill_block(rows: Sequence[Row], cycles: Sequence[int] | None = None) -> pd.DataFrame:
+    """A block of rows typed for the spill, column by column (cycles: the rows' numbers, else
+    their "cycle"): the columns of type_frame(rows_frame(rows)) holding what CycleSpill stores
+    of them. Integer and boolean columns as type_frame makes them, text as Python objects;
+    a number column as float64, None as NaN, which the spill stores as null like the None of
+    an untyped column (a block that is never spilled keeps cycles_frame's own typing)."""
+    columns = list(CYCLE_COLUMNS) + list(EXTRA_COLUMNS)
+    data: dict[str, np.ndarray] = {}
+    for column in columns:
+        if column == "cycle" and cycles is not None:
+            data[column] = np.asarray(cycles, dtype=np.int64)
+            continue
+        values = [row.get(column) for row in rows]
+        if column in FRAME_INT_COLUMNS:
+            data[column] = np.array(values, dtype=np.int64)
+        elif column in FRAME_BOOL_COLUMNS:
+            data[column] = pd.Series(values, dtype=object).astype(bool).to_numpy()
+        elif column in FRAME_TEXT_COLUMNS:
+            data[column] = np.array(values, dtype=object)
+        else:
+            data[column] = np.array(values, dtype=np.float64)
+    return pd.DataFrame(data, columns=columns)
 
 
 def rows_frame(rows: Sequence[Row]) -> pd.DataFrame:

@@ -171,15 +171,16 @@ def merge_outcomes(
 ) -> RecordingResult | None:
     """The windows' rows and reports merged in window order (None when a window is damaged).
 
-    Also the fleet's merge (its windows run as dask tasks): rows are copied, since an in-process
-    executor may hand the same outcome objects to several merges."""
+    Also the fleet's merge (its windows run as dask tasks): rows are renumbered beside them,
+    never changed, since an in-process executor may hand the same outcome objects to several
+    merges."""
     reports = [o.report for o in outs if o.report is not None]
     if any(r.damage for r in reports):
         return None
     table = RowStore()
     for o in outs:
         for row in o.rows:
-            table.add({**row, "cycle": len(table)})
+            table.add(row, cycle=len(table))
         if progress:
             progress(len(table), None)
     info = merge_windows(rec, reports)

@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ssmcheck.audit import audit_recording
 from ssmcheck.audit.result import worst_cycle
@@ -212,3 +214,86 @@ def test_a_spill_that_cannot_be_written_is_one_clear_error(tmp_path, monkeypatch
     lines = [line for line in res.stderr.splitlines() if line.strip()]
     assert len(lines) == 1
     assert "cycles table's temporary file" in lines[0] and str(missing) in lines[0]
+
+
+# ----------------------------------------------------------------------------- spill_block
+
+_NUMBER = st.one_of(
+    st.none(),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(2**40), 2**40),
+    st.just(-0.0),
+)
+
+
+@st.composite
+def _rows(draw):
+    """Rows as the auditor makes them and worse: None, NaN, ints in number columns, bools."""
+    from ssmcheck.audit.result import CYCLE_COLUMNS
+    from ssmcheck.audit.rows import EXTRA_COLUMNS
+    from ssmcheck.audit.spill import FRAME_BOOL_COLUMNS, FRAME_INT_COLUMNS
+
+    n = draw(st.integers(1, 12))
+    # a column is all None in some blocks, all ints in others: untyped inference differs there
+    style = {c: draw(st.sampled_from(["mixed", "none", "ints"])) for c in CYCLE_COLUMNS + EXTRA_COLUMNS}
+    rows = []
+    for k in range(n):
+        row = {}
+        for c in CYCLE_COLUMNS + EXTRA_COLUMNS:
+            if c in FRAME_INT_COLUMNS:
+                row[c] = draw(st.integers(-(2**62), 2**62))
+            elif c in FRAME_BOOL_COLUMNS:
+                row[c] = draw(st.one_of(st.booleans(), st.none()))
+            elif c in FRAME_TEXT_COLUMNS:
+                row[c] = draw(st.one_of(st.none(), st.sampled_from(["ok", "violation", "x"])))
+            elif style[c] == "none":
+                row[c] = None
+            elif style[c] == "ints":
+                row[c] = draw(st.integers(-1000, 1000))
+            else:
+                row[c] = draw(_NUMBER)
+        rows.append(row)
+    return rows
+
+
+def _stored(block: pd.DataFrame):
+    """What CycleSpill writes of a block."""
+    import pyarrow as pa
+
+    from ssmcheck.audit.spill import _arrow_type
+
+    schema = pa.schema([(c, _arrow_type(c)) for c in block.columns])
+    return pa.RecordBatch.from_pandas(block, schema=schema, preserve_index=False)
+
+
+@settings(max_examples=300, deadline=None)
+@given(rows=_rows(), renumber=st.booleans())
+def test_spill_block_stores_what_the_untyped_block_stored(rows, renumber):
+    # the reference is the block's former typing, type_frame(rows_frame(rows)); the spill must
+    # write the same Arrow columns (nulls, NaN, signed zeros, ints as floats) bit for bit
+    from ssmcheck.audit.rows import rows_frame, spill_block
+    from ssmcheck.audit.spill import type_frame
+
+    cycles = [7 + k for k in range(len(rows))] if renumber else None
+    reference = [{**r, "cycle": c} for r, c in zip(rows, cycles)] if renumber else rows
+    expected = _stored(type_frame(rows_frame(reference)))
+    got = _stored(spill_block(rows, cycles))
+    assert got.schema == expected.schema
+    for a, b in zip(got.columns, expected.columns):
+        assert a.equals(b), (a, b)
+        assert a.cast(a.type).to_pylist().__repr__() == b.to_pylist().__repr__()  # -0.0, NaN
+
+
+def test_rows_added_with_their_number_are_not_changed():
+    # the merged table renumbers a window's rows beside them: an outcome merged twice (the
+    # fleet's in-process executor) must find its rows as they were
+    rows = [drop_sink_only(empty_row("x.mcap", _cycle(k), 0)) for k in range(120)]
+    before = [dict(r) for r in rows]
+    for block in (50, 1000):  # spilled, and held in memory
+        store = RowStore(block_rows=block)
+        for k, row in enumerate(rows):
+            store.add(row, cycle=1000 + k)
+        table = store.finish(0)
+        frame = table.frame() if not isinstance(table, pd.DataFrame) else table
+        assert list(frame["cycle"]) == list(range(1000, 1120))
+        assert rows == before
