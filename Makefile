@@ -12,8 +12,11 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 # After installing, compile the engine's numba kernel once (cached beside the sources), so a
-# user's first verify does not pay the ~15 s compile.
-WARM := $(BIN)/python -c "from ssmcheck.criterion import _kernel; print('engine kernel:', _kernel.active_kernel())"
+# user's first verify does not pay the ~15 s compile; and the package's bytecode, which an
+# editable install does not write (with PYTHONDONTWRITEBYTECODE set, every process would
+# compile the sources again: ~0.3 s of each verify's start-up, docs/performance.md).
+WARM := $(BIN)/python -m compileall -q ssmcheck && \
+	$(BIN)/python -c "from ssmcheck.criterion import _kernel; print('engine kernel:', _kernel.active_kernel())"
 
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet -e .
