@@ -8,7 +8,8 @@ allowed-speed curves (limits.py), the ISO/TS 15066 body-region table (regions.py
 robot point (nearest.py, the tool metric; tool_nearest.py along the cycles that hold one
 cloud). What depends on a cloud alone is cached on its
 HumanPoints (types.py), so the cycles that share one cloud compute it once; among it the points
-grouped in grid cells (cells.py), which the compiled kernel bounds cell by cell (_kernel_cells.py). May import numpy, numba and
+grouped in grid cells (cells.py), which the compiled kernel bounds cell by cell (_kernel_cells.py;
+the PFL term of that bound from the segment's proved mass floor, _kernel_mass_floor.py). May import numpy, numba and
 ssmcheck.errors and ssmcheck.status only: no pinocchio, nothing from audit, logs, robot, report or cli.
 """
 
