@@ -176,7 +176,18 @@ def kernel_split(tasks: list, every: int = 10) -> None:
     def by_cells(call):
         segs, pts, C, mh, values, index, k = call
         return kernel.cycle_cells(
-            *segs, pts, C, mh, k.stopping_time, k.d_min, values, index, *cells[id(call)], *regions[id(call)]
+            *segs,
+            pts,
+            C,
+            mh,
+            k.stopping_time,
+            k.d_min,
+            values,
+            index,
+            *cells[id(call)],
+            *regions[id(call)],
+            -1,
+            -1,
         )
 
     for call in calls[:5]:

@@ -34,8 +34,11 @@ from ._kernel_pieces import refined_bound
 from ._kernel_solve import CULL_SLACK
 from ._kernel_table import _distinct, _finite_segments, _pfl_ratio, _pfl_table_grouped
 
-#: Cells solved first, by their bound T A / Dlow, to raise the thresholds early.
+#: Cells solved first, by their bound T A / Dlow, to raise the thresholds early; fewer after a
+#: hinted pair (the previous cycle's binding pair, 5 ms earlier, is usually near the maximum:
+#: 0.40 -> 0.37 ms per call on the 20 s control-rate log with hints 50 ms old).
 SEED_CELLS = 8
+HINTED_SEED_CELLS = 1
 _BUF = 24
 
 
@@ -201,17 +204,37 @@ def _raise_thresholds(
             if est > key_est:
                 key_est, p_est = est, p
         for p in (p_ub, p_est):
-            if p < 0:
-                continue
-            ex = pts[p, 0] - r_a[k, 0]
-            ey = pts[p, 1] - r_a[k, 1]
-            ez = pts[p, 2] - r_a[k, 2]
-            u = ratio_lower(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T)
-            if u > 0:
-                best[0] = max(best[0], u * (1.0 - CULL_SLACK))
-            u = ratio_lower(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T)
-            if u > 0:
-                best[1] = max(best[1], u * (1.0 - CULL_SLACK))
+            if p >= 0:
+                _raise_by_pair(k, p, r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, best)
+
+
+@njit(**_OPT)
+def _raise_by_pair(
+    k: int,
+    p: int,
+    r_a: NDArray[np.float64],
+    L: NDArray[np.float64],
+    w_a: NDArray[np.float64],
+    dw: NDArray[np.float64],
+    Maa: NDArray[np.float64],
+    Ms: NDArray[np.float64],
+    Mdd: NDArray[np.float64],
+    pts: NDArray[np.float64],
+    C: NDArray[np.float64],
+    mh: NDArray[np.float64],
+    T: float,
+    best: NDArray[np.float64],
+) -> None:
+    """Raise both thresholds to (1 - CULL_SLACK) x pair (k, p)'s ratios (ratio_lower)."""
+    ex = pts[p, 0] - r_a[k, 0]
+    ey = pts[p, 1] - r_a[k, 1]
+    ez = pts[p, 2] - r_a[k, 2]
+    u = ratio_lower(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, C[p], mh[p], T)
+    if u > 0:
+        best[0] = max(best[0], u * (1.0 - CULL_SLACK))
+    u = ratio_lower(k, L, w_a, dw, Maa, Ms, Mdd, ex, ey, ez, 0.0, 0.0, T)
+    if u > 0:
+        best[1] = max(best[1], u * (1.0 - CULL_SLACK))
 
 
 @njit(**_OPT)
@@ -291,12 +314,17 @@ def cycle_cells(
     regions_finite: bool,
     minima: NDArray[np.float64],
     group_c_min: NDArray[np.float64],
+    hint_k: int,
+    hint_p: int,
 ) -> tuple[int, float, float, int, int, float, float, float, float, int, int, float, int, int]:
     """_kernel_numba.cycle with culling (the same 14 results; n_fallback and n_exact count
     the pairs this kernel maximised), with the cells (order, starts, centres, radii) of
     cells.point_cells(pts), which exist only for finite points, and their regions
     (regions_finite, minima, group_c_min) of _kernel_mass_floor.cell_regions for the groups
-    (mh_vals, mh_idx); empty mh_vals: the kernel groups m_H^-1 and finds the regions itself."""
+    (mh_vals, mh_idx); empty mh_vals: the kernel groups m_H^-1 and finds the regions itself.
+    (hint_k, hint_p): a pair likely to bind, e.g. the previous cycle's on the same cloud (-1:
+    none); its ratios raise the thresholds before fewer seed cells do. Any pair's ratios are
+    lower bounds of the maxima, so the hint changes the work, never a result."""
     P = pts.shape[0]
     nan = np.nan
     if mh_vals.shape[0] == 0:
@@ -335,7 +363,11 @@ def cycle_cells(
     # thresholds from the likeliest pairs of the few cells with the largest bound; then every
     # cell that can still pass, solved in decreasing order of its bound and tested again with
     # the thresholds of its turn (they rise as pairs are solved)
-    seeds = _seeds(T, A, Dlow, SEED_CELLS)
+    n_seeds = SEED_CELLS
+    if 0 <= hint_k < S and 0 <= hint_p < P:
+        _raise_by_pair(hint_k, hint_p, r_a, L, w_a, dw, Maa, Ms, Mdd, pts, C, mh, T, best)
+        n_seeds = HINTED_SEED_CELLS
+    seeds = _seeds(T, A, Dlow, n_seeds)
     _raise_thresholds(seeds, r_a, L, w_a, dw, sc, Maa, Ms, Mdd, pts, C, mh, T, order, starts, best)
     cand = np.empty(S * G, dtype=np.int64)
     key = np.empty(S * G)

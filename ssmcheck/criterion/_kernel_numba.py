@@ -312,6 +312,8 @@ def warm_up() -> None:
         True,
         np.zeros((0, 2)),
         np.zeros(0),
+        0,
+        0,
     )
     binding_speeds(r_a, L, w_a, dw, Maa, Ms, Mdd, 0, 0.05, 0.5, 0.0, 1.0, 0.0, 0.25, 0.5, False)
     nearest_candidates(pts, 0.0, 0.0, 0.0)

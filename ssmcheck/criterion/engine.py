@@ -134,6 +134,10 @@ def compiled_terms_of(
     return CompiledTerms(SegmentTerms(r_a=r_a, L=L, w_a=w_a, dw=dw, M_aa=M_aa, M_ad=M_ad, M_dd=M_dd), M_s)
 
 
+#: cycle_cells' hint argument when no cycle on the cloud has bound yet.
+_NO_HINT = (-1, -1)
+
+
 class CycleFields(NamedTuple):
     """CycleEvaluation's fields up to n_fallback, in its order (CycleEvaluation(*fields,
     binding) adds the binding pair without building the evaluation twice)."""
@@ -178,9 +182,12 @@ def compiled_fields(
     T: float,
     d_min: float,
     cull: bool,
+    slot: int = 0,
 ) -> CycleFields | None:
     """_evaluate_compiled's fields (T [s], d_min [m] floats), None for the numpy path. The
-    points' arrays and m_H^-1 groups come cached with humans (once per cloud, not per cycle)."""
+    points' arrays and m_H^-1 groups come cached with humans (once per cloud, not per cycle),
+    and so does the binding pair of the last cycle on this cloud with the same velocity slot
+    (0 checked, 1 measured), the kernel's threshold hint (work only, never a result)."""
     c = np.ascontiguousarray
     pts, C, mh = humans.arrays
     r_a, L, w_a, dw, M_aa, M_dd = c(seg.r_a), c(seg.L), c(seg.w_a), c(seg.dw), c(seg.M_aa), c(seg.M_dd)
@@ -188,9 +195,13 @@ def compiled_fields(
     regions = humans.cell_regions if cells is not None else None
     if cells is not None and regions is not None:  # a bound per (segment, cell) first: the
         # same results, fewer pairs
+        hints = humans.binding_hints
         out = kernel.cycle_cells(
-            r_a, L, w_a, dw, M_aa, M_s, M_dd, pts, C, mh, T, d_min, *humans.mh_groups, *cells, *regions
-        )
+            r_a, L, w_a, dw, M_aa, M_s, M_dd, pts, C, mh, T, d_min, *humans.mh_groups, *cells, *regions,
+            *hints.get(slot, _NO_HINT),
+        )  # fmt: skip
+        if out[3] >= 0:
+            hints[slot] = (int(out[3]), int(out[4]))
     else:
         out = kernel.cycle(
             r_a, L, w_a, dw, M_aa, M_s, M_dd, pts, C, mh, T, d_min, bool(cull), *humans.mh_groups

@@ -146,6 +146,13 @@ class HumanPoints:
         return point_cells(self.arrays[0], points_finite=scan.nonfinite_field != "points")
 
     @cached_property
+    def binding_hints(self) -> dict[int, tuple[int, int]]:
+        """The last binding (segment, point) the cell kernel found on this cloud, per velocity
+        slot (0 the checked, 1 the measured velocity): the next cycle's threshold hint. It
+        changes the kernel's work only, never a result (_kernel_cells.cycle_cells)."""
+        return {}
+
+    @cached_property
     def cell_regions(self) -> tuple[bool, NDArray[np.float64], NDArray[np.float64]] | None:
         """What the cell kernel needs of the cells' regions (_kernel_mass_floor.cell_regions:
         C and m_H^-1 all finite, per cell their smallest C and m_H^-1, per m_H^-1 group its

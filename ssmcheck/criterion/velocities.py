@@ -51,8 +51,8 @@ def evaluate_velocities(
     arguments, same results, same exceptions); the state's checks and blocks are shared."""
     shared = SharedState.of(state, humans, stopping_time, rule, cloud_age)
     out = []
-    for qd in velocities:
-        ev = None if shared is None else shared.evaluate(qd, d_min, cull)
+    for slot, qd in enumerate(velocities):
+        ev = None if shared is None else shared.evaluate(qd, d_min, cull, slot)
         if ev is None:
             ev = evaluate_cycle(
                 state, qd, humans, stopping_time, d_min, cull=cull, rule=rule, cloud_age=cloud_age
@@ -136,8 +136,9 @@ class SharedState:
             out.budgets = budgets(out.rule, cloud_age)
         return out
 
-    def evaluate(self, qd: Array, d_min: float, cull: bool) -> CycleEvaluation | None:
-        """evaluate_cycle(state, qd, ...), or None when it must decide itself."""
+    def evaluate(self, qd: Array, d_min: float, cull: bool, slot: int = 0) -> CycleEvaluation | None:
+        """evaluate_cycle(state, qd, ...), or None when it must decide itself (slot: the
+        velocity's place in the list, which keeps its own threshold hint on the cloud)."""
         if not (isinstance(qd, np.ndarray) and qd.dtype == np.float64 and qd.shape == (self.n,)):
             return None
         values = qd.tolist()
@@ -148,7 +149,9 @@ class SharedState:
         if not (top <= VELOCITY_LIMIT and self.n * self.j_max * top <= SAFE_SUM):
             return None
         terms = self._terms(qd)
-        fields = compiled_fields(self.kernel, terms.seg, terms.M_s, self.humans, self.T, float(d_min), cull)
+        fields = compiled_fields(
+            self.kernel, terms.seg, terms.M_s, self.humans, self.T, float(d_min), cull, slot
+        )
         if fields is None:  # a point on a segment: evaluate_paper's numpy path
             ev = evaluate_paper(
                 self.state, qd, self.humans, self.stopping_time, d_min, cull=cull, compiled_terms=terms

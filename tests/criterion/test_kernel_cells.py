@@ -73,7 +73,7 @@ def both(kernel, r_a, r_b, J_a, J_b, B_inv, qd, pts, C, mh, T, d_min):
     cells = point_cells(pts)
     assert cells is not None
     regions = kernel.cell_regions(C, mh, groups[1], groups[0].shape[0], cells.order, cells.starts)
-    new = kernel.cycle_cells(*seg, pts, C, mh, T, d_min, *groups, *cells, *regions)
+    new = kernel.cycle_cells(*seg, pts, C, mh, T, d_min, *groups, *cells, *regions, -1, -1)
     return old, new
 
 
@@ -82,6 +82,38 @@ def both(kernel, r_a, r_b, J_a, J_b, B_inv, qd, pts, C, mh, T, d_min):
 def test_cell_kernel_equals_the_pair_kernel(kernel, seed):
     old, new = both(kernel, *random_cycle(seed))
     assert same(old[:RESULTS], new[:RESULTS]), (old, new)
+
+
+@settings(max_examples=200, deadline=None)
+@given(seed=SEEDS, hint=st.tuples(st.integers(-2, 6), st.integers(-2, 700)))
+def test_a_threshold_hint_never_changes_a_result(kernel, seed, hint):
+    # any pair's ratios are lower bounds of the maxima: a hinted pair (the previous cycle's
+    # binding, or any other, or none, or out of range) changes the work only
+    r_a, r_b, J_a, J_b, B_inv, qd, pts, C, mh, T, d_min = random_cycle(seed)
+    L, w_a, dw, Maa, _Mad, Ms, Mdd, bad = kernel.segment_arrays(r_a, r_b, J_a, J_b, B_inv, qd, 1e-6)
+    humans = HumanPoints(pts, C, mh, np.zeros(pts.shape[0], dtype=int))
+    pts, C, mh = humans.arrays
+    seg = (np.ascontiguousarray(r_a), L, w_a, dw, Maa, Ms, Mdd)
+    old = kernel.cycle(*seg, pts, C, mh, T, d_min, True, *humans.mh_groups)
+    args = (*seg, pts, C, mh, T, d_min, *humans.mh_groups, *humans.cells, *humans.cell_regions)
+    hinted = kernel.cycle_cells(*args, *hint)
+    assert same(old[:RESULTS], hinted[:RESULTS]), (old, hinted)
+    if old[3] >= 0:  # the binding pair itself as the hint
+        assert same(old[:RESULTS], kernel.cycle_cells(*args, old[3], old[4])[:RESULTS])
+
+
+def test_the_engine_keeps_a_hint_per_velocity_and_cloud(kernel):
+    from ssmcheck.criterion import RobotState
+    from ssmcheck.criterion.velocities import evaluate_velocities
+
+    r_a, r_b, J_a, J_b, B_inv, qd, pts, C, mh, T, d_min = random_cycle(11)
+    state = RobotState(r_a, r_b, J_a, J_b, B_inv)
+    humans = HumanPoints(pts, C, mh, np.zeros(pts.shape[0], dtype=int))
+    first = evaluate_velocities(state, [qd, -qd], humans, T, d_min)
+    assert set(humans.binding_hints) <= {0, 1} and humans.binding_hints
+    again = evaluate_velocities(state, [qd, -qd], humans, T, d_min)  # hinted now
+    fresh = evaluate_velocities(state, [qd, -qd], HumanPoints(pts, C, mh, humans.region), T, d_min)
+    assert first == again == fresh
 
 
 def test_cell_kernel_on_a_point_on_a_segment(kernel):
