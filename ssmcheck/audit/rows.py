@@ -29,6 +29,8 @@ from .timeline import CycleInput
 R_MAX_DISTANCE = 0.4
 #: Columns kept beside CYCLE_COLUMNS in the table (not written to the cycles file).
 EXTRA_COLUMNS = ("binding_velocity", "binding_point")
+#: The stored table's columns, in order.
+TABLE_COLUMNS = (*CYCLE_COLUMNS, *EXTRA_COLUMNS)
 #: Row entries for the sinks only (3-vectors [m]), dropped before the row is stored.
 SINK_ONLY = ("binding_link_xyz", "binding_point_xyz")
 
@@ -206,6 +208,8 @@ class RowStore:
         self.pending: list[Row] = []
         #: the pending rows' numbers when some were added with their own (else empty)
         self.cycles: list[int] = []
+        #: typed rows before the pending ones (a window's columns, add_columns), or None
+        self.typed: dict[str, np.ndarray] | None = None
         self.spill: CycleSpill | None = None
         self.n = 0
         #: the first row's stamp [ns] (t counts from it when the reader knows no first stamp)
@@ -226,18 +230,53 @@ class RowStore:
                 self.cycles = [int(r["cycle"]) for r in self.pending[:-1]]
             self.cycles.append(int(row["cycle"]) if cycle is None else cycle)
         self.n += 1
-        if len(self.pending) >= self.block_rows:
+        if self._n_typed() + len(self.pending) >= self.block_rows:
             self._spill_pending()
 
+    def add_columns(self, columns: dict[str, np.ndarray]) -> None:
+        """Store rows typed by spill_columns (a window's, more than one block: a short table
+        keeps cycles_frame's own typing of its rows), renumbered from this table's length;
+        whole blocks go to the spill at the same row boundaries as row by row."""
+        n = len(columns["stamp_ns"])
+        if n <= self.block_rows:
+            raise ValueError(f"add_columns takes more than one block of rows, not {n}")
+        if self.first_stamp_ns is None:
+            self.first_stamp_ns = int(columns["stamp_ns"][0])
+        numbered = {**columns, "cycle": np.arange(self.n, self.n + n, dtype=np.int64)}
+        typed = self._typed_pending()
+        self.typed = numbered if typed is None else _joined(typed, numbered)
+        self.n += n
+        start, total = 0, self._n_typed()
+        while total - start >= self.block_rows:
+            block = {c: v[start : start + self.block_rows] for c, v in self.typed.items()}
+            self._append(pd.DataFrame(block, columns=TABLE_COLUMNS))
+            start += self.block_rows
+        self.typed = {c: v[start:].copy() for c, v in self.typed.items()} if start < total else None
+
+    def _n_typed(self) -> int:
+        return 0 if self.typed is None else len(self.typed["stamp_ns"])
+
+    def _typed_pending(self) -> dict[str, np.ndarray] | None:
+        """The typed rows and the pending ones after them, as columns (None: no rows)."""
+        rows = spill_columns(self.pending, self.cycles or None) if self.pending else None
+        self.pending, self.cycles = [], []
+        if rows is None or self.typed is None:
+            return rows if self.typed is None else self.typed
+        return _joined(self.typed, rows)
+
     def _spill_pending(self) -> None:
+        block = self._typed_pending()
+        self.typed = None
+        if block is not None:
+            self._append(pd.DataFrame(block, columns=TABLE_COLUMNS))
+
+    def _append(self, block: pd.DataFrame) -> None:
         try:
             if self.spill is None:
                 self.spill = CycleSpill()
-            self.spill.append(spill_block(self.pending, self.cycles or None))
+            self.spill.append(block)
         except OSError as exc:  # no room or no right in the temporary folder: say so, exit 2
             raise spill_error(exc) from None
-        self.pending = []
-        self.cycles = []
 
     def finish(self, first_ns: int) -> CycleSpill | pd.DataFrame:
         """No more rows: the spill (closed; t counts from first_ns [ns]) or, when nothing was
@@ -249,13 +288,17 @@ class RowStore:
             table = cycles_frame(rows, first_ns)
             self.pending, self.cycles = [], []
             return table
-        if self.pending:
+        if self.pending or self.typed is not None:
             self._spill_pending()
         try:
             self.spill.close(first_ns)
         except OSError as exc:
             raise spill_error(exc) from None
         return self.spill
+
+
+def _joined(first: dict[str, np.ndarray], then: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {c: np.concatenate([first[c], then[c]]) for c in TABLE_COLUMNS}
 
 
 def spill_error(exc: OSError) -> OutputError:
@@ -269,14 +312,19 @@ def spill_error(exc: OSError) -> OutputError:
 
 
 def spill_block(rows: Sequence[Row], cycles: Sequence[int] | None = None) -> pd.DataFrame:
-    """A block of rows typed for the spill, column by column (cycles: the rows' numbers, else
-    their "cycle"): the columns of type_frame(rows_frame(rows)) holding what CycleSpill stores
-    of them. Integer and boolean columns as type_frame makes them, text as Python objects;
-    a number column as float64, None as NaN, which the spill stores as null like the None of
-    an untyped column (a block that is never spilled keeps cycles_frame's own typing)."""
-    columns = list(CYCLE_COLUMNS) + list(EXTRA_COLUMNS)
+    """A block of rows typed for the spill (spill_columns) as a DataFrame."""
+    return pd.DataFrame(spill_columns(rows, cycles), columns=TABLE_COLUMNS)
+
+
+def spill_columns(rows: Sequence[Row], cycles: Sequence[int] | None = None) -> dict[str, np.ndarray]:
+    """Rows typed for the spill, column by column (cycles: the rows' numbers, else their
+    "cycle"): the columns of type_frame(rows_frame(rows)) holding what CycleSpill stores of
+    them. Integer and boolean columns as type_frame makes them, text as Python objects; a
+    number column as float64, None as NaN, which the spill stores as null like the None of an
+    untyped column (a table that is never spilled keeps cycles_frame's own typing). Typing is
+    value by value, so the columns of consecutive rows are the concatenation of theirs."""
     data: dict[str, np.ndarray] = {}
-    for column in columns:
+    for column in TABLE_COLUMNS:
         if column == "cycle" and cycles is not None:
             data[column] = np.asarray(cycles, dtype=np.int64)
             continue
@@ -289,7 +337,7 @@ def spill_block(rows: Sequence[Row], cycles: Sequence[int] | None = None) -> pd.
             data[column] = np.array(values, dtype=object)
         else:
             data[column] = np.array(values, dtype=np.float64)
-    return pd.DataFrame(data, columns=columns)
+    return data
 
 
 def rows_frame(rows: Sequence[Row]) -> pd.DataFrame:

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from ..config import CellConfig
 from ..errors import SsmcheckError
 from ..logs.assembler import KEEP_NS
@@ -29,7 +31,7 @@ from ..logs.recording import Recording
 from ..logs.windowing import Window, WindowReport, merge_windows, window_margin_ns
 from .auditor import AuditOptions, CycleAuditor, ProgressFn
 from .result import RecordingResult
-from .rows import Row, RowStore, drop_sink_only
+from .rows import Row, RowStore, drop_sink_only, spill_columns
 from .summarise import recording_result
 from .timeline import open_timeline, recording_name
 
@@ -62,6 +64,9 @@ class WindowOutcome:
     kernel: str = ""
     error: str | None = None
     config_sha256: str = ""
+    #: the rows typed for the spill (rows.spill_columns) instead of `rows`, for a window of
+    #: more than one block: sent back as arrays, not as a dict per row
+    columns: dict[str, np.ndarray] | None = None
 
     def ran_with(self, cfg: CellConfig, model: RobotModel) -> bool:
         """True when the window was audited, without error, with this config and model (a
@@ -179,6 +184,8 @@ def merge_outcomes(
         return None
     table = RowStore()
     for o in outs:
+        if o.columns is not None:
+            table.add_columns(o.columns)
         for row in o.rows:
             table.add(row, cycle=len(table))
         if progress:
@@ -261,8 +268,16 @@ def audit_window(
         rows = [drop_sink_only(audited.row) for audited in auditor.run(rec.cycles())]
     except SsmcheckError as exc:  # the one-pass audit reports it exactly
         return WindowOutcome(error=exc.one_line())
+    columns = None
+    if len(rows) > RowStore.ROW_BLOCK:  # typed here, in the worker, and sent as arrays
+        columns, rows = spill_columns(rows), []
     return WindowOutcome(
-        rows, rec.window_report, model.sha256, _kernel.active_kernel(), config_sha256=cfg.sha256()
+        rows,
+        rec.window_report,
+        model.sha256,
+        _kernel.active_kernel(),
+        config_sha256=cfg.sha256(),
+        columns=columns,
     )
 
 

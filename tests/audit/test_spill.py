@@ -297,3 +297,48 @@ def test_rows_added_with_their_number_are_not_changed():
         frame = table.frame() if not isinstance(table, pd.DataFrame) else table
         assert list(frame["cycle"]) == list(range(1000, 1120))
         assert rows == before
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    sizes=st.lists(st.integers(0, 130), min_size=1, max_size=5),
+    typed=st.lists(st.booleans(), min_size=5, max_size=5),
+)
+def test_windows_added_as_columns_make_the_blocks_of_rows_added_one_by_one(sizes, typed):
+    # a worker sends a window of more than one block typed (spill_columns); the merged spill
+    # must hold the same blocks, at the same row boundaries, as the rows added one by one
+    import pyarrow as pa
+
+    from ssmcheck.audit.rows import spill_columns
+
+    block = 50
+    windows = [[drop_sink_only(empty_row("x.mcap", _cycle(k), 0)) for k in range(n)] for n in sizes]
+    one_by_one, mixed = RowStore(block_rows=block), RowStore(block_rows=block)
+    for rows, as_columns in zip(windows, typed):
+        for row in rows:
+            one_by_one.add(row, cycle=len(one_by_one))
+        if as_columns and len(rows) > block:
+            columns = spill_columns(rows)
+            kept = {c: v.copy() for c, v in columns.items()}
+            mixed.add_columns(columns)
+            for c in kept:  # the window's own columns are not changed (merged twice: fleet)
+                nan = kept[c].dtype.kind == "f"
+                assert np.array_equal(kept[c], columns[c], equal_nan=nan), c
+        else:
+            for row in rows:
+                mixed.add(row, cycle=len(mixed))
+    a, b = one_by_one.finish(0), mixed.finish(0)
+    if isinstance(a, pd.DataFrame):
+        pd.testing.assert_frame_equal(a, b, check_exact=True)
+        return
+    assert a.n_blocks == b.n_blocks and a._starts == b._starts
+    for x, y in zip(a._batches(), b._batches()):
+        assert pa.Table.from_batches([x]).equals(pa.Table.from_batches([y]))
+
+
+def test_add_columns_takes_more_than_one_block_only():
+    from ssmcheck.audit.rows import spill_columns
+
+    rows = [drop_sink_only(empty_row("x.mcap", _cycle(k), 0)) for k in range(50)]
+    with pytest.raises(ValueError):
+        RowStore(block_rows=50).add_columns(spill_columns(rows))
