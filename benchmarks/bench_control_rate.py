@@ -220,11 +220,31 @@ def kernel_split(tasks: list, every: int = 10) -> None:
         f"{np.mean(at_true):.1f}); by cells (what the engine runs) {ms_cells:.3f} ms per call, "
         f"{np.mean([o[13] for o in outs_cells]):.1f} exact maxima"
     )
+    floors = mass_floor_tightness(calls)
+    print(
+        f"segment mass floor / smallest eigenvalue of M(s) sampled at 201 s, over the segments that "
+        f"get a floor ({floors.size}): min {floors.min():.3f}, median {np.median(floors):.3f}"
+    )
     n_cells, n_pairs, all_cells, all_pairs = np.mean(examined, axis=0)
     print(
         f"cells passing the first cull test at the true thresholds: {n_cells:.0f} of {all_cells:.0f} "
         f"(segment, cell), holding {n_pairs:.0f} of {all_pairs:.0f} (segment, point) pairs"
     )
+
+
+def mass_floor_tightness(calls: list) -> np.ndarray:
+    """lam / min over s of lambda_min(M(s)) (201 samples) of every segment with a floor."""
+    from ssmcheck.criterion._kernel_mass_floor import segment_mass_floors
+
+    s = np.linspace(0.0, 1.0, 201)[:, None, None]
+    out = []
+    for segs, *_ in calls:
+        Maa, Ms, Mdd = segs[4], segs[5], segs[6]
+        lam = segment_mass_floors(Maa, Ms, Mdd)
+        for k in np.flatnonzero(lam > 0):
+            M = Maa[k] + s * Ms[k] + s * s * Mdd[k]
+            out.append(lam[k] / np.linalg.eigvalsh(0.5 * (M + np.transpose(M, (0, 2, 1))))[:, 0].min())
+    return np.asarray(out)
 
 
 def cells_examined(

@@ -342,7 +342,7 @@ def spill_columns(rows: Sequence[Row], cycles: Sequence[int] | None = None) -> d
 
 def rows_frame(rows: Sequence[Row]) -> pd.DataFrame:
     """Rows as an (untyped) DataFrame with CYCLE_COLUMNS then EXTRA_COLUMNS."""
-    columns = list(CYCLE_COLUMNS) + list(EXTRA_COLUMNS)
+    columns = list(TABLE_COLUMNS)
     return pd.DataFrame([dict(zip(columns, map(r.get, columns))) for r in rows], columns=columns)
 
 

@@ -41,6 +41,16 @@ class PointCells(NamedTuple):
     radii: NDArray[np.float64]
 
 
+class CellRegions(NamedTuple):
+    """What the cell kernel needs of the cells' points' regions, once per cloud
+    (_kernel_mass_floor.cell_regions): finite, every C and m_H^-1 finite; minima (G, 2) each
+    cell's smallest C [-] and m_H^-1 [1/kg]; group_c_min (M,) each m_H^-1 group's smallest C."""
+
+    finite: bool
+    minima: NDArray[np.float64]
+    group_c_min: NDArray[np.float64]
+
+
 def point_cells(
     points: NDArray[np.float64], size: float = CELL_SIZE, points_finite: bool | None = None
 ) -> PointCells | None:

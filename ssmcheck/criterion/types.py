@@ -17,6 +17,7 @@ from .cells import (
     MAX_GRID_PER_POINT,
     RADIUS_FLOOR,
     RADIUS_INFLATION,
+    CellRegions,
     PointCells,
     point_cells,
 )
@@ -153,10 +154,9 @@ class HumanPoints:
         return {}
 
     @cached_property
-    def cell_regions(self) -> tuple[bool, NDArray[np.float64], NDArray[np.float64]] | None:
-        """What the cell kernel needs of the cells' regions (_kernel_mass_floor.cell_regions:
-        C and m_H^-1 all finite, per cell their smallest C and m_H^-1, per m_H^-1 group its
-        smallest C), None without cells or the compiled kernel."""
+    def cell_regions(self) -> CellRegions | None:
+        """What the cell kernel needs of the cells' regions (cells.CellRegions), None without
+        cells or the compiled kernel."""
         cells, kernel = self.cells, _kernel.numba_kernel()
         if cells is None or kernel is None:
             return None
@@ -165,7 +165,7 @@ class HumanPoints:
         finite, minima, group_c_min = kernel.cell_regions(
             C, mh, index, values.shape[0], cells.order, cells.starts
         )
-        return bool(finite), minima, group_c_min
+        return CellRegions(bool(finite), minima, group_c_min)
 
     @cached_property
     def _scan(self) -> CloudScan:
